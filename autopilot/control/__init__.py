@@ -1,0 +1,1 @@
+"""Control laws of the autopilot (pure code): one Controller interface, several laws."""

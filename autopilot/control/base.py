@@ -1,0 +1,59 @@
+"""The one interface every flight controller implements.
+
+Internal frame: world x east, y north, z up (the paper's frame); body x forward, y left,
+z up (FLU). Attitude is Z-Y-X Euler (psi yaw, theta pitch, phi roll), R = Rz Ry Rx.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(slots=True)
+class Measurement:
+    """What the autopilot's sensors give, world ENU / body FLU, SI units."""
+
+    t: float  #: s
+    pos: Vec3  #: quadrotor position, m
+    vel: Vec3  #: quadrotor velocity, m/s
+    euler: Vec3  #: (phi, theta, psi), rad
+    rates: Vec3  #: body angular rates (p, q, r) about FLU axes, rad/s (a gyro's reading)
+    swing: tuple[float, float] | None  #: cable angles (alpha, beta), rad; None without a load sensor
+
+
+@dataclass(slots=True)
+class Reference:
+    """Desired trajectory point, world ENU, SI units."""
+
+    pos: Vec3  #: m
+    vel: Vec3 = (0.0, 0.0, 0.0)  #: m/s
+    acc: Vec3 = (0.0, 0.0, 0.0)  #: m/s^2
+    yaw: float = 0.0  #: psi_d, rad
+
+
+@dataclass(slots=True)
+class Command:
+    """Collective thrust along body z (N) and body torques about FLU axes (N m)."""
+
+    thrust: float
+    torque: Vec3
+
+
+class Controller(ABC):
+    """A flight controller: measurement and reference in, thrust and torques out."""
+
+    name: str = ""
+
+    @abstractmethod
+    def reset(self) -> None:
+        """Forget all internal state (integrators, estimates, filters)."""
+
+    @abstractmethod
+    def update(self, meas: Measurement, ref: Reference, dt: float) -> Command:
+        """Advance the controller by dt seconds and return the command to apply."""
+
+    def estimates(self) -> dict[str, float]:
+        """Online estimates: 'cable_force' (N) and 'cable_length' (m) where the law has them."""
+        return {}
