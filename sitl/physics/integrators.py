@@ -1,0 +1,100 @@
+"""Fixed-step integrators for the plant ODE: forward Euler (the paper's), RK4, and semi-implicit.
+
+- "euler": y += h f(y). Diverges for light loads: the cable's damping mode needs
+  h c (1/m + 1/M) < 2 (m < 3 g at 1 ms).
+- "rk4": classic fourth order; the step is split into as many substeps as keep the cable's
+  damping and spring modes inside RK4's stability region (h lambda < 2.5), so any load is stable.
+- "semi-implicit" (default): symplectic Euler with the cable force solved implicitly along
+  the cable: unconditionally stable for the cable, one derivative evaluation per step.
+"""
+from __future__ import annotations
+
+from math import ceil, exp, sqrt
+from typing import Callable
+
+from sitl.physics.dynamics import Dynamics, cable_geometry
+
+INTEGRATORS = ("semi-implicit", "rk4", "euler")
+
+
+def euler_step(dyn: Dynamics, t: float, y: list[float], h: float) -> list[float]:
+    """One forward-Euler step of length h (s)."""
+    k = dyn.deriv(t, y)
+    return [a + h * b for a, b in zip(y, k)]
+
+
+def rk4_step(dyn: Dynamics, t: float, y: list[float], h: float) -> list[float]:
+    """One classic Runge-Kutta 4 step of length h (s)."""
+    f, hh = dyn.deriv, 0.5 * h
+    k1 = f(t, y)
+    k2 = f(t + hh, [a + hh * b for a, b in zip(y, k1)])
+    k3 = f(t + hh, [a + hh * b for a, b in zip(y, k2)])
+    k4 = f(t + h, [a + h * b for a, b in zip(y, k3)])
+    h6 = h / 6.0
+    return [a + h6 * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)]
+
+
+def rk4_substeps(dyn: Dynamics, h: float) -> int:
+    """Number of RK4 substeps per step of h (s) that keeps the cable modes stable."""
+    p = dyn.p
+    if not p.has_load:
+        return 1
+    inv_mu = 1.0 / p.m + 1.0 / p.M
+    stiffest = max(p.c * inv_mu, sqrt(p.k * inv_mu))
+    return max(1, ceil(h * stiffest / 2.5))
+
+
+def semi_implicit_step(dyn: Dynamics, t: float, y: list[float], h: float) -> list[float]:
+    """One symplectic-Euler step of length h (s) with the cable tension implicit along the cable."""
+    p = dyn.p
+    k = dyn.deriv(t, y, 0.0)  # every force but the cable's
+    T = 0.0
+    length, nx, ny, nz, ldot = cable_geometry(y)
+    if p.has_load and length > 0.0:
+        inv_mu = 1.0 / p.M + 1.0 / p.m
+        arel = nx * (k[3] - k[9]) + ny * (k[4] - k[10]) + nz * (k[5] - k[11])
+        u1 = (ldot + h * arel - h * inv_mu * p.k * (length - p.L0)) / (1.0 + h * inv_mu * (p.c + h * p.k))
+        if length + h * u1 > p.L0:
+            T = p.k * (length + h * u1 - p.L0) + p.c * u1
+            T = T if T > 0.0 else 0.0
+    out = list(y)
+    tq, tl = T / p.M, T / p.m if p.has_load else 0.0
+    for i, n in enumerate((nx, ny, nz)):
+        out[3 + i] = v = y[3 + i] + h * (k[3 + i] - tq * n)
+        out[i] = y[i] + h * v
+        out[9 + i] = vl = y[9 + i] + h * (k[9 + i] + tl * n)
+        out[6 + i] = y[6 + i] + h * vl
+    if dyn.model == "euler":
+        for i in range(3):
+            out[15 + i] = w = y[15 + i] + h * k[15 + i]
+            out[12 + i] = y[12 + i] + h * w
+    else:
+        wp, wq, wr = (y[16 + i] + h * k[16 + i] for i in range(3))
+        out[16], out[17], out[18] = wp, wq, wr
+        qw, qx, qy, qz = y[12], y[13], y[14], y[15]
+        hh = 0.5 * h
+        qw, qx, qy, qz = (
+            qw + hh * (-qx * wp - qy * wq - qz * wr),
+            qx + hh * (qw * wp + qy * wr - qz * wq),
+            qy + hh * (qw * wq - qx * wr + qz * wp),
+            qz + hh * (qw * wr + qx * wq - qy * wp),
+        )
+        s = 1.0 / sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        out[12], out[13], out[14], out[15] = qw * s, qx * s, qy * s, qz * s
+    cmd = dyn.rotor_cmd
+    if cmd is not None:
+        r, decay = dyn.rotor_index, exp(-h / p.tau_motor)
+        for i in range(4):
+            out[r + i] = cmd[i] + (y[r + i] - cmd[i]) * decay
+    return out
+
+
+Stepper = Callable[[Dynamics, float, list[float], float], list[float]]
+
+
+def stepper(name: str) -> Stepper:
+    """The step function of an integrator by name ('semi-implicit', 'rk4', 'euler')."""
+    try:
+        return {"semi-implicit": semi_implicit_step, "rk4": rk4_step, "euler": euler_step}[name]
+    except KeyError:
+        raise ValueError(f"unknown integrator {name!r}; choose one of {', '.join(INTEGRATORS)}") from None

@@ -1,0 +1,283 @@
+"""The plant: quadrotor, elastic cable and load, stepped at a fixed rate; outputs computed from the state."""
+from __future__ import annotations
+
+from math import cos, sin, sqrt
+from typing import Sequence
+
+from sitl.physics import frames
+from sitl.physics.allocation import rotors_from_wrench, wrench_from_rotors
+from sitl.physics.disturbances import Pulse, Wind
+from sitl.physics.dynamics import ATT, Dynamics, cable_geometry, cable_tension
+from sitl.physics.integrators import rk4_substeps, stepper
+from sitl.physics.params import PlantParams
+
+Vec3 = tuple[float, float, float]
+
+
+class Plant:
+    """Quadrotor + spring-damper cable + point-mass load; world ENU, body FLU, SI units."""
+
+    def __init__(
+        self,
+        params: PlantParams = PlantParams(),
+        model: str = "rigid",
+        integrator: str = "semi-implicit",
+        dt: float = 0.001,
+        ground: bool = True,
+        wind: Wind | None = None,
+        pulses: Sequence[Pulse] = (),
+    ) -> None:
+        self.params = params
+        self.dt = dt
+        self.ground = ground
+        self.integrator = integrator
+        self._dyn = Dynamics(params, model, wind, pulses)
+        self._step = stepper(integrator)
+        self._substeps = rk4_substeps(self._dyn, dt) if integrator == "rk4" else 1
+        self.t = 0.0
+        self.y: list[float] = [0.0] * self._dyn.size
+        self.reset()
+
+    @property
+    def model(self) -> str:
+        """Attitude model: 'euler' (paper Eq. 15) or 'rigid' (quaternion rigid body with motor lag)."""
+        return self._dyn.model
+
+    # --- initial states ---------------------------------------------------------------
+
+    def reset(
+        self,
+        pos: Vec3 = (0.0, 0.0, 0.0),
+        vel: Vec3 = (0.0, 0.0, 0.0),
+        euler: Vec3 = (0.0, 0.0, 0.0),
+        rates: Vec3 = (0.0, 0.0, 0.0),
+        swing: tuple[float, float] = (0.0, 0.0),
+        swing_rates: tuple[float, float] = (0.0, 0.0),
+        cable_length: float | None = None,
+        cable_rate: float = 0.0,
+        rotor_speeds: Sequence[float] | None = None,
+        t: float = 0.0,
+    ) -> None:
+        """Set the state: quadrotor pose and body FLU rates, load by swing angles and cable length (m)."""
+        p = self.params
+        length = p.static_length if cable_length is None else cable_length
+        a, b = swing
+        da, db = swing_rates
+        ca, sa, cb, sb = cos(a), sin(a), cos(b), sin(b)
+        n = (sa * cb, sb, ca * cb)
+        n_a = (ca * cb, 0.0, -sa * cb)  # dn/dalpha
+        n_b = (-sa * sb, cb, -ca * sb)  # dn/dbeta
+        y = [0.0] * self._dyn.size
+        for i in range(3):
+            y[i], y[3 + i] = pos[i], vel[i]
+            y[6 + i] = pos[i] - length * n[i]
+            y[9 + i] = vel[i] - cable_rate * n[i] - length * (da * n_a[i] + db * n_b[i])
+        if self.model == "euler":
+            y[ATT : ATT + 3] = euler
+            y[ATT + 3 : ATT + 6] = frames.euler_rates_from_body_rates(euler, rates)
+        else:
+            y[ATT : ATT + 4] = frames.quaternion_from_euler(*euler)
+            y[ATT + 4 : ATT + 7] = rates
+        r = self._dyn.rotor_index
+        y[r : r + 4] = [p.hover_speed] * 4 if rotor_speeds is None else list(rotor_speeds)
+        self.y, self.t = y, t
+
+    def reset_on_ground(self, pos_xy: tuple[float, float] = (0.0, 0.0), yaw: float = 0.0) -> None:
+        """Landed: level on the ground, rotors stopped, the load resting below with the cable slack."""
+        p = self.params
+        self.reset(pos=(pos_xy[0], pos_xy[1], p.gear_height), euler=(0.0, 0.0, yaw),
+                   cable_length=p.gear_height, rotor_speeds=(0.0, 0.0, 0.0, 0.0))
+
+    # --- stepping -----------------------------------------------------------------------
+
+    def step_wrench(self, thrust: float, torque: Vec3) -> None:
+        """Advance dt seconds with collective thrust (N) and body torques (N m) applied directly."""
+        dyn = self._dyn
+        dyn.rotor_cmd = None
+        dyn.thrust, dyn.torque = thrust, torque
+        r = dyn.rotor_index
+        self.y[r : r + 4] = rotors_from_wrench(self.params, thrust, torque)
+        self._advance()
+
+    def step_rotors(self, speeds: Sequence[float]) -> None:
+        """Advance dt seconds with four rotor speed commands (rad/s, clamped to [0, w_max])."""
+        w_max = self.params.w_max
+        cmd = tuple(0.0 if w < 0.0 else w_max if w > w_max else w for w in speeds)
+        dyn = self._dyn
+        if self.model == "rigid":
+            dyn.rotor_cmd = cmd
+        else:  # the paper's Euler form has no motor dynamics: speeds act at once
+            dyn.rotor_cmd = None
+            r = dyn.rotor_index
+            self.y[r : r + 4] = cmd
+            dyn.thrust, dyn.torque = wrench_from_rotors(self.params, cmd)
+        self._advance()
+
+    def _advance(self) -> None:
+        n = self._substeps
+        h = self.dt / n
+        y, t = self.y, self.t
+        for _ in range(n):
+            y = self._step(self._dyn, t, y, h)
+            t += h
+        if self.model == "rigid":
+            s = 1.0 / sqrt(y[12] * y[12] + y[13] * y[13] + y[14] * y[14] + y[15] * y[15])
+            y[12], y[13], y[14], y[15] = y[12] * s, y[13] * s, y[14] * s, y[15] * s
+        if self.ground:
+            self._contact(y)
+        self.y, self.t = y, self.t + self.dt
+
+    def _contact(self, y: list[float]) -> None:
+        """Ground plane z = 0: no penetration, inelastic impact, Coulomb friction, gear holds the frame level."""
+        p = self.params
+        dv = p.friction * p.g * self.dt
+        if y[2] < p.gear_height:
+            y[2] = p.gear_height
+            y[5] = max(y[5], 0.0)
+            _friction(y, 3, dv)
+            _, _, yaw = self.euler
+            if self.model == "euler":
+                y[12], y[13], y[15], y[16], y[17] = 0.0, 0.0, 0.0, 0.0, 0.0
+            else:
+                y[12:16] = frames.quaternion_from_euler(0.0, 0.0, yaw)
+                y[16], y[17], y[18] = 0.0, 0.0, 0.0
+        if p.has_load and y[8] < 0.0:
+            y[8] = 0.0
+            y[11] = max(y[11], 0.0)
+            _friction(y, 9, dv)
+
+    # --- outputs ------------------------------------------------------------------------
+
+    @property
+    def pos(self) -> Vec3:
+        """Quadrotor position, world ENU, m."""
+        return (self.y[0], self.y[1], self.y[2])
+
+    @property
+    def vel(self) -> Vec3:
+        """Quadrotor velocity, world ENU, m/s."""
+        return (self.y[3], self.y[4], self.y[5])
+
+    @property
+    def load_pos(self) -> Vec3:
+        """Load position, world ENU, m."""
+        return (self.y[6], self.y[7], self.y[8])
+
+    @property
+    def load_vel(self) -> Vec3:
+        """Load velocity, world ENU, m/s."""
+        return (self.y[9], self.y[10], self.y[11])
+
+    @property
+    def euler(self) -> Vec3:
+        """Attitude as Z-Y-X Euler angles (phi, theta, psi), rad."""
+        y = self.y
+        if self.model == "euler":
+            return (y[12], y[13], y[14])
+        return frames.euler_from_quaternion(y[12], y[13], y[14], y[15])
+
+    @property
+    def body_rates(self) -> Vec3:
+        """Body angular rates about FLU axes (p, q, r), rad/s."""
+        y = self.y
+        if self.model == "euler":
+            return frames.body_rates_from_euler_rates((y[12], y[13], y[14]), (y[15], y[16], y[17]))
+        return (y[16], y[17], y[18])
+
+    @property
+    def euler_rates(self) -> Vec3:
+        """Time derivatives of (phi, theta, psi), rad/s."""
+        y = self.y
+        if self.model == "euler":
+            return (y[15], y[16], y[17])
+        return frames.euler_rates_from_body_rates(self.euler, (y[16], y[17], y[18]))
+
+    @property
+    def rotor_speeds(self) -> tuple[float, float, float, float]:
+        """Rotor speeds in PX4 quad-X order, rad/s."""
+        r = self._dyn.rotor_index
+        return tuple(self.y[r : r + 4])
+
+    @property
+    def thrust_direction(self) -> Vec3:
+        """Body z axis in world ENU."""
+        return self._dyn.thrust_direction(self.y)
+
+    @property
+    def cable_length(self) -> float:
+        """Distance between quadrotor and load, m."""
+        return cable_geometry(self.y)[0]
+
+    @property
+    def cable_rate(self) -> float:
+        """Rate of change of the cable length, m/s."""
+        return cable_geometry(self.y)[4]
+
+    @property
+    def tension(self) -> float:
+        """Cable tension, N (0 when slack)."""
+        geo = cable_geometry(self.y)
+        return cable_tension(self.params, geo[0], geo[4])
+
+    @property
+    def swing(self) -> tuple[float, float] | None:
+        """Swing angles (alpha, beta) of the cable, rad; None without a load."""
+        if not self.params.has_load:
+            return None
+        _, nx, ny, nz, _ = cable_geometry(self.y)
+        return Dynamics.swing_of(nx, ny, nz)
+
+    @property
+    def swing_rates(self) -> tuple[float, float] | None:
+        """Time derivatives of the swing angles (alpha_dot, beta_dot), rad/s; None without a load."""
+        if not self.params.has_load:
+            return None
+        y = self.y
+        length, nx, ny, nz, ldot = cable_geometry(y)
+        if length == 0.0:
+            return (0.0, 0.0)
+        dn = [((y[3 + i] - y[9 + i]) - ldot * n) / length for i, n in enumerate((nx, ny, nz))]
+        horiz = nx * nx + nz * nz
+        alpha_dot = (dn[0] * nz - nx * dn[2]) / horiz if horiz > 0.0 else 0.0
+        return (alpha_dot, dn[1] / sqrt(horiz) if horiz > 0.0 else 0.0)
+
+    @property
+    def on_ground(self) -> bool:
+        """True when the quadrotor stands on the ground."""
+        return self.ground and self.y[2] <= self.params.gear_height + 1e-9
+
+    @property
+    def load_on_ground(self) -> bool:
+        """True when the load rests on the ground."""
+        return self.ground and self.params.has_load and self.y[8] <= 1e-9
+
+    @property
+    def kinetic_energy(self) -> tuple[float, float, float]:
+        """Kinetic energy (quadrotor translational + rotational, load, total), J."""
+        p, y = self.params, self.y
+        wp, wq, wr = self.body_rates
+        quad = 0.5 * p.M * (y[3] ** 2 + y[4] ** 2 + y[5] ** 2) + 0.5 * (p.Ixx * wp * wp + p.Iyy * wq * wq + p.Izz * wr * wr)
+        load = 0.5 * p.m * (y[9] ** 2 + y[10] ** 2 + y[11] ** 2)
+        return (quad, load, quad + load)
+
+    @property
+    def potential_energy(self) -> float:
+        """Gravity (z = 0 reference) plus cable strain energy, J."""
+        p, y = self.params, self.y
+        stretch = max(0.0, self.cable_length - p.L0) if p.has_load else 0.0
+        return p.g * (p.M * y[2] + p.m * y[8]) + 0.5 * p.k * stretch * stretch
+
+    @property
+    def mechanical_energy(self) -> float:
+        """Total kinetic plus potential energy, J."""
+        return self.kinetic_energy[2] + self.potential_energy
+
+
+def _friction(y: list[float], i: int, dv: float) -> None:
+    """Coulomb friction on the horizontal velocity at y[i], y[i+1]: remove up to dv (m/s) this step."""
+    speed = sqrt(y[i] * y[i] + y[i + 1] * y[i + 1])
+    if speed <= dv:
+        y[i] = y[i + 1] = 0.0
+    else:
+        s = 1.0 - dv / speed
+        y[i], y[i + 1] = y[i] * s, y[i + 1] * s
