@@ -1,1 +1,41 @@
-"""Control laws of the autopilot (pure code): one Controller interface, several laws."""
+"""Control laws of the autopilot (pure code): one Controller interface, several laws.
+
+`make_controller(name, params, gains)` builds a law by name; `gain_defaults(name)` lists its
+tunable gains keyed by MAVLink parameter name, the keys `gains` accepts.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+from autopilot.control.base import Command, Controller, Measurement, Reference
+from autopilot.control.sliding_mode import lsmc_defaults, make_lsmc, make_nftsmc, nftsmc_defaults
+
+_LAWS: dict[str, tuple[Callable, Callable[[], dict[str, float]]]] = {
+    "nftsmc": (make_nftsmc, nftsmc_defaults),
+    "lsmc": (make_lsmc, lsmc_defaults),
+}
+CONTROLLER_NAMES = tuple(_LAWS)
+DEFAULT_CONTROLLER = "nftsmc"
+
+
+def _law(name: str) -> tuple[Callable, Callable[[], dict[str, float]]]:
+    """The (factory, defaults) pair of a law; ValueError naming the known laws otherwise."""
+    try:
+        return _LAWS[name]
+    except KeyError:
+        raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLER_NAMES)}") from None
+
+
+def make_controller(name: str, params, gains: dict[str, float] | None = None) -> Controller:
+    """Build controller `name` for a vehicle described by `params` (a PlantParams; load mass unused
+    except by 'pid-lqr' and 'energy', which the paper gives the mass), gains overriding defaults."""
+    return _law(name)[0](params, gains)
+
+
+def gain_defaults(name: str) -> dict[str, float]:
+    """Every tunable gain of controller `name`, keyed by MAVLink parameter name (<= 16 chars)."""
+    return _law(name)[1]()
+
+
+__all__ = ["CONTROLLER_NAMES", "DEFAULT_CONTROLLER", "Command", "Controller", "Measurement",
+           "Reference", "gain_defaults", "make_controller"]

@@ -1,0 +1,43 @@
+"""Rate observer for a measured angle or length: what a real cable-angle sensor needs.
+
+A second-order linear observer (critically damped high-gain tracking differentiator)
+
+    x_hat_dot  = v_hat + 2 zeta w0 (y - x_hat)
+    v_hat_dot  = w0^2 (y - x_hat)
+
+takes the measurement y only and gives the filtered value x_hat and rate v_hat. Its
+transfer function from y to v_hat is s w0^2 / (s^2 + 2 zeta w0 s + w0^2): a derivative
+below w0 with a second-order roll-off above it. The default w0 = 40 rad/s is ten times the
+pendulum frequency of the load (about 3.6 rad/s), so the rate lags by about 2 zeta / w0 = 50 ms
+at most, while sensor noise above 40 rad/s is rejected at 40 dB/decade.
+"""
+from __future__ import annotations
+
+
+class RateObserver:
+    """Estimates a signal's rate from its samples; time enters only through dt."""
+
+    __slots__ = ("w0", "zeta", "x", "v", "_started")
+
+    def __init__(self, w0: float = 40.0, zeta: float = 1.0) -> None:
+        self.w0 = w0
+        self.zeta = zeta
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the state; the next sample initialises it with zero rate."""
+        self.x = 0.0
+        self.v = 0.0
+        self._started = False
+
+    def update(self, y: float, dt: float) -> tuple[float, float]:
+        """Feed one sample y taken dt seconds after the previous; returns (value, rate)."""
+        if not self._started:
+            self.x, self.v, self._started = y, 0.0, True
+            return self.x, self.v
+        w0 = self.w0
+        r = y - self.x
+        # semi-implicit Euler: stable for w0 dt < 1 (w0 = 40 rad/s at dt = 1 ms gives 0.04)
+        self.v += w0 * w0 * r * dt
+        self.x += (self.v + 2.0 * self.zeta * w0 * r) * dt
+        return self.x, self.v

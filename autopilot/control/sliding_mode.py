@@ -1,0 +1,178 @@
+"""The paper's controller (NFTSMC) and the conventional linear sliding-mode baseline (LSMC).
+
+Both share one structure (paper section 3, signs as re-derived in MODEL.md section 4):
+attitude loop; altitude loop with the adaptive vertical cable-force estimate T_z_hat and
+the switching adaptation gain; horizontal loop compensating the estimated horizontal cable
+force; anti-swing loop whose virtual inputs are coupled into the horizontal command
+(v = u_xy + NFT_SW_CPL * u_swing); desired roll and pitch from v. They differ only in the
+sliding surface of every channel: terminal `s = e + c1 sig(e)^mu1 + c2 sig(e_dot)^mu2`
+(NFTSMC) or linear `s = e_dot + lambda e` (LSMC). The load mass is never used; swing rates
+come from the measured swing angles through `RateObserver`.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+from sitl.physics.frames import euler_rates_from_body_rates, wrap_pi
+
+from autopilot.control.attitude import tilt_from_direction
+from autopilot.control.base import Command, Controller, Measurement, Reference
+from autopilot.control.gains import LINEAR_FIELDS, NFT_FIELDS, channel_gains, channel_table, merged
+from autopilot.control.observer import RateObserver
+from autopilot.control.sliding import ChannelGains, linear_channel, nft_channel
+
+ChannelLaw = Callable[[float, float, ChannelGains], tuple[float, float, float]]
+CHANNELS = ("XY", "Z", "ATT", "YAW", "SWA", "SWB")
+
+
+def _common(prefix: str) -> dict[str, float]:
+    """Gains shared by both surfaces: adaptation (paper Table 3), limits, observer, coupling."""
+    return {
+        f"{prefix}_ETA1": 8.0,  # adaptation gain while |v_z| > v0
+        f"{prefix}_ETA2": 50.0,  # adaptation gain while |v_z| <= v0
+        f"{prefix}_V0": 0.5,  # m/s, switching speed
+        f"{prefix}_TILT_MAX": 0.6,  # rad, limit on the commanded tilt
+        f"{prefix}_OBS_W0": 40.0,  # rad/s, bandwidth of the swing-rate observer
+        f"{prefix}_SW_CPL": 1.0,  # coupling v = u_xy + CPL u_swing (MODEL.md: +1 damps)
+    }
+
+
+def nftsmc_defaults() -> dict[str, float]:
+    """NFTSMC gains: paper Table 2 for x, y, z, alpha, beta (k_z = 2 chosen), attitude chosen."""
+    mu1, mu2 = 9.0 / 7.0, 11.0 / 7.0
+    rows = {
+        "XY": (0.2, 1.5, 1.5, 0.1, 0.05),
+        "Z": (0.5, 0.85, 2.0, 0.1, 0.05),
+        "ATT": (5.0, 0.1, 200.0, 5.0, 0.05),
+        "YAW": (5.0, 0.1, 200.0, 5.0, 0.05),
+        "SWA": (0.5, 1.5, 2.0, 0.1, 0.05),
+        "SWB": (0.5, 1.5, 2.1, 0.1, 0.05),
+    }
+    out: dict[str, float] = {}
+    for ch, (c1, c2, k, eps, delta) in rows.items():
+        out.update(channel_table(f"NFT_{ch}", NFT_FIELDS, c1=c1, c2=c2, k=k, eps=eps,
+                                 mu1=mu1, mu2=mu2, delta=delta))
+    out.update(_common("NFT"))
+    return out
+
+
+def lsmc_defaults() -> dict[str, float]:
+    """Linear SMC gains (lambda, k, eps, Delta per channel), chosen for the paper's scenarios."""
+    rows = {
+        "XY": (1.0, 1.5, 0.1, 0.05),
+        "Z": (1.5, 2.0, 0.1, 0.05),
+        "ATT": (20.0, 20.0, 5.0, 0.05),
+        "YAW": (20.0, 20.0, 5.0, 0.05),
+        "SWA": (1.0, 2.0, 0.1, 0.05),
+        "SWB": (1.0, 2.1, 0.1, 0.05),
+    }
+    out: dict[str, float] = {}
+    for ch, (lam, k, eps, delta) in rows.items():
+        out.update(channel_table(f"LSM_{ch}", LINEAR_FIELDS, c1=lam, k=k, eps=eps, delta=delta))
+    out.update(_common("LSM"))
+    return out
+
+
+class SlidingModeController(Controller):
+    """Adaptive sliding-mode controller with anti-swing coupling (NFTSMC or linear surface)."""
+
+    def __init__(self, params, gains: dict[str, float], prefix: str, fields: dict[str, str],
+                 law: ChannelLaw, name: str) -> None:
+        self.name = name
+        self._law = law
+        self.M, self.L0, self.kc, self.g = params.M, params.L0, params.k, params.g
+        self.Ixx, self.Iyy, self.Izz = params.Ixx, params.Iyy, params.Izz
+        self.thrust_max = 4.0 * params.c_T * params.w_max ** 2
+        self.gains = dict(gains)
+        self.gx, self.gz, self.gatt, self.gyaw, self.ga, self.gb = (
+            channel_gains(gains, f"{prefix}_{ch}", fields) for ch in CHANNELS)
+        self.eta1, self.eta2, self.v0 = gains[f"{prefix}_ETA1"], gains[f"{prefix}_ETA2"], gains[f"{prefix}_V0"]
+        self.tilt_max, self.cpl = gains[f"{prefix}_TILT_MAX"], gains[f"{prefix}_SW_CPL"]
+        w0 = gains[f"{prefix}_OBS_W0"]
+        self._obs_a, self._obs_b, self._obs_l = RateObserver(w0), RateObserver(w0), RateObserver(w0)
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero the force estimate and the observers."""
+        self.Tz_hat = 0.0
+        self.T_hat = 0.0
+        self.L_hat = self.L0
+        self._obs_a.reset()
+        self._obs_b.reset()
+        self._obs_l.reset()
+
+    def estimates(self) -> dict[str, float]:
+        """Cable force (N) and length (m) estimated from the adaptive vertical force."""
+        return {"cable_force": self.T_hat, "cable_length": self.L_hat}
+
+    def update(self, meas: Measurement, ref: Reference, dt: float) -> Command:
+        """One control step: thrust (N) along body z and torques (N m) about body FLU axes."""
+        law, M, g = self._law, self.M, self.g
+        x, y, z = meas.pos
+        vx, vy, vz = meas.vel
+        phi, theta, psi = meas.euler
+        dphi, dtheta, dpsi = euler_rates_from_body_rates(meas.euler, meas.rates)
+        (xd, yd, zd), (vxd, vyd, vzd), (axd, ayd, azd) = ref.pos, ref.vel, ref.acc
+
+        # altitude with the adaptive vertical cable force (MODEL.md 4)
+        wz, sz, dsz = law(zd - z, vzd - vz, self.gz)
+        cc = max(math.cos(phi) * math.cos(theta), 0.5)
+        uz = (M * (azd + g + wz) + self.Tz_hat) / cc
+        uz = min(max(uz, 0.0), self.thrust_max)
+        gamma = self.eta1 if abs(vz) > self.v0 else self.eta2
+        self.Tz_hat += gamma * dsz * sz / M * dt
+
+        # swing angles, their observed rates, and the force / length estimates
+        if meas.swing is not None:
+            a, b = meas.swing
+            _, da = self._obs_a.update(a, dt)
+            _, db = self._obs_b.update(b, dt)
+            ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+            self.T_hat = self.Tz_hat / max(ca * cb, 0.1)
+            self.L_hat = self.L0 + max(self.T_hat, 0.0) / self.kc
+            _, dL = self._obs_l.update(self.L_hat, dt)
+            tx_hat, ty_hat = self.T_hat * sa * cb, self.T_hat * sb
+        else:
+            self.T_hat, tx_hat, ty_hat = self.Tz_hat, 0.0, 0.0
+
+        # horizontal loop: wanted horizontal components of the thrust axis
+        uzs = max(uz, 1e-3)
+        wx, _, _ = law(xd - x, vxd - vx, self.gx)
+        wy, _, _ = law(yd - y, vyd - vy, self.gx)
+        ux = (M * (axd + wx) + tx_hat) / uzs
+        uy = (M * (ayd + wy) + ty_hat) / uzs
+
+        # anti-swing loop coupled into the horizontal command
+        if meas.swing is not None:
+            L = max(self.L_hat, 0.1)
+            wa, _, _ = law(-a, -da, self.ga)
+            wb, _, _ = law(-b, -db, self.gb)
+            f_a = -2.0 * dL * da / L + 2.0 * da * db * sb / cb
+            f_b = -2.0 * dL * db / L - da * da * sb * cb
+            u_a = (wa - f_a) * M * L * cb / uzs
+            u_b = (wb - f_b) * M * L / uzs
+            ux += self.cpl * u_a
+            uy += self.cpl * u_b
+        phi_d, theta_d = tilt_from_direction(ux, uy, ref.yaw, self.tilt_max)
+
+        # attitude loop (paper Eq. 15 without the unknown rotor-gyro term)
+        w_phi, _, _ = law(phi_d - phi, -dphi, self.gatt)
+        w_theta, _, _ = law(theta_d - theta, -dtheta, self.gatt)
+        w_psi, _, _ = law(wrap_pi(ref.yaw - psi), -dpsi, self.gyaw)
+        tau_x = self.Ixx * w_phi - dtheta * dpsi * (self.Iyy - self.Izz)
+        tau_y = self.Iyy * w_theta - dphi * dpsi * (self.Izz - self.Ixx)
+        tau_z = self.Izz * w_psi - dphi * dtheta * (self.Ixx - self.Iyy)
+        return Command(uz, (tau_x, tau_y, tau_z))
+
+
+def make_nftsmc(params, gains: dict[str, float] | None = None) -> SlidingModeController:
+    """The paper's nonsingular fast terminal sliding-mode controller."""
+    return SlidingModeController(params, merged(nftsmc_defaults(), gains), "NFT", NFT_FIELDS,
+                                 nft_channel, "nftsmc")
+
+
+def make_lsmc(params, gains: dict[str, float] | None = None) -> SlidingModeController:
+    """The conventional linear sliding-mode baseline, same structure, s = e_dot + lambda e."""
+    return SlidingModeController(params, merged(lsmc_defaults(), gains), "LSM", LINEAR_FIELDS,
+                                 linear_channel, "lsmc")

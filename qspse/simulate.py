@@ -1,0 +1,70 @@
+"""In-process closed loop: a scenario's plant (paper setup: Euler attitude model, forward
+Euler at the scenario step, torques applied directly) driven by one controller.
+
+The measurement is built from the plant's outputs (position, velocity, Euler angles, body
+rates, swing angles); the controller never sees the swing rates, the load mass or the cable
+tension. The hot loop uses plain floats and tuples.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from autopilot.control import Controller, Measurement, make_controller
+from qspse.scenarios import Scenario
+from sitl.physics import Plant
+
+#: recorded columns, in order (world ENU, rad, m, N, J)
+COLUMNS = ("t", "x", "y", "z", "x_ref", "y_ref", "z_ref", "phi", "theta", "psi",
+           "alpha", "beta", "cable_length", "tension", "force_est", "length_est",
+           "ke_quad", "ke_load", "ke_total", "thrust")
+
+
+@dataclass
+class Trace:
+    """The recorded run: one row per step, columns named in COLUMNS."""
+
+    scenario: Scenario
+    controller: str
+    data: np.ndarray
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """One column by name."""
+        return self.data[:, COLUMNS.index(name)]
+
+
+def make_plant(sc: Scenario) -> Plant:
+    """The paper's plant for a scenario, reset to its initial state."""
+    plant = Plant(params=sc.params, model="euler", integrator="euler", dt=sc.dt, ground=False,
+                  pulses=sc.pulses)
+    plant.reset(**sc.initial)
+    return plant
+
+
+def run(sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, float] | None = None) -> Trace:
+    """Fly scenario sc with a controller (a name or an instance) and record every step."""
+    ctrl = make_controller(controller, sc.params, gains) if isinstance(controller, str) else controller
+    ctrl.reset()
+    plant = make_plant(sc)
+    dt, ref_at, update, step = sc.dt, sc.reference, ctrl.update, plant.step_wrench
+    steps = int(round(sc.duration / dt))
+    rows = []
+    append = rows.append
+    for i in range(steps + 1):
+        t = i * dt
+        ref = ref_at(t)
+        pos, euler, swing = plant.pos, plant.euler, plant.swing
+        est = ctrl.estimates()
+        ke = plant.kinetic_energy
+        sw = swing or (0.0, 0.0)
+        if i == steps:
+            append((t, *pos, *ref.pos, *euler, *sw, plant.cable_length, plant.tension,
+                    est.get("cable_force", np.nan), est.get("cable_length", np.nan), *ke, np.nan))
+            break
+        cmd = update(Measurement(t, pos, plant.vel, euler, plant.body_rates, swing), ref, dt)
+        append((t, *pos, *ref.pos, *euler, *sw, plant.cable_length, plant.tension,
+                est.get("cable_force", np.nan), est.get("cable_length", np.nan), *ke, cmd.thrust))
+        step(cmd.thrust, cmd.torque)
+    name = controller if isinstance(controller, str) else ctrl.name
+    return Trace(sc, name, np.array(rows, dtype=float))
