@@ -1,0 +1,145 @@
+"""The simulator process: SimCore wired to a UDP socket and the wall clock, lockstep or free-running."""
+from __future__ import annotations
+
+import logging
+import select
+import socket
+import time
+
+from sitl.clock import LockstepGate, Pacer
+from sitl.core import SimCore
+from sitl.options import SimOptions
+from sitl.truth_log import TruthLog
+
+log = logging.getLogger("sitl")
+
+RESEND_AFTER_S = 0.5  #: lockstep: wall-clock wait for an answer before the frame is sent again
+
+
+class SimServer:
+    """Owns the socket, the peer address and the optional truth log of one simulator run."""
+
+    def __init__(self, opts: SimOptions) -> None:
+        self.opts = opts
+        self.core = SimCore(opts)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", opts.port))
+        self.peer: tuple[str, int] | None = None
+        self.truth = TruthLog(open(opts.truth_log, "w")) if opts.truth_log else None
+        self._truth_every = max(1, round(opts.rate / opts.truth_rate))
+        self._steps = 0
+        self._end_us = round(opts.duration * 1e6) if opts.duration is not None else None
+
+    def close(self) -> None:
+        """Release the socket and the log."""
+        self.sock.close()
+        if self.truth is not None:
+            self.truth.close()
+
+    def _recv(self) -> bool:
+        """Read one datagram (blocking per the socket's timeout); True when it held an actuator message."""
+        try:
+            data, addr = self.sock.recvfrom(4096)
+        except ConnectionRefusedError:  # ICMP port unreachable: the autopilot went away; keep waiting
+            return False
+        if addr != self.peer:
+            log.info("autopilot at %s:%d", *addr)
+            self.peer = addr
+        return self.core.receive(data)
+
+    def wait_for_autopilot(self) -> None:
+        """Block until the first datagram from an autopilot arrives (the simulator sends nothing before)."""
+        self.sock.settimeout(None)
+        log.info("listening on 127.0.0.1:%d, waiting for an autopilot", self.opts.port)
+        while self.peer is None:
+            self._recv()
+
+    def _send(self, frame: bytes) -> None:
+        """Send a frame to the autopilot."""
+        try:
+            self.sock.sendto(frame, self.peer)
+        except ConnectionRefusedError:  # a late ICMP error from an earlier send; the frame is re-sent if needed
+            pass
+
+    def _log_truth(self) -> None:
+        """Write a truth-log row every truth period."""
+        if self.truth is not None and self._steps % self._truth_every == 0:
+            self.truth.write(self.core.t, self.core.plant, self.core.motors.armed)
+
+    def _done(self) -> bool:
+        """True once the requested simulated duration has been run."""
+        return self._end_us is not None and self.core.t_us >= self._end_us
+
+    def run_lockstep(self) -> None:
+        """Advance one period per answered frame, paced by the speed factor; re-send unanswered frames."""
+        core, sock, clock = self.core, self.sock, time.monotonic
+        pacer, gate = Pacer(self.opts.speed), LockstepGate(RESEND_AFTER_S)
+        self.wait_for_autopilot()
+        pacer.anchor(clock(), core.t)
+        frame = core.frame()
+        self._log_truth()
+        self._send(frame)
+        gate.sent(core.t_us, clock())
+        while True:
+            if gate.pending_us is None:
+                if self._done():
+                    return
+                wait = pacer.wait(clock(), core.t + core.period_us * 1e-6)
+                if wait > 0.0:
+                    time.sleep(wait)
+                core.advance()
+                self._steps += 1
+                self._log_truth()
+                frame = core.frame()
+                self._send(frame)
+                gate.sent(core.t_us, clock())
+                continue
+            sock.settimeout(gate.time_to_resend(clock()) or 1e-6)
+            try:
+                if self._recv() and gate.answer(core.answered_us):
+                    continue
+            except TimeoutError:
+                pass
+            if gate.time_to_resend(clock()) == 0.0:
+                self._send(frame)
+                gate.resent(clock())
+                if gate.resends <= 10 or gate.resends % 100 == 0:
+                    log.warning("t=%.3f s: no answer for %.1f s, frame sent again (%d so far)",
+                                core.t, RESEND_AFTER_S, gate.resends)
+
+    def run_free(self) -> None:
+        """Step on the wall clock (times the speed factor) with the latest commands, whatever the autopilot does."""
+        core, sock, clock = self.core, self.sock, time.monotonic
+        pacer = Pacer(self.opts.speed)
+        self.wait_for_autopilot()
+        sock.setblocking(False)
+        pacer.anchor(clock(), core.t)
+        self._log_truth()
+        self._send(core.frame())
+        while not self._done():
+            wait = pacer.wait(clock(), core.t + core.period_us * 1e-6)
+            while wait > 0.0:
+                if select.select((sock,), (), (), wait)[0]:
+                    try:
+                        while True:
+                            self._recv()
+                    except BlockingIOError:
+                        pass
+                wait = pacer.wait(clock(), core.t + core.period_us * 1e-6)
+            core.advance()
+            self._steps += 1
+            self._log_truth()
+            self._send(core.frame())
+
+
+def serve(opts: SimOptions) -> int:
+    """Run the simulator until the duration ends or it is interrupted; returns the exit code."""
+    server = SimServer(opts)
+    try:
+        (server.run_free if opts.free_run else server.run_lockstep)()
+        log.info("t=%.3f s: duration reached, exiting", server.core.t)
+    except KeyboardInterrupt:
+        log.info("t=%.3f s: interrupted, exiting", server.core.t)
+    finally:
+        server.close()
+    return 0
