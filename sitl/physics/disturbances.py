@@ -57,11 +57,14 @@ class SwingPulse:
     beta_acc: float  #: rad/s^2
 
     def force_on_load(self, t: float, alpha: float, beta: float, length: float, m: float) -> Vec3 | None:
-        """Force m L (cos b alpha_acc e_alpha + beta_acc e_beta) on the load (N, world ENU), or None."""
+        """Force -m L (cos b alpha_acc e_alpha + beta_acc e_beta) on the load (N, world ENU), or None.
+
+        A force along +e_alpha on the load moves it towards +x, which lowers alpha: hence the minus.
+        """
         if not self.start <= t < self.start + self.duration:
             return None
         ca, sa, cb, sb = cos(alpha), sin(alpha), cos(beta), sin(beta)
-        fa, fb = m * length * cb * self.alpha_acc, m * length * self.beta_acc
+        fa, fb = -m * length * cb * self.alpha_acc, -m * length * self.beta_acc
         return (fa * ca - fb * sa * sb, fb * cb, -fa * sa - fb * ca * sb)
 
 
