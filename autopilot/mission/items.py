@@ -1,0 +1,223 @@
+"""Mission items: the stored form, conversion to and from the wire, validation, positions.
+
+API:
+- ``MissionItem``: one item in natural units (global frames: x = latitude deg,
+  y = longitude deg, z = altitude m; LOCAL_NED: x north, y east, z down in m).
+  ``MissionItem.from_msg(msg)`` reads MISSION_ITEM_INT or legacy MISSION_ITEM;
+  ``item.to_int_msg(ts, tc)`` / ``item.to_float_msg(ts, tc)`` build the wire messages.
+- ``Fence(max_hor_m, max_ver_m)``: geofence about home, 0 disables a limit (PX4 style).
+- ``check_item(item, home, fence) -> Refusal | None``: why an item cannot be flown, as a
+  MAV_MISSION_* result code and a sentence, or None when it can.
+- ``item_position(item, home) -> (x, y, z) | None``: the item's target in world ENU metres
+  relative to home; NaN x and y mean "the vehicle's horizontal position" (TAKEOFF / LAND
+  with no coordinates); None for items without a position (RTL, DO_CHANGE_SPEED).
+- ``is_home_placeholder(first, count)``: True when item 0 is the home line of a QGC WPL 110 file
+  (NAV_WAYPOINT in the absolute-altitude GLOBAL frame, followed by more items); such an
+  item is stored and downloaded back, never flown and not checked against the geofence.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from math import hypot, inf, isfinite, isnan, nan
+
+from pymavlink.dialects.v20 import common as mav
+
+from .geo import Home, global_to_local
+from sitl.physics.frames import ned_to_enu
+
+NAV_WAYPOINT = mav.MAV_CMD_NAV_WAYPOINT
+NAV_LOITER_TIME = mav.MAV_CMD_NAV_LOITER_TIME
+NAV_RETURN_TO_LAUNCH = mav.MAV_CMD_NAV_RETURN_TO_LAUNCH
+NAV_LAND = mav.MAV_CMD_NAV_LAND
+NAV_TAKEOFF = mav.MAV_CMD_NAV_TAKEOFF
+DO_CHANGE_SPEED = mav.MAV_CMD_DO_CHANGE_SPEED
+
+SUPPORTED_COMMANDS = {
+    NAV_WAYPOINT: "NAV_WAYPOINT",
+    NAV_LOITER_TIME: "NAV_LOITER_TIME",
+    NAV_RETURN_TO_LAUNCH: "NAV_RETURN_TO_LAUNCH",
+    NAV_LAND: "NAV_LAND",
+    NAV_TAKEOFF: "NAV_TAKEOFF",
+    DO_CHANGE_SPEED: "DO_CHANGE_SPEED",
+}
+POSITION_COMMANDS = {NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LAND, NAV_TAKEOFF}
+
+FRAMES_ABSOLUTE = {mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_INT}
+FRAMES_RELATIVE = {mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT}
+FRAMES_GLOBAL = FRAMES_ABSOLUTE | FRAMES_RELATIVE
+FRAME_LOCAL_NED = mav.MAV_FRAME_LOCAL_NED
+FRAME_MISSION = mav.MAV_FRAME_MISSION
+POSITION_FRAMES = FRAMES_GLOBAL | {FRAME_LOCAL_NED}
+
+INT_SCALE_GLOBAL = 1e7  # MISSION_ITEM_INT x, y: degrees * 1e7
+INT_SCALE_LOCAL = 1e4  # MISSION_ITEM_INT x, y in local frames: metres * 1e4
+
+SPEED_NO_CHANGE = -1.0  # DO_CHANGE_SPEED param2: keep the current speed
+SPEED_DEFAULT = -2.0  # DO_CHANGE_SPEED param2: back to the parameter default
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class MissionItem:
+    """One mission item in natural units (degrees / metres), as uploaded."""
+
+    seq: int
+    frame: int
+    command: int
+    param1: float = 0.0
+    param2: float = 0.0
+    param3: float = 0.0
+    param4: float = 0.0
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+    autocontinue: int = 1
+    current: int = 0
+
+    @classmethod
+    def from_msg(cls, msg) -> "MissionItem":
+        """Item from a decoded MISSION_ITEM_INT or MISSION_ITEM message."""
+        x, y = float(msg.x), float(msg.y)
+        if msg.get_type() == "MISSION_ITEM_INT":
+            scale = INT_SCALE_LOCAL if msg.frame == FRAME_LOCAL_NED else INT_SCALE_GLOBAL
+            x, y = x / scale, y / scale
+        return cls(msg.seq, msg.frame, msg.command, msg.param1, msg.param2, msg.param3,
+                   msg.param4, x, y, float(msg.z), msg.autocontinue, msg.current)
+
+    def with_seq(self, seq: int) -> "MissionItem":
+        """Copy with another sequence number."""
+        return replace(self, seq=seq)
+
+    def to_int_msg(self, target_system: int, target_component: int) -> mav.MAVLink_mission_item_int_message:
+        """MISSION_ITEM_INT for this item (x, y scaled to integers; ValueError if they are not finite)."""
+        scale = INT_SCALE_LOCAL if self.frame == FRAME_LOCAL_NED else INT_SCALE_GLOBAL
+        if _uses_current_xy(self) and self.frame in FRAMES_GLOBAL:
+            xi = yi = 0
+        elif isfinite(self.x) and isfinite(self.y):
+            xi, yi = round(self.x * scale), round(self.y * scale)
+        else:
+            raise ValueError(f"item {self.seq}: x, y = {self.x}, {self.y} cannot go in MISSION_ITEM_INT")
+        return mav.MAVLink_mission_item_int_message(
+            target_system, target_component, self.seq, self.frame, self.command, self.current,
+            self.autocontinue, self.param1, self.param2, self.param3, self.param4, xi, yi,
+            self.z, mav.MAV_MISSION_TYPE_MISSION)
+
+    def to_float_msg(self, target_system: int, target_component: int) -> mav.MAVLink_mission_item_message:
+        """Legacy MISSION_ITEM for this item (x, y as float32)."""
+        return mav.MAVLink_mission_item_message(
+            target_system, target_component, self.seq, self.frame, self.command, self.current,
+            self.autocontinue, self.param1, self.param2, self.param3, self.param4, self.x,
+            self.y, self.z, mav.MAV_MISSION_TYPE_MISSION)
+
+    @property
+    def name(self) -> str:
+        """Command name, e.g. NAV_WAYPOINT, or the number when unknown."""
+        return SUPPORTED_COMMANDS.get(self.command, f"command {self.command}")
+
+
+@dataclass(frozen=True)
+class Fence:
+    """Geofence about home: horizontal radius and height above home, m; 0 disables."""
+
+    max_hor_m: float = 0.0
+    max_ver_m: float = 0.0
+
+
+@dataclass(frozen=True)
+class Refusal:
+    """Why an item or a mission is refused: MAV_MISSION_* result and a reason."""
+
+    result: int
+    reason: str
+
+
+def _uses_current_xy(item: MissionItem) -> bool:
+    """True for TAKEOFF / LAND items that give no horizontal position (NaN, or 0,0 global)."""
+    if item.command not in (NAV_TAKEOFF, NAV_LAND):
+        return False
+    if isnan(item.x) and isnan(item.y):
+        return True
+    return item.frame in FRAMES_GLOBAL and item.x == 0.0 and item.y == 0.0
+
+
+def item_position(item: MissionItem, home: Home) -> Vec3 | None:
+    """Target of the item in world ENU metres about home; NaN x, y = current; None if no position."""
+    if item.command not in POSITION_COMMANDS:
+        return None
+    if item.frame == FRAME_LOCAL_NED:
+        x, y, z = ned_to_enu((item.x, item.y, item.z))
+    else:
+        alt = item.z if item.frame in FRAMES_ABSOLUTE else item.z + home.alt_m
+        x, y, z = global_to_local(item.x, item.y, alt, home)
+    if _uses_current_xy(item):
+        x, y = nan, nan
+    return (x, y, z)
+
+
+def is_home_placeholder(first: MissionItem, count: int) -> bool:
+    """True when item 0 of a count-item mission is a QGC WPL 110 home line (absolute GLOBAL NAV_WAYPOINT)."""
+    return (count > 1 and first.seq == 0 and first.command == NAV_WAYPOINT
+            and first.frame in FRAMES_ABSOLUTE)
+
+
+def _check_numbers(item: MissionItem) -> Refusal | None:
+    """Coordinates present and in range for the item's frame."""
+    if _uses_current_xy(item):
+        pass
+    elif item.frame in FRAMES_GLOBAL:
+        if not (isfinite(item.x) and -90.0 <= item.x <= 90.0):
+            return Refusal(mav.MAV_MISSION_INVALID_PARAM5_X, f"latitude {item.x} not in [-90, 90]")
+        if not (isfinite(item.y) and -180.0 <= item.y <= 180.0):
+            return Refusal(mav.MAV_MISSION_INVALID_PARAM6_Y, f"longitude {item.y} not in [-180, 180]")
+    else:
+        if not isfinite(item.x):
+            return Refusal(mav.MAV_MISSION_INVALID_PARAM5_X, f"x {item.x} is not a number")
+        if not isfinite(item.y):
+            return Refusal(mav.MAV_MISSION_INVALID_PARAM6_Y, f"y {item.y} is not a number")
+    if item.command != NAV_LAND and not isfinite(item.z):
+        return Refusal(mav.MAV_MISSION_INVALID_PARAM7, f"altitude {item.z} is not a number")
+    return None
+
+
+def _check_params(item: MissionItem) -> Refusal | None:
+    """Command parameters 1-4 in range (NaN means "default" where MAVLink allows it)."""
+    p1, p2 = item.param1, item.param2
+    hold_ok = p1 >= 0.0 and isfinite(p1) or (isnan(p1) and item.command == NAV_WAYPOINT)
+    if item.command in (NAV_WAYPOINT, NAV_LOITER_TIME) and not hold_ok:
+        return Refusal(mav.MAV_MISSION_INVALID_PARAM1, f"hold time {p1} s must be >= 0")
+    if item.command == NAV_WAYPOINT and not (isnan(p2) or 0.0 <= p2 < inf):
+        return Refusal(mav.MAV_MISSION_INVALID_PARAM2, f"acceptance radius {p2} m must be >= 0")
+    if item.command == DO_CHANGE_SPEED:
+        if p1 not in (0.0, 1.0, 2.0, 3.0):
+            return Refusal(mav.MAV_MISSION_INVALID_PARAM1, f"speed type {p1} not in 0..3")
+        if not (0.0 < p2 < inf or p2 in (SPEED_NO_CHANGE, SPEED_DEFAULT)):
+            return Refusal(mav.MAV_MISSION_INVALID_PARAM2, f"speed {p2} m/s must be > 0, -1 or -2")
+    if item.command in POSITION_COMMANDS and item.param4 in (inf, -inf):
+        return Refusal(mav.MAV_MISSION_INVALID_PARAM4, f"yaw {item.param4} deg is infinite")
+    return None
+
+
+def check_item(item: MissionItem, home: Home, fence: Fence, placeholder: bool = False) -> Refusal | None:
+    """Reason the item cannot be flown (MAV_MISSION_* code and text), or None; placeholder skips the fence."""
+    if item.command not in SUPPORTED_COMMANDS:
+        return Refusal(mav.MAV_MISSION_UNSUPPORTED, f"command {item.command} is not supported")
+    if item.command not in POSITION_COMMANDS:
+        if item.frame not in POSITION_FRAMES | {FRAME_MISSION}:
+            return Refusal(mav.MAV_MISSION_UNSUPPORTED_FRAME, f"frame {item.frame} is not supported")
+        return _check_params(item)
+    if item.frame not in POSITION_FRAMES:
+        return Refusal(mav.MAV_MISSION_UNSUPPORTED_FRAME, f"frame {item.frame} is not supported")
+    refusal = _check_numbers(item) or _check_params(item)
+    if refusal or placeholder:
+        return refusal
+    x, y, z = item_position(item, home)
+    if item.command != NAV_LAND and z < 0.0:
+        return Refusal(mav.MAV_MISSION_INVALID_PARAM7, f"altitude {z:.1f} m is below home")
+    if fence.max_hor_m > 0.0 and isfinite(x) and hypot(x, y) > fence.max_hor_m:
+        return Refusal(mav.MAV_MISSION_DENIED,
+                       f"{hypot(x, y):.0f} m from home, beyond the {fence.max_hor_m:.0f} m geofence")
+    if fence.max_ver_m > 0.0 and item.command != NAV_LAND and z > fence.max_ver_m:
+        return Refusal(mav.MAV_MISSION_DENIED,
+                       f"{z:.0f} m above home, beyond the {fence.max_ver_m:.0f} m geofence")
+    return None
