@@ -13,7 +13,7 @@ from sitl.scenario import build_plant
 log = logging.getLogger("sitl")
 
 _HIL_ACTUATOR_CONTROLS = mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
-_BAD_DATA = mavlink.MAVLINK_MSG_ID_BAD_DATA
+_BAD_DATA = mavlink.MAVLink_bad_data
 
 
 class SimCore:
@@ -47,14 +47,13 @@ class SimCore:
             mav.buf, mav.buf_index, mav.expected_length = bytearray(), 0, mavlink.HEADER_LEN_V1 + 2
         got = False
         for msg in msgs or ():
-            mid = msg.id
-            if mid == _HIL_ACTUATOR_CONTROLS:
+            if msg.id == _HIL_ACTUATOR_CONTROLS:
                 why = self.motors.apply(msg.controls, msg.mode, self.t)
                 if why is not None:
                     self._reject(why)
                 self.answered_us = msg.time_usec
                 got = True
-            elif mid == _BAD_DATA:
+            elif isinstance(msg, _BAD_DATA):
                 self._reject(f"bad MAVLink data: {msg.reason}")
         return got
 

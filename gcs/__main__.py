@@ -1,0 +1,7 @@
+"""`python -m gcs`: the ground-station command line."""
+import sys
+
+from gcs.cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,203 @@
+"""`python -m gcs`: fly and watch a vehicle from the command line (NED metres, degrees for angles)."""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from gcs.commands import CommandTimeout
+from gcs.display import status_report, watch_line
+from gcs.trajectories import TRAJECTORIES, Shape
+from gcs.vehicle import DEFAULT_URL, CommandRejected, Vehicle
+
+
+def _print_statustext(severity: int, text: str) -> None:
+    """Echo the vehicle's STATUSTEXT to stderr."""
+    print(f"[vehicle {severity}] {text}", file=sys.stderr, flush=True)
+
+
+def _wait(vehicle: Vehicle, args, what: str, condition) -> int:
+    """With --wait, read until condition(telemetry) or --wait-timeout (vehicle s); exit code."""
+    if not args.wait:
+        return 0
+    if vehicle.wait_until(condition, args.wait_timeout):
+        print(f"{what}: done", flush=True)
+        return 0
+    print(f"{what}: not reached within {args.wait_timeout:.0f} s: {watch_line(vehicle.telemetry)}", file=sys.stderr)
+    return 1
+
+
+def cmd_status(vehicle: Vehicle, args) -> int:
+    """Print a snapshot after listening for a while."""
+    vehicle.pump(args.listen)
+    print(status_report(vehicle.telemetry), flush=True)
+    return 0
+
+
+def cmd_watch(vehicle: Vehicle, args) -> int:
+    """Print a live line at --rate Hz until interrupted or --duration wall s."""
+    end = vehicle.clock() + (args.duration if args.duration is not None else math.inf)
+    try:
+        while vehicle.clock() < end:
+            vehicle.pump(1.0 / args.rate)
+            print(watch_line(vehicle.telemetry), flush=True)
+    except KeyboardInterrupt:
+        pass
+    return 0
+
+
+def cmd_arm(vehicle: Vehicle, args) -> int:
+    """Arm."""
+    vehicle.arm()
+    print("armed", flush=True)
+    return 0
+
+
+def cmd_disarm(vehicle: Vehicle, args) -> int:
+    """Disarm (--force: in flight too)."""
+    vehicle.disarm(force=args.force)
+    print("disarmed", flush=True)
+    return 0
+
+
+def cmd_takeoff(vehicle: Vehicle, args) -> int:
+    """Arm if needed and take off to ALT m above home."""
+    if not vehicle.telemetry.armed:
+        vehicle.arm()
+    vehicle.takeoff(args.altitude)
+    print(f"taking off to {args.altitude:.2f} m", flush=True)
+    return _wait(vehicle, args, "takeoff", lambda t: abs(t.altitude - args.altitude) < args.tolerance)
+
+
+def cmd_goto(vehicle: Vehicle, args) -> int:
+    """Go to a local NED point."""
+    target = (args.north, args.east, args.down)
+    vehicle.goto(*target, yaw=math.radians(args.yaw) if args.yaw is not None else None)
+    print(f"going to NED {target}", flush=True)
+    return _wait(vehicle, args, "goto", lambda t: math.dist(t.position, target) < args.tolerance)
+
+
+def cmd_land(vehicle: Vehicle, args) -> int:
+    """Land where the vehicle is."""
+    vehicle.land()
+    print("landing", flush=True)
+    return _wait(vehicle, args, "land", lambda t: not t.armed)
+
+
+def cmd_rtl(vehicle: Vehicle, args) -> int:
+    """Return to launch."""
+    vehicle.rtl()
+    print("returning to launch", flush=True)
+    return _wait(vehicle, args, "rtl", lambda t: not t.armed)
+
+
+def cmd_mode(vehicle: Vehicle, args) -> int:
+    """Set the flight mode by name."""
+    vehicle.set_mode(args.name)
+    print(f"mode {args.name}", flush=True)
+    return 0
+
+
+def cmd_trajectory(vehicle: Vehicle, args) -> int:
+    """Fly a trajectory by offboard setpoints, then hold its end point in AUTO.LOITER."""
+    t = vehicle.telemetry
+    if not vehicle.wait_until(lambda tel: not math.isnan(tel.position[0]), 5.0):
+        print("no position from the vehicle", file=sys.stderr)
+        return 1
+    z0 = args.alt if args.alt is not None else t.altitude
+    center = (args.center[1], args.center[0])  # (north, east) on the command line -> (x east, y north)
+    shape = Shape(center=center, z0=z0, radius=args.radius, omega=args.omega, climb=args.climb)
+    yaw = math.radians(args.yaw) if args.yaw is not None else None
+    vehicle.stream_rate = args.rate
+    last = [-1.0]
+
+    def progress(elapsed: float) -> None:
+        if elapsed - last[0] >= 1.0:
+            last[0] = elapsed
+            print(watch_line(t), flush=True)
+
+    vehicle.fly_trajectory(TRAJECTORIES[args.shape], shape, args.duration, yaw=yaw, on_progress=progress)
+    vehicle.set_mode("AUTO.LOITER")
+    vehicle.stream(None)
+    print(f"{args.shape}: done, holding", flush=True)
+    return 0
+
+
+def _add_wait(p: argparse.ArgumentParser, tolerance: float | None = None) -> None:
+    """--wait / --wait-timeout (and --tolerance) for commands whose outcome can be waited for."""
+    p.add_argument("--wait", action="store_true", help="wait until it is done")
+    p.add_argument("--wait-timeout", type=float, default=60.0, help="give up after this much vehicle time, s (default 60)")
+    if tolerance is not None:
+        p.add_argument("--tolerance", type=float, default=tolerance, help=f"how close counts as there, m (default {tolerance})")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The CLI's argument parser."""
+    parser = argparse.ArgumentParser(prog="python -m gcs", description="Ground station for the qspse vehicle (MAVLink 2).")
+    parser.add_argument("--url", default=DEFAULT_URL,
+                        help=f"pymavlink connection (default {DEFAULT_URL}; e.g. udpout:127.0.0.1:18570 to talk first)")
+    parser.add_argument("--timeout", type=float, default=10.0, help="wait this long for the vehicle's heartbeat, s")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("status", help="print a snapshot of the vehicle's state")
+    p.add_argument("--listen", type=float, default=1.5, help="listen this long first, s (default 1.5)")
+    p.set_defaults(run=cmd_status)
+    p = sub.add_parser("watch", help="live view of position, attitude, swing, estimates and mode")
+    p.add_argument("--rate", type=float, default=5.0, help="lines per second (default 5)")
+    p.add_argument("--duration", type=float, default=None, help="stop after this long, s (default: until Ctrl-C)")
+    p.set_defaults(run=cmd_watch)
+    sub.add_parser("arm", help="arm").set_defaults(run=cmd_arm)
+    p = sub.add_parser("disarm", help="disarm")
+    p.add_argument("--force", action="store_true", help="even in flight")
+    p.set_defaults(run=cmd_disarm)
+    p = sub.add_parser("takeoff", help="arm if needed and take off to ALT m above home")
+    p.add_argument("altitude", type=float, metavar="ALT")
+    _add_wait(p, 0.2)
+    p.set_defaults(run=cmd_takeoff)
+    p = sub.add_parser("goto", help="go to a local NED point (m)")
+    p.add_argument("north", type=float, metavar="N")
+    p.add_argument("east", type=float, metavar="E")
+    p.add_argument("down", type=float, metavar="D")
+    p.add_argument("--yaw", type=float, default=None, help="heading, deg (NED: 0 north, 90 east; default: keep)")
+    _add_wait(p, 0.2)
+    p.set_defaults(run=cmd_goto)
+    p = sub.add_parser("land", help="land where the vehicle is")
+    _add_wait(p)
+    p.set_defaults(run=cmd_land)
+    p = sub.add_parser("rtl", help="return to launch and land")
+    _add_wait(p)
+    p.set_defaults(run=cmd_rtl)
+    p = sub.add_parser("mode", help="set the flight mode: POSCTL, OFFBOARD, AUTO.TAKEOFF, AUTO.LOITER, "
+                                    "AUTO.MISSION, AUTO.RTL, AUTO.LAND")
+    p.add_argument("name", metavar="NAME")
+    p.set_defaults(run=cmd_mode)
+    p = sub.add_parser("trajectory", help="fly a trajectory by offboard setpoints with velocity and acceleration "
+                                          "feed-forward (spiral defaults to the paper's case 3)")
+    p.add_argument("shape", choices=sorted(TRAJECTORIES))
+    p.add_argument("--radius", type=float, default=2.0, help="m (default 2)")
+    p.add_argument("--omega", type=float, default=1.0, help="angular rate, rad/s (default 1)")
+    p.add_argument("--climb", type=float, default=None, help="climb rate, m/s (default 0.5 for spiral, else 0)")
+    p.add_argument("--center", type=float, nargs=2, default=(0.0, 0.0), metavar=("N", "E"),
+                   help="centre, local NED m (default 0 0)")
+    p.add_argument("--alt", type=float, default=None, help="start altitude, m above the origin (default: current)")
+    p.add_argument("--duration", type=float, default=15.0, help="vehicle time, s (default 15)")
+    p.add_argument("--yaw", type=float, default=None, help="heading, deg NED (default: keep)")
+    p.add_argument("--rate", type=float, default=50.0, help="setpoint rate, Hz (default 50)")
+    p.set_defaults(run=cmd_trajectory)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Connect, wait for the vehicle and run one subcommand; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    if getattr(args, "climb", 0.0) is None:
+        args.climb = 0.5 if args.shape == "spiral" else 0.0
+    vehicle = Vehicle.connect(args.url)
+    vehicle.on_statustext = _print_statustext
+    try:
+        vehicle.wait_vehicle(args.timeout)
+        return args.run(vehicle, args)
+    except (TimeoutError, CommandTimeout, CommandRejected, ConnectionError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        return 1
+    finally:
+        vehicle.close()

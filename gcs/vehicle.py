@@ -1,0 +1,308 @@
+"""The ground-station library: one vehicle over a pymavlink connection (connect, command, stream, watch).
+
+Wire frames are NED / FRD. Link-level waits (ACKs, heartbeats) run on the wall clock; waits
+for flight progress and the offboard trajectory clock run on the vehicle's time_boot_ms, so a
+simulator in fast lockstep neither trips a timeout nor stretches a trajectory.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+
+from autopilot.mission.geo import Home, local_to_global  # noqa: E402
+from autopilot.modes import Mode, mode_from_label  # noqa: E402
+from gcs.commands import CommandTimeout, PendingCommand, command_name, result_name  # noqa: E402
+from gcs.telemetry import Telemetry  # noqa: E402
+from gcs.trajectories import Shape, TrajectoryPoint  # noqa: E402
+from sitl.physics import frames  # noqa: E402
+
+DEFAULT_URL = "udpin:0.0.0.0:14550"
+GCS_SYSTEM, GCS_COMPONENT = 255, 190
+HEARTBEAT_PERIOD_S = 1.0
+LINK_TIMEOUT_S = 5.0  #: wall seconds without any message before a long wait gives up
+
+Vec3 = tuple[float, float, float]
+
+#: SET_POSITION_TARGET_LOCAL_NED type_mask: use position, velocity, acceleration and yaw; ignore yaw rate
+SETPOINT_MASK = mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
+SETPOINT_MASK_NO_YAW = SETPOINT_MASK | mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE
+
+
+class CommandRejected(Exception):
+    """The vehicle answered a command with something other than ACCEPTED."""
+
+    def __init__(self, command: int, result: int, text: str = "") -> None:
+        self.command, self.result = command, result
+        super().__init__(f"{command_name(command)}: {result_name(result)}" + (f" ({text})" if text else ""))
+
+
+@dataclass(frozen=True, slots=True)
+class Setpoint:
+    """An offboard setpoint, local NED: position m, velocity m/s, acceleration m/s^2, yaw rad (None: keep)."""
+
+    pos: Vec3
+    vel: Vec3 = (0.0, 0.0, 0.0)
+    acc: Vec3 = (0.0, 0.0, 0.0)
+    yaw: float | None = None
+
+    @classmethod
+    def from_enu(cls, point: TrajectoryPoint, yaw: float | None) -> Setpoint:
+        """The NED setpoint of a world-ENU trajectory point."""
+        return cls(frames.enu_to_ned(point.pos), frames.enu_to_ned(point.vel), frames.enu_to_ned(point.acc), yaw)
+
+
+class Vehicle:
+    """One autopilot seen through a pymavlink connection; telemetry is folded in by every read."""
+
+    def __init__(self, conn, clock: Callable[[], float] = time.monotonic) -> None:
+        self.conn = conn
+        self.clock = clock
+        self.telemetry = Telemetry()
+        self.target_system: int | None = None
+        self.target_component = 1
+        self.on_statustext: Callable[[int, str], None] | None = None  #: called with (severity, text)
+        self.stream_rate = 50.0  #: offboard setpoint rate, Hz (vehicle time; at least this in wall time)
+        self._stream: Callable[[], Setpoint] | None = None
+        self._stream_wall = -math.inf
+        self._stream_boot = -math.inf
+        self._next_heartbeat = -math.inf
+        self._t0 = clock()
+
+    @classmethod
+    def connect(cls, url: str = DEFAULT_URL, source_system: int = GCS_SYSTEM,
+                source_component: int = GCS_COMPONENT) -> Vehicle:
+        """Open a pymavlink connection (e.g. 'udpin:0.0.0.0:14550', 'udpout:127.0.0.1:18570') and greet."""
+        conn = mavutil.mavlink_connection(url, source_system=source_system, source_component=source_component,
+                                          dialect="common", autoreconnect=True)
+        vehicle = cls(conn)
+        vehicle.tick()
+        return vehicle
+
+    def close(self) -> None:
+        """Close the connection."""
+        self.conn.close()
+
+    # --- reading ------------------------------------------------------------------------
+
+    def _fold(self, msg) -> None:
+        """Update telemetry with a message from the target vehicle (any autopilot before one is chosen)."""
+        if msg.get_type() == "BAD_DATA":
+            return
+        src = msg.get_srcSystem()
+        if self.target_system is not None and src != self.target_system:
+            return
+        self.telemetry.update(msg)
+        if msg.get_type() == "STATUSTEXT" and self.on_statustext is not None:
+            self.on_statustext(msg.severity, msg.text)
+
+    def read(self, timeout: float) -> object | None:
+        """Wait up to timeout wall seconds for one message, fold it in and return it (None on timeout)."""
+        self.tick()
+        msg = self.conn.recv_match(blocking=timeout > 0.0, timeout=timeout)
+        if msg is not None:
+            self._fold(msg)
+        self.tick()
+        return msg
+
+    def pump(self, duration: float) -> None:
+        """Read and fold in messages for duration wall seconds."""
+        end = self.clock() + duration
+        while (left := end - self.clock()) > 0.0:
+            self.read(min(left, 0.02))
+
+    def wait_vehicle(self, timeout: float = 10.0) -> int:
+        """Wait for an autopilot's HEARTBEAT (wall s) and make it the target; returns its system id."""
+        end = self.clock() + timeout
+        while self.clock() < end:
+            msg = self.read(0.1)
+            if (msg is not None and msg.get_type() == "HEARTBEAT"
+                    and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID and msg.type != mavlink.MAV_TYPE_GCS):
+                self.target_system = msg.get_srcSystem()
+                self.target_component = msg.get_srcComponent()
+                self.conn.target_system, self.conn.target_component = self.target_system, self.target_component
+                self.telemetry.update(msg)
+                return self.target_system
+        raise TimeoutError(f"no autopilot heartbeat within {timeout:.1f} s")
+
+    def wait_until(self, condition: Callable[[Telemetry], bool], timeout: float) -> bool:
+        """Read until condition(telemetry) holds; False after timeout s of vehicle time, or when the
+        vehicle is silent for LINK_TIMEOUT_S wall seconds."""
+        start_boot = self.telemetry.time_boot
+        heard = self.clock()
+        while not condition(self.telemetry):
+            if self.read(0.02) is not None:
+                heard = self.clock()
+            elif self.clock() - heard > LINK_TIMEOUT_S:
+                return False
+            boot = self.telemetry.time_boot
+            if math.isnan(start_boot):
+                start_boot = boot
+            elif boot - start_boot > timeout:
+                return condition(self.telemetry)
+        return True
+
+    def wait_message(self, kind: str, timeout: float = 2.0) -> object | None:
+        """The next message of a type (e.g. 'HOME_POSITION') within timeout wall s, or None."""
+        end = self.clock() + timeout
+        while self.clock() < end:
+            msg = self.read(min(0.05, end - self.clock()))
+            if msg is not None and msg.get_type() == kind and msg.get_srcSystem() == self.target_system:
+                return msg
+        return None
+
+    # --- background duties: heartbeat and setpoint stream --------------------------------
+
+    def tick(self) -> None:
+        """Send the GCS heartbeat (1 Hz wall) and the active setpoint stream when due."""
+        now = self.clock()
+        if now >= self._next_heartbeat:
+            self._next_heartbeat = now + HEARTBEAT_PERIOD_S
+            self.conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+                                         mavlink.MAV_STATE_ACTIVE)
+        if self._stream is not None:
+            boot = self.telemetry.time_boot
+            period = 1.0 / self.stream_rate
+            if now - self._stream_wall >= period or (not math.isnan(boot) and boot - self._stream_boot >= period):
+                self._stream_wall, self._stream_boot = now, boot
+                self.send_setpoint(self._stream())
+
+    def send_setpoint(self, sp: Setpoint) -> None:
+        """Send one SET_POSITION_TARGET_LOCAL_NED (position, velocity, acceleration feed-forward, yaw)."""
+        boot_ms = int((self.clock() - self._t0) * 1e3) & 0xFFFFFFFF
+        self.conn.mav.set_position_target_local_ned_send(
+            boot_ms, self.target_system or 1, self.target_component, mavlink.MAV_FRAME_LOCAL_NED,
+            SETPOINT_MASK if sp.yaw is not None else SETPOINT_MASK_NO_YAW,
+            *sp.pos, *sp.vel, *sp.acc, sp.yaw if sp.yaw is not None else 0.0, 0.0)
+
+    def stream(self, source: Callable[[], Setpoint] | None) -> None:
+        """Keep sending source() at stream_rate during every read (None stops the stream)."""
+        self._stream = source
+        self._stream_wall = self._stream_boot = -math.inf
+
+    # --- commands -----------------------------------------------------------------------
+
+    def command(self, command: int, params: tuple[float, ...] = (), timeout: float = 1.0, retries: int = 3,
+                check: bool = True, frame: int | None = None) -> int:
+        """Send COMMAND_LONG (or COMMAND_INT when frame is given; params 5, 6 are then x, y as int) until
+        acknowledged; returns the MAV_RESULT, raising CommandRejected unless ACCEPTED when check is set."""
+        p = tuple(params) + (0.0,) * (7 - len(params))
+        pending = PendingCommand(command, self.clock(), timeout, retries)
+        self._send_command(command, p, pending.confirmation, frame)
+        while pending.result is None:
+            msg = self.read(0.02)
+            now = self.clock()
+            if (msg is not None and msg.get_type() == "COMMAND_ACK" and msg.get_srcSystem() == self.target_system
+                    and pending.on_ack(msg.command, msg.result, getattr(msg, "result_param2", 0), now)):
+                break
+            if pending.expired(now):
+                raise CommandTimeout(f"{command_name(command)}: no COMMAND_ACK after {pending.attempts} attempts")
+            if pending.resend_due(now):
+                pending.resent(now)
+                self._send_command(command, p, pending.confirmation, frame)
+        if check and pending.result != mavlink.MAV_RESULT_ACCEPTED:
+            raise CommandRejected(command, pending.result, self._last_statustext())
+        return pending.result
+
+    def _send_command(self, command: int, p: tuple[float, ...], confirmation: int, frame: int | None) -> None:
+        """One COMMAND_LONG or COMMAND_INT on the wire."""
+        target = self.target_system or 1
+        if frame is None:
+            self.conn.mav.command_long_send(target, self.target_component, command, confirmation, *p)
+        else:
+            self.conn.mav.command_int_send(target, self.target_component, frame, command, 0, 0,
+                                           p[0], p[1], p[2], p[3], int(p[4]), int(p[5]), p[6])
+
+    def _last_statustext(self) -> str:
+        """The latest STATUSTEXT, often the reason for a rejection."""
+        texts = self.telemetry.statustexts
+        return texts[-1][1] if texts else ""
+
+    def arm(self) -> None:
+        """Arm (the autopilot's pre-arm checks apply)."""
+        self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,))
+
+    def disarm(self, force: bool = False) -> None:
+        """Disarm (force: even in flight, PX4's magic 21196)."""
+        self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (0.0, 21196.0 if force else 0.0))
+
+    def set_mode(self, name: str | Mode) -> None:
+        """DO_SET_MODE with PX4's main / sub mode, e.g. 'POSCTL', 'OFFBOARD', 'AUTO.LOITER' or 'LAND'."""
+        mode = name if isinstance(name, Mode) else mode_from_label(name)
+        if mode is None:
+            raise ValueError(f"unknown mode {name!r}; known: {', '.join(m.label for m in Mode)}")
+        main, sub = mode.value
+        self.command(mavlink.MAV_CMD_DO_SET_MODE, (float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), main, sub))
+
+    def home(self, timeout: float = 3.0) -> Home:
+        """Home position (deg, deg, m AMSL), asked for with REQUEST_MESSAGE if not yet seen."""
+        if self.telemetry.home_global is None:
+            self.command(mavlink.MAV_CMD_REQUEST_MESSAGE, (float(mavlink.MAVLINK_MSG_ID_HOME_POSITION),), check=False)
+            end = self.clock() + timeout
+            while self.telemetry.home_global is None and self.clock() < end:
+                self.read(0.05)
+            if self.telemetry.home_global is None:
+                raise TimeoutError("no HOME_POSITION from the vehicle")
+        return Home(*self.telemetry.home_global)
+
+    def takeoff(self, altitude: float) -> None:
+        """NAV_TAKEOFF to altitude m above home (param7 is AMSL, as PX4's)."""
+        home = self.home()
+        self.command(mavlink.MAV_CMD_NAV_TAKEOFF, (math.nan, 0.0, 0.0, math.nan, math.nan, math.nan,
+                                                   home.alt_m + altitude))
+
+    def goto(self, north: float, east: float, down: float, yaw: float | None = None) -> None:
+        """DO_REPOSITION (COMMAND_INT, global frame) to a local NED point, m; yaw rad in NED (None: keep)."""
+        home = self.home()
+        hn, he, hd = self.telemetry.home_local or (0.0, 0.0, 0.0)
+        lat, lon, alt = local_to_global(east - he, north - hn, -(down - hd), home)
+        self.command(mavlink.MAV_CMD_DO_REPOSITION,
+                     (-1.0, float(mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE), 0.0,
+                      yaw if yaw is not None else math.nan, round(lat * 1e7), round(lon * 1e7), alt),
+                     frame=mavlink.MAV_FRAME_GLOBAL_INT)
+
+    def land(self) -> None:
+        """NAV_LAND where the vehicle is."""
+        self.command(mavlink.MAV_CMD_NAV_LAND, (0.0, 0.0, 0.0, math.nan, math.nan, math.nan, math.nan))
+
+    def rtl(self) -> None:
+        """NAV_RETURN_TO_LAUNCH."""
+        self.command(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+
+    def set_message_interval(self, message_id: int, rate_hz: float) -> None:
+        """SET_MESSAGE_INTERVAL: stream message_id at rate_hz (0: the default rate, < 0: off)."""
+        interval = 1e6 / rate_hz if rate_hz > 0 else (0.0 if rate_hz == 0 else -1.0)
+        self.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, (float(message_id), interval))
+
+    # --- offboard trajectories ------------------------------------------------------------
+
+    def fly_trajectory(self, shape_fn: Callable[[float, Shape], TrajectoryPoint], shape: Shape, duration: float,
+                       yaw: float | None = None, lead_in: float = 0.5,
+                       on_progress: Callable[[float], None] | None = None) -> None:
+        """Fly shape_fn(t, shape) for duration s of vehicle time in OFFBOARD (setpoints streamed first for
+        lead_in wall s, as PX4 requires); afterwards the end point keeps being streamed (call stream(None))."""
+        clock = {"t0": math.nan}
+
+        def current() -> Setpoint:
+            t0, boot = clock["t0"], self.telemetry.time_boot
+            t = 0.0 if math.isnan(t0) or math.isnan(boot) else min(max(boot - t0, 0.0), duration)
+            return Setpoint.from_enu(shape_fn(t, shape), yaw)
+
+        self.stream(current)
+        self.pump(lead_in)
+        self.set_mode(Mode.OFFBOARD)
+        clock["t0"] = self.telemetry.time_boot
+        heard = self.clock()
+        while self.telemetry.time_boot - clock["t0"] < duration:
+            if self.read(0.02) is not None:
+                heard = self.clock()
+            elif self.clock() - heard > LINK_TIMEOUT_S:
+                raise ConnectionError(f"vehicle silent for {LINK_TIMEOUT_S:.0f} s during the trajectory")
+            if on_progress is not None:
+                on_progress(self.telemetry.time_boot - clock["t0"])
