@@ -1,0 +1,123 @@
+"""`python -m sitl` as a real process over loopback UDP, driven by this test speaking the wire contract."""
+import csv
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+BASE = 190  # instances 190.. keep clear of other suites' ports
+
+
+def _start(instance: int, *args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "sitl", "--instance", str(instance), *args],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def _stop(proc: subprocess.Popen) -> str:
+    proc.terminate()
+    _, err = proc.communicate(timeout=10)
+    return err
+
+
+class Peer:
+    """A minimal autopilot stand-in: heartbeats and HIL_ACTUATOR_CONTROLS, as the contract says."""
+
+    def __init__(self, instance: int) -> None:
+        self.addr = ("127.0.0.1", 4560 + instance)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.mav = mavlink.MAVLink(None, srcSystem=1 + instance, srcComponent=1)
+        self.rx = mavlink.MAVLink(None)
+
+    def hello(self) -> None:
+        self.sock.sendto(mavlink.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(self.mav), self.addr)
+
+    def frame(self, timeout: float = 5.0) -> list | None:
+        self.sock.settimeout(timeout)
+        try:
+            data, _ = self.sock.recvfrom(4096)
+        except TimeoutError:
+            return None
+        return self.rx.parse_buffer(data)
+
+    def answer(self, frame: list, level: float, armed: bool = True) -> None:
+        t_us = frame[-1].time_boot_ms * 1000
+        msg = mavlink.MAVLink_hil_actuator_controls_message(t_us, [level] * 4 + [0.0] * 12, 128 if armed else 0, 0)
+        self.sock.sendto(msg.pack(self.mav), self.addr)
+
+    def send_raw(self, data: bytes) -> None:
+        self.sock.sendto(data, self.addr)
+
+
+def _wait_bound(peer: Peer, proc: subprocess.Popen) -> None:
+    """Greet until the simulator answers (it binds a moment after start)."""
+    for _ in range(100):
+        peer.hello()
+        if peer.frame(timeout=0.1) is not None:
+            return
+    raise AssertionError("simulator never answered: " + _stop(proc))
+
+
+def test_lockstep_silent_until_greeted_one_period_per_answer_resend_and_bad_input():
+    inst = BASE
+    proc = _start(inst, "--speed", "max")
+    peer = Peer(inst)
+    try:
+        time.sleep(0.3)
+        assert peer.frame(timeout=0.3) is None  # nothing before it has heard the autopilot
+        _wait_bound(peer, proc)
+        # the greeting was answered with frame 0, possibly re-sent; answer whatever arrives next
+        frame = peer.frame()
+        times = []
+        for _ in range(50):
+            assert frame[-1].get_type() == "LOCAL_POSITION_NED"
+            times.append(frame[-1].time_boot_ms)
+            peer.answer(frame, 0.0)
+            frame = peer.frame()
+        assert times[-1] - times[0] == 49  # exactly one 1 ms period per answered frame
+        assert all(b - a == 1 for a, b in zip(times, times[1:]))
+        # no answer: the same frame comes again (a lost datagram recovers)
+        again = peer.frame(timeout=3.0)
+        assert again is not None and again[-1].time_boot_ms == frame[-1].time_boot_ms
+        # garbage and a NaN command: the simulator stays up and keeps the lockstep going
+        peer.send_raw(b"\xfd\x09garbage")
+        nan = mavlink.MAVLink_hil_actuator_controls_message(frame[-1].time_boot_ms * 1000, [float("nan")] * 16, 128, 0)
+        peer.send_raw(nan.pack(peer.mav))
+        nxt = peer.frame()
+        assert nxt[-1].time_boot_ms == frame[-1].time_boot_ms + 1
+    finally:
+        err = _stop(proc)
+    assert "non-finite rotor command" in err
+    assert "frame sent again" in err
+
+
+def test_free_run_advances_without_answers_and_stops_motors_when_commands_stop(tmp_path):
+    inst = BASE + 1
+    log = tmp_path / "truth.csv"
+    proc = _start(inst, "--free-run", "--speed", "2", "--scenario", "hover", "--truth-log", str(log),
+                  "--truth-rate", "50", "--duration", "3")
+    peer = Peer(inst)
+    try:
+        _wait_bound(peer, proc)
+        hover = 746.0 / 1200.0
+        first = None
+        end = time.monotonic() + 0.5  # wall: 1 s of sim time at speed 2 with hover commands
+        while time.monotonic() < end:
+            frame = peer.frame()
+            first = first or frame[-1].time_boot_ms
+            peer.answer(frame, hover)
+        last = first
+        while (frame := peer.frame(timeout=2.0)) is not None:  # stop answering; it keeps running
+            last = frame[-1].time_boot_ms
+        assert proc.wait(timeout=10) == 0
+    finally:
+        err = _stop(proc) if proc.poll() is None else proc.stderr.read()
+    assert last >= 2900  # ran to its 3 s duration without answers
+    assert "motors stopped" in err
+    rows = list(csv.DictReader(open(log)))
+    z = {round(float(r["t"]), 2): float(r["z"]) for r in rows}
+    assert abs(z[1.0] - 2.0) < 0.3  # held up by the commands
+    assert z[2.9] < z[1.5] - 1.0  # falling once the motors stopped
