@@ -12,6 +12,7 @@ from __future__ import annotations
 from math import asin, atan2, cos, sin, sqrt
 from typing import Sequence
 
+from sitl.physics import frames
 from sitl.physics.allocation import wrench_from_rotors
 from sitl.physics.disturbances import Pulse, Wind
 from sitl.physics.params import PlantParams
@@ -61,6 +62,7 @@ class Dynamics:
         self.size = self.rotor_index + 4
         self.wind = wind
         self.pulses = tuple(pulses)
+        self.has_load = params.has_load
         self.thrust = 0.0
         self.torque: Vec3 = (0.0, 0.0, 0.0)
         self.rotor_cmd: tuple[float, ...] | None = None  # rotor lag active when set (rigid model)
@@ -69,37 +71,53 @@ class Dynamics:
     def thrust_direction(self, y: Sequence[float]) -> Vec3:
         """Body z axis in world ENU for state y."""
         if self.model == "euler":
-            phi, theta, psi = y[12], y[13], y[14]
-            cph, sph, cth, sth, cps, sps = cos(phi), sin(phi), cos(theta), sin(theta), cos(psi), sin(psi)
-            return (cph * sth * cps + sph * sps, cph * sth * sps - sph * cps, cph * cth)
+            return frames.thrust_direction(y[12], y[13], y[14])
         qw, qx, qy, qz = y[12], y[13], y[14], y[15]
         return (2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
 
     def translational(self, t: float, y: Sequence[float], u1: float, a: Vec3, tension: float | None) -> list[float]:
         """Derivatives of positions and velocities of both masses (12 values); tension None: from the state."""
         p = self.p
-        length, nx, ny, nz, ldot = cable_geometry(y)
-        T = cable_tension(p, length, ldot) if tension is None else tension
         vx, vy, vz, vlx, vly, vlz = y[3], y[4], y[5], y[9], y[10], y[11]
+        dx, dy, dz = y[0] - y[6], y[1] - y[7], y[2] - y[8]
+        length = sqrt(dx * dx + dy * dy + dz * dz)
+        if length > 1e-12:
+            nx, ny, nz = dx / length, dy / length, dz / length
+        else:
+            nx, ny, nz = 0.0, 0.0, 1.0
+        if tension is not None:
+            T = tension
+        elif length > p.L0 and self.has_load:
+            T = p.k * (length - p.L0) + p.c * (nx * (vx - vlx) + ny * (vy - vly) + nz * (vz - vlz))
+            if T < 0.0:
+                T = 0.0
+        else:
+            T = 0.0
         if self.wind is not None:
             wx, wy, wz = self.wind.at(t)
+            qx, qy, qz = vx - wx, vy - wy, vz - wz
         else:
             wx = wy = wz = 0.0
-        M, g = p.M, p.g
-        ax = (u1 * a[0] - T * nx + drag(vx - wx, 0.0, p.quad_K1, p.quad_K2)) / M
-        ay = (u1 * a[1] - T * ny + drag(vy - wy, 0.0, p.quad_K1, p.quad_K2)) / M
-        az = (u1 * a[2] - T * nz + drag(vz - wz, 0.0, p.quad_K1, p.quad_K2)) / M - g
-        if not p.has_load:
+            qx, qy, qz = vx, vy, vz
+        M, k1, k2 = p.M, p.quad_K1, 0.5 * p.quad_K2
+        ax = (u1 * a[0] - T * nx - (k2 * abs(qx) + k1) * qx) / M
+        ay = (u1 * a[1] - T * ny - (k2 * abs(qy) + k1) * qy) / M
+        az = (u1 * a[2] - T * nz - (k2 * abs(qz) + k1) * qz) / M - p.g
+        if not self.has_load:
             return [vx, vy, vz, ax, ay, az, vlx, vly, vlz, ax, ay, az]
-        m = p.m
-        fx = T * nx + drag(vlx - wx, p.K0, p.K1, p.K2)
-        fy = T * ny + drag(vly - wy, p.K0, p.K1, p.K2)
-        fz = T * nz + drag(vlz - wz, p.K0, p.K1, p.K2)
+        lx, ly, lz = vlx - wx, vly - wy, vlz - wz
+        k0, k1, k2 = p.K0, p.K1, 0.5 * p.K2
+        fx = T * nx - (k2 * abs(lx) + k1) * lx
+        fy = T * ny - (k2 * abs(ly) + k1) * ly
+        fz = T * nz - (k2 * abs(lz) + k1) * lz
+        if k0:
+            fx, fy, fz = fx + drag(lx, k0, 0.0, 0.0), fy + drag(ly, k0, 0.0, 0.0), fz + drag(lz, k0, 0.0, 0.0)
         for pulse in self.pulses:
-            extra = pulse.force_on_load(t, *self.swing_of(nx, ny, nz), length, m)
+            extra = pulse.force_on_load(t, *self.swing_of(nx, ny, nz), length, p.m)
             if extra is not None:
                 fx, fy, fz = fx + extra[0], fy + extra[1], fz + extra[2]
-        return [vx, vy, vz, ax, ay, az, vlx, vly, vlz, fx / m, fy / m, fz / m - g]
+        m = p.m
+        return [vx, vy, vz, ax, ay, az, vlx, vly, vlz, fx / m, fy / m, fz / m - p.g]
 
     @staticmethod
     def swing_of(nx: float, ny: float, nz: float) -> tuple[float, float]:
@@ -121,46 +139,43 @@ class Dynamics:
         r, tau = self.rotor_index, self.p.tau_motor
         return [(cmd[i] - y[r + i]) / tau for i in range(4)]
 
-    def angular_acceleration(self, y: Sequence[float], torque: Vec3) -> Vec3:
-        """Second derivatives of the attitude (Euler form: of phi, theta, psi; rigid: of p, q, r)."""
-        p = self.p
-        r = self.rotor_index
-        omega = y[r] + y[r + 1] - y[r + 2] - y[r + 3]
-        jo = p.J_rp * omega
-        if self.model == "euler":
-            dphi, dtheta, dpsi = y[15], y[16], y[17]
-            return (
-                (torque[0] + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx,
-                (torque[1] + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy,
-                (torque[2] + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz,
-            )
-        wp, wq, wr = y[16], y[17], y[18]
-        return (
-            (torque[0] + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx,
-            (torque[1] + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy,
-            (torque[2] + (p.Ixx - p.Iyy) * wp * wq) / p.Izz,
-        )
-
     def _deriv_euler(self, t: float, y: Sequence[float], tension: float | None = None) -> list[float]:
-        """Full state derivative, Euler-angle attitude model."""
-        u1, torque = self.wrench(y)
-        out = self.translational(t, y, u1, self.thrust_direction(y), tension)
-        out += (y[15], y[16], y[17])
-        out += self.angular_acceleration(y, torque)
-        out += self.rotor_derivative(y)
+        """Full state derivative, Euler-angle attitude model (paper Eq. 15)."""
+        p = self.p
+        u1, (tx, ty, tz) = self.wrench(y)
+        phi, theta, psi, dphi, dtheta, dpsi = y[12], y[13], y[14], y[15], y[16], y[17]
+        cph, sph, cth, sth, cps, sps = cos(phi), sin(phi), cos(theta), sin(theta), cos(psi), sin(psi)
+        a = (cph * sth * cps + sph * sps, cph * sth * sps - sph * cps, cph * cth)
+        out = self.translational(t, y, u1, a, tension)
+        jo = p.J_rp * (y[18] + y[19] - y[20] - y[21])
+        out += (
+            dphi, dtheta, dpsi,
+            (tx + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx,
+            (ty + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy,
+            (tz + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz,
+        )
+        out += self.rotor_derivative(y) if self.rotor_cmd is not None else _ZERO4
         return out
 
     def _deriv_rigid(self, t: float, y: Sequence[float], tension: float | None = None) -> list[float]:
-        """Full state derivative, rigid-body (quaternion) attitude model."""
-        u1, torque = self.wrench(y)
-        out = self.translational(t, y, u1, self.thrust_direction(y), tension)
+        """Full state derivative, rigid-body (quaternion) attitude model with rotor gyroscopic torque."""
+        p = self.p
+        u1, (tx, ty, tz) = self.wrench(y)
         qw, qx, qy, qz, wp, wq, wr = y[12], y[13], y[14], y[15], y[16], y[17], y[18]
+        a = (2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
+        out = self.translational(t, y, u1, a, tension)
+        jo = p.J_rp * (y[19] + y[20] - y[21] - y[22])
         out += (
             0.5 * (-qx * wp - qy * wq - qz * wr),
             0.5 * (qw * wp + qy * wr - qz * wq),
             0.5 * (qw * wq - qx * wr + qz * wp),
             0.5 * (qw * wr + qx * wq - qy * wp),
+            (tx + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx,
+            (ty + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy,
+            (tz + (p.Ixx - p.Iyy) * wp * wq) / p.Izz,
         )
-        out += self.angular_acceleration(y, torque)
-        out += self.rotor_derivative(y)
+        out += self.rotor_derivative(y) if self.rotor_cmd is not None else _ZERO4
         return out
+
+
+_ZERO4 = (0.0, 0.0, 0.0, 0.0)

@@ -1,0 +1,292 @@
+"""N plants stepped together: numpy over vehicles, the equations of `dynamics.py` and the step
+of `integrators.py` in the same floating-point order, so each vehicle matches a `Plant`.
+
+Scope: the Euler-form attitude model (paper Eq. 15), torques applied directly
+(`step_wrench`), no ground, integrators "euler" and "semi-implicit". Each vehicle has its
+own `PlantParams` and wind; pulses are shared. State is an array of shape (22, N) in the
+layout of `dynamics.py` (rows 0-2 position, 3-5 velocity, 6-8 load position, 9-11 load
+velocity, 12-14 phi, theta, psi, 15-17 their rates, 18-21 rotor speeds); world ENU, SI units.
+"""
+from __future__ import annotations
+
+from dataclasses import fields
+from math import tau
+from typing import Sequence
+
+import numpy as np
+
+from sitl.physics.disturbances import _GUST_FREQS, ForcePulse, Pulse, SwingPulse, Wind
+from sitl.physics.params import PlantParams
+
+SIZE = 22
+BATCH_INTEGRATORS = ("euler", "semi-implicit")
+_SCALE_GUST = len(_GUST_FREQS) ** 0.5
+
+
+class BatchParams:
+    """PlantParams of N vehicles as arrays of shape (N,), one attribute per field."""
+
+    def __init__(self, params: Sequence[PlantParams]) -> None:
+        for f in fields(PlantParams):
+            setattr(self, f.name, np.array([getattr(p, f.name) for p in params], dtype=float))
+        self.has_load = self.m > 0.0
+        self.m_safe = np.where(self.has_load, self.m, 1.0)  #: load mass with 1 kg where there is none
+
+
+def drag(v: np.ndarray, K0: np.ndarray, K1: np.ndarray, K2: np.ndarray) -> np.ndarray:
+    """Drag force opposing velocity v per axis, -(K2/2 v^2 + K1 |v| + K0) sgn(v), N (as dynamics.drag)."""
+    return -np.sign(v) * (0.5 * K2 * v * v + K1 * np.abs(v) + K0)
+
+
+def thrust_direction(euler: np.ndarray) -> np.ndarray:
+    """Body z axis in world ENU, shape (3, N), of Z-Y-X Euler angles of shape (3, N)."""
+    cph, sph = np.cos(euler[0]), np.sin(euler[0])
+    cth, sth = np.cos(euler[1]), np.sin(euler[1])
+    cps, sps = np.cos(euler[2]), np.sin(euler[2])
+    return np.array([cph * sth * cps + sph * sps, cph * sth * sps - sph * cps, cph * cth])
+
+
+def body_rates_from_euler_rates(euler: np.ndarray, rates: np.ndarray) -> np.ndarray:
+    """Body FLU rates (p, q, r), shape (3, N), from Euler angles and their derivatives, rad/s."""
+    cph, sph, cth, sth = np.cos(euler[0]), np.sin(euler[0]), np.cos(euler[1]), np.sin(euler[1])
+    dphi, dtheta, dpsi = rates
+    return np.array([dphi - dpsi * sth, dtheta * cph + dpsi * sph * cth, -dtheta * sph + dpsi * cph * cth])
+
+
+def euler_rates_from_body_rates(euler: np.ndarray, rates: np.ndarray) -> np.ndarray:
+    """Z-Y-X Euler angle derivatives, shape (3, N), from body FLU rates (p, q, r), rad/s."""
+    cph, sph, cth = np.cos(euler[0]), np.sin(euler[0]), np.cos(euler[1])
+    p, q, r = rates
+    a = q * sph + r * cph
+    return np.array([p + a * np.sin(euler[1]) / cth, q * cph - r * sph, a / cth])
+
+
+def rotors_from_wrench(p: BatchParams, thrust: np.ndarray, torque: np.ndarray) -> np.ndarray:
+    """Rotor speeds, shape (4, N), rad/s clamped to [0, w_max], for thrusts (N) and torques (3, N)."""
+    a = p.d * np.sqrt(0.5)
+    b, c, e = torque[0] / a, torque[1] / a, torque[2] * p.c_T / p.c_M
+    forces = np.array([thrust - b - c - e, thrust + b + c - e, thrust + b - c + e, thrust - b + c + e])
+    w = np.sqrt(np.maximum(forces * (0.25 / p.c_T), 0.0))
+    return np.minimum(w, p.w_max)
+
+
+class BatchWind:
+    """Winds of N vehicles (`Wind` each, or None for still air) evaluated together, world ENU m/s."""
+
+    def __init__(self, winds: Sequence[Wind | None]) -> None:
+        winds = [w or Wind() for w in winds]
+        self.mean = np.array([w.mean for w in winds], dtype=float).T  # (3, N)
+        self.gust = np.array([w.gust for w in winds], dtype=float)
+        self.gusty = bool(np.any(self.gust != 0.0))
+        self.phases = np.array([w._phases for w in winds], dtype=float).transpose(1, 2, 0)  # (3 axes, F, N)
+        self.calm = not self.gusty and not np.any(self.mean != 0.0)
+
+    def at(self, t: float) -> np.ndarray:
+        """Wind velocity of every vehicle at time t (s), shape (3, N), as Wind.at."""
+        if not self.gusty:
+            return self.mean
+        total = 0
+        for j, f in enumerate(_GUST_FREQS):
+            total = total + np.sin(tau * f * t + self.phases[:, j])
+        return np.where(self.gust == 0.0, self.mean, self.mean + self.gust / _SCALE_GUST * total)
+
+
+class BatchPlant:
+    """N quadrotor-cable-load plants (Euler attitude model, no ground) stepped at one rate."""
+
+    def __init__(self, params: Sequence[PlantParams], integrator: str = "euler", dt: float = 0.001,
+                 winds: Sequence[Wind | None] | None = None, pulses: Sequence[Pulse] = ()) -> None:
+        if integrator not in BATCH_INTEGRATORS:
+            raise ValueError(f"batch integrator {integrator!r} not supported; choose {', '.join(BATCH_INTEGRATORS)}")
+        self.n = len(params)
+        self.p = BatchParams(params)
+        self.dt = dt
+        self.integrator = integrator
+        self.wind = BatchWind(winds if winds is not None else [None] * self.n)
+        self.pulses = tuple(pulses)
+        self.t = 0.0
+        self.y = np.zeros((SIZE, self.n))
+        self._geo: tuple | None = None
+        self.reset()
+
+    # --- initial state ------------------------------------------------------------------
+
+    def reset(self, pos=(0.0, 0.0, 0.0), vel=(0.0, 0.0, 0.0), euler=(0.0, 0.0, 0.0), rates=(0.0, 0.0, 0.0),
+              swing=(0.0, 0.0), swing_rates=(0.0, 0.0), cable_length=None, cable_rate=0.0, t: float = 0.0) -> None:
+        """Set every state as Plant.reset does; each argument a value for all or one per vehicle (last axis N)."""
+        p, n = self.p, self.n
+
+        def arr(v, rows: int) -> np.ndarray:
+            return np.broadcast_to(np.asarray(v, dtype=float).reshape(rows, -1), (rows, n))
+
+        pos, vel, euler, rates = arr(pos, 3), arr(vel, 3), arr(euler, 3), arr(rates, 3)
+        (a, b), (da, db) = arr(swing, 2), arr(swing_rates, 2)
+        length = p.L0 + p.m * p.g / p.k if cable_length is None else arr(cable_length, 1)[0]
+        ldot = arr(cable_rate, 1)[0]
+        ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
+        nv = (sa * cb, sb, ca * cb)
+        n_a = (ca * cb, 0.0, -sa * cb)
+        n_b = (-sa * sb, cb, -ca * sb)
+        y = np.zeros((SIZE, n))
+        for i in range(3):
+            y[i], y[3 + i] = pos[i], vel[i]
+            y[6 + i] = pos[i] - length * nv[i]
+            y[9 + i] = vel[i] - ldot * nv[i] - length * (da * n_a[i] + db * n_b[i])
+        y[12:15] = euler
+        y[15:18] = euler_rates_from_body_rates(euler, rates)
+        y[18:22] = np.sqrt((p.M + p.m) * p.g / (4.0 * p.c_T))
+        self.y, self.t, self._geo = y, t, None
+
+    # --- equations of motion ------------------------------------------------------------
+
+    def geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Cable length L (m), unit vectors n (3, N) from load to quadrotor, L_dot (m/s) of the current state."""
+        if self._geo is None:
+            self._geo = _cable_geometry(self.y)
+        return self._geo
+
+    def _tension(self, length: np.ndarray, ldot: np.ndarray) -> np.ndarray:
+        """Cable tension (N), zero when slack, pushing or without a load."""
+        p = self.p
+        t = p.k * (length - p.L0) + p.c * ldot
+        return np.where(p.has_load & (length > p.L0) & (t > 0.0), t, 0.0)
+
+    def _deriv(self, y: np.ndarray, geo: tuple, thrust: np.ndarray, torque: np.ndarray,
+               tension: np.ndarray | float | None) -> np.ndarray:
+        """State derivative (22, N) with the held wrench; tension None: from the state."""
+        p, t = self.p, self.t
+        length, n, ldot = geo
+        T = self._tension(length, ldot) if tension is None else tension
+        k = np.empty_like(y)
+        w = self.wind.at(t)
+        v, vl = y[3:6], y[9:12]
+        rel, rel_l = (v, vl) if self.wind.calm else (v - w, vl - w)
+        a = thrust_direction(y[12:15])
+        acc = (thrust * a - T * n + drag(rel, 0.0, p.quad_K1, p.quad_K2)) / p.M
+        acc[2] -= p.g
+        f = T * n + drag(rel_l, p.K0, p.K1, p.K2)
+        for pulse in self.pulses:
+            extra = _pulse_force(pulse, t, n, length, p.m)
+            if extra is not None:
+                f = f + extra
+        acc_l = f / p.m_safe
+        acc_l[2] -= p.g
+        k[0:3], k[3:6], k[6:9] = v, acc, vl
+        k[9:12] = np.where(p.has_load, acc_l, acc)
+        dphi, dtheta, dpsi = y[15], y[16], y[17]
+        jo = p.J_rp * (y[18] + y[19] - y[20] - y[21])
+        k[12:15] = y[15:18]
+        k[15] = (torque[0] + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx
+        k[16] = (torque[1] + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy
+        k[17] = (torque[2] + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz
+        k[18:22] = 0.0
+        return k
+
+    # --- stepping -----------------------------------------------------------------------
+
+    def step_wrench(self, thrust: np.ndarray, torque: np.ndarray) -> None:
+        """Advance dt seconds with collective thrusts (N,) in N and body torques (3, N) in N m."""
+        y = self.y
+        y[18:22] = rotors_from_wrench(self.p, thrust, torque)
+        h = self.dt
+        geo = self.geometry()
+        if self.integrator == "euler":
+            self.y = y + h * self._deriv(y, geo, thrust, torque, None)
+        else:
+            self.y = self._semi_implicit(y, geo, thrust, torque, h)
+        self.t = self.t + self.dt
+        self._geo = None
+
+    def _semi_implicit(self, y: np.ndarray, geo: tuple, thrust, torque, h: float) -> np.ndarray:
+        """One symplectic-Euler step with the cable tension implicit along the cable (as integrators.py)."""
+        p = self.p
+        k = self._deriv(y, geo, thrust, torque, 0.0)
+        length, n, ldot = geo
+        inv_mu = 1.0 / p.M + 1.0 / p.m_safe
+        arel = n[0] * (k[3] - k[9]) + n[1] * (k[4] - k[10]) + n[2] * (k[5] - k[11])
+        u1 = (ldot + h * arel - h * inv_mu * p.k * (length - p.L0)) / (1.0 + h * inv_mu * (p.c + h * p.k))
+        T = p.k * (length + h * u1 - p.L0) + p.c * u1
+        T = np.where(p.has_load & (length > 0.0) & (length + h * u1 > p.L0) & (T > 0.0), T, 0.0)
+        out = y.copy()
+        out[3:6] = vq = y[3:6] + h * (k[3:6] - T / p.M * n)
+        out[0:3] = y[0:3] + h * vq
+        out[9:12] = vl = y[9:12] + h * (k[9:12] + np.where(p.has_load, T / p.m_safe, 0.0) * n)
+        out[6:9] = y[6:9] + h * vl
+        out[15:18] = w = y[15:18] + h * k[15:18]
+        out[12:15] = y[12:15] + h * w
+        return out
+
+    # --- outputs ------------------------------------------------------------------------
+
+    @property
+    def pos(self) -> np.ndarray:
+        """Quadrotor positions, world ENU, m, shape (3, N)."""
+        return self.y[0:3]
+
+    @property
+    def vel(self) -> np.ndarray:
+        """Quadrotor velocities, world ENU, m/s, shape (3, N)."""
+        return self.y[3:6]
+
+    @property
+    def euler(self) -> np.ndarray:
+        """Z-Y-X Euler angles (phi, theta, psi), rad, shape (3, N)."""
+        return self.y[12:15]
+
+    @property
+    def body_rates(self) -> np.ndarray:
+        """Body FLU rates (p, q, r), rad/s, shape (3, N)."""
+        return body_rates_from_euler_rates(self.y[12:15], self.y[15:18])
+
+    @property
+    def swing(self) -> np.ndarray:
+        """Swing angles (alpha, beta), rad, shape (2, N) (meaningless where there is no load)."""
+        _, n, _ = self.geometry()
+        return np.array([np.arctan2(n[0], n[2]), np.arcsin(np.clip(n[1], -1.0, 1.0))])
+
+    @property
+    def cable_length(self) -> np.ndarray:
+        """Distances between quadrotors and loads, m, shape (N,)."""
+        return self.geometry()[0]
+
+    @property
+    def tension(self) -> np.ndarray:
+        """Cable tensions, N, shape (N,)."""
+        length, _, ldot = self.geometry()
+        return self._tension(length, ldot)
+
+    def kinetic_energy(self, body_rates: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Kinetic energy (quadrotor translational + rotational, load, total), J, each shape (N,)."""
+        p, y = self.p, self.y
+        wp, wq, wr = self.body_rates if body_rates is None else body_rates
+        quad = 0.5 * p.M * (y[3] ** 2 + y[4] ** 2 + y[5] ** 2) + 0.5 * (p.Ixx * wp * wp + p.Iyy * wq * wq + p.Izz * wr * wr)
+        load = 0.5 * p.m * (y[9] ** 2 + y[10] ** 2 + y[11] ** 2)
+        return quad, load, quad + load
+
+
+def _cable_geometry(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cable length (N,), unit vector (3, N) and length rate (N,) of a state (22, N), as dynamics.cable_geometry."""
+    d = y[0:3] - y[6:9]
+    length = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    degenerate = length < 1e-12
+    n = d / np.where(degenerate, 1.0, length)
+    if np.any(degenerate):
+        n[:, degenerate] = ((0.0,), (0.0,), (1.0,))
+        length = np.where(degenerate, 0.0, length)
+    dv = y[3:6] - y[9:12]
+    ldot = np.where(degenerate, 0.0, n[0] * dv[0] + n[1] * dv[1] + n[2] * dv[2])
+    return length, n, ldot
+
+
+def _pulse_force(pulse: Pulse, t: float, n: np.ndarray, length: np.ndarray, m: np.ndarray) -> np.ndarray | None:
+    """Force of a pulse on every load (3, N), N world ENU, or None outside it (as Pulse.force_on_load)."""
+    if not pulse.start <= t < pulse.start + pulse.duration:
+        return None
+    if isinstance(pulse, ForcePulse):
+        return np.asarray(pulse.force, dtype=float).reshape(3, 1)
+    if not isinstance(pulse, SwingPulse):
+        raise TypeError(f"unsupported pulse {pulse!r}")
+    alpha, beta = np.arctan2(n[0], n[2]), np.arcsin(np.clip(n[1], -1.0, 1.0))
+    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
+    fa, fb = -m * length * cb * pulse.alpha_acc, -m * length * pulse.beta_acc
+    return np.array([fa * ca - fb * sa * sb, fb * cb, -fa * sa - fb * ca * sb])
