@@ -110,6 +110,10 @@ class Exchange:
             return self._finish(False, f"{self.what}: no answer after {self.retries} retries")
         self._retries_left -= 1
         self._sent_at = now
+        return self._resend()
+
+    def _resend(self) -> list:
+        """Messages to send again after a timeout."""
         return self._pending
 
 
