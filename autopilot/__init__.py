@@ -1,0 +1,1 @@
+"""The flight controller: `python -m autopilot` (link layer, commander, trajectory, telemetry)."""

@@ -1,0 +1,141 @@
+"""`python -m autopilot`: the flight controller process, PX4-SITL style links over UDP.
+
+Simulator: to 127.0.0.1:(4560 + i) from an ephemeral port. Ground station: local port
+18570 + i, to 14550. API / offboard: local port 14580 + i, to 14540 + i. Each link answers
+whoever talked to it last. System id 1 + i, component 1.
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import select
+import signal
+import sys
+import time
+
+from autopilot.app import Autopilot, AutopilotConfig
+from autopilot.commander import CommanderConfig
+from autopilot.control import CONTROLLER_NAMES, DEFAULT_CONTROLLER
+from autopilot.link.channel import MavChannel
+from autopilot.link.tlog import TlogWriter
+from autopilot.link.transport import UdpTransport
+from autopilot.mission.geo import DEFAULT_HOME, Home
+from autopilot.app import COMPONENT
+from sitl.physics import PlantParams
+
+SIM_BASE_PORT = 4560
+GCS_LOCAL_BASE, GCS_REMOTE = 18570, 14550
+API_LOCAL_BASE, API_REMOTE_BASE = 14580, 14540
+TICK_S = 0.2  #: wall seconds the loop waits for data before calling Autopilot.tick
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The autopilot's command-line options."""
+    d, c, pp = AutopilotConfig(), CommanderConfig(), PlantParams()
+    p.add_argument("--instance", "-i", type=int, default=0, help="instance i: ports + i, system id 1 + i (default 0)")
+    p.add_argument("--host", default="127.0.0.1", help="address of the simulator and the local bind (default 127.0.0.1)")
+    p.add_argument("--gcs-host", default="127.0.0.1", help="where the GCS and API streams go until someone talks")
+    p.add_argument("--controller", choices=CONTROLLER_NAMES, default=DEFAULT_CONTROLLER,
+                   help=f"control law (default {DEFAULT_CONTROLLER})")
+    p.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a controller gain (repeatable), names as autopilot.control.gain_defaults")
+    v = p.add_argument_group("vehicle as the user configures it (the load mass is unknown to nftsmc)")
+    v.add_argument("--mass", type=float, default=pp.M, help=f"quadrotor mass M, kg (default {pp.M})")
+    v.add_argument("--cable-l0", type=float, default=pp.L0, help=f"nominal cable length L0, m (default {pp.L0})")
+    v.add_argument("--cable-k", type=float, default=pp.k, help=f"nominal cable stiffness k, N/m (default {pp.k})")
+    v.add_argument("--load-mass", type=float, default=pp.m,
+                   help=f"load mass, kg, for the laws that are given it (pid-lqr, energy; default {pp.m})")
+    f = p.add_argument_group("flight")
+    f.add_argument("--takeoff-alt", type=float, default=c.takeoff_alt,
+                   help=f"takeoff altitude above home when NAV_TAKEOFF gives NaN, m (default {c.takeoff_alt})")
+    f.add_argument("--rtl-alt", type=float, default=c.rtl_alt, help=f"minimum RTL return altitude above home, m (default {c.rtl_alt})")
+    f.add_argument("--offboard-timeout", type=float, default=c.offboard_timeout,
+                   help=f"offboard setpoint loss timeout, s on both clocks (default {c.offboard_timeout})")
+    f.add_argument("--idle", type=float, default=d.idle, help=f"armed idle rotor speed, fraction of w_max (default {d.idle})")
+    f.add_argument("--armed", action="store_true",
+                   help="boot armed, holding the first frame's position (for airborne scenarios such as case1)")
+    f.add_argument("--home", type=float, nargs=3, metavar=("LAT", "LON", "ALT"),
+                   default=(DEFAULT_HOME.lat_deg, DEFAULT_HOME.lon_deg, DEFAULT_HOME.alt_m),
+                   help="global position (deg, deg, m AMSL) of the local origin (default PX4 SITL's)")
+    p.add_argument("--tlog", default=None, metavar="FILE", help="write every MAVLink packet of every link to FILE (.tlog)")
+    p.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
+
+
+def _gains(items: list[str]) -> dict[str, float] | None:
+    out = {}
+    for item in items:
+        name, _, value = item.partition("=")
+        out[name.strip()] = float(value)
+    return out or None
+
+
+def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, bool]]]:
+    """The Autopilot and its channels (channel, is_simulator) from parsed options."""
+    i = args.instance
+    cfg = AutopilotConfig(
+        instance=i, controller=args.controller, gains=_gains(args.gain),
+        plant=PlantParams(M=args.mass, m=args.load_mass, L0=args.cable_l0, k=args.cable_k),
+        origin=Home(*args.home),
+        commander=CommanderConfig(takeoff_alt=args.takeoff_alt, rtl_alt=args.rtl_alt,
+                                  offboard_timeout=args.offboard_timeout),
+        idle=args.idle, start_armed=args.armed)
+    tlog = TlogWriter(open(args.tlog, "wb")) if args.tlog else None
+    sysid = cfg.sysid
+    sim = MavChannel("sim", UdpTransport((args.host, 0), (args.host, SIM_BASE_PORT + i)), sysid, COMPONENT, tlog)
+    gcs = MavChannel("gcs", UdpTransport((args.host, GCS_LOCAL_BASE + i), (args.gcs_host, GCS_REMOTE)),
+                     sysid, COMPONENT, tlog)
+    api = MavChannel("api", UdpTransport((args.host, API_LOCAL_BASE + i), (args.gcs_host, API_REMOTE_BASE + i)),
+                     sysid, COMPONENT, tlog)
+    return Autopilot(cfg, sim, [gcs, api]), [(sim, True), (gcs, False), (api, False)]
+
+
+def run(ap: Autopilot, channels: list[tuple[MavChannel, bool]]) -> None:
+    """Serve the links until interrupted: frames in lockstep as they come, GCS traffic in between."""
+    by_fd = {ch.transport.fileno(): (ch, is_sim) for ch, is_sim in channels}
+    fds = list(by_fd)
+    clock = time.monotonic
+    ap.tick(clock())
+    last_tick = clock()
+    while True:
+        ready = select.select(fds, (), (), TICK_S)[0]
+        wall = clock()
+        for fd in ready:
+            ch, is_sim = by_fd[fd]
+            for data, _addr in ch.transport.recv():
+                if is_sim:
+                    ap.on_sim_datagram(data, wall)
+                else:
+                    ap.on_gcs_datagram(ch, data, wall)
+        if wall - last_tick >= TICK_S:
+            last_tick = wall
+            ap.tick(wall)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse options, open the links and serve until SIGINT/SIGTERM."""
+    parser = argparse.ArgumentParser(prog="python -m autopilot", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
+                        format=f"autopilot[{args.instance}] %(levelname)s %(message)s")
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    ap, channels = build(args)
+    logging.getLogger("autopilot").info(
+        "system %d: simulator 127.0.0.1:%d, GCS %d -> %d, API %d -> %d, controller %s",
+        ap.cfg.sysid, SIM_BASE_PORT + args.instance, GCS_LOCAL_BASE + args.instance, GCS_REMOTE,
+        API_LOCAL_BASE + args.instance, API_REMOTE_BASE + args.instance, args.controller)
+    try:
+        run(ap, channels)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        for ch, _ in channels:
+            ch.transport.close()
+        if channels[0][0].tlog is not None:
+            channels[0][0].tlog.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,226 @@
+"""The autopilot core wired together: simulator frames -> commander -> controller -> allocation ->
+HIL_ACTUATOR_CONTROLS, plus the ground-station links (commands, offboard, telemetry, STATUSTEXT).
+
+No sockets or clocks of its own: the process shell hands in datagrams with the wall time, and
+the autopilot's clock is the simulated time of the frames.
+"""
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+from autopilot.commander import Commander, CommanderConfig, Motors, Result, Severity, VehicleState
+from autopilot.commands import Clocks, CommandHandler
+from autopilot.control import DEFAULT_CONTROLLER, Controller, Measurement, make_controller
+from autopilot.mission.geo import DEFAULT_HOME, Home
+from autopilot.link.channel import MavChannel
+from autopilot.offboard import setpoint_from_local_ned
+from autopilot.sim_link import ActuatorEncoder, FrameAssembler
+from autopilot.telemetry import TelemetryScheduler
+from autopilot import telemetry_messages as tm
+from sitl.physics import PlantParams, allocation
+
+log = logging.getLogger("autopilot")
+COMPONENT = 1  #: MAV_COMP_ID_AUTOPILOT1
+SIM_SILENT_S = 1.0  #: wall seconds without frames after which heartbeats go out on the wall clock
+
+
+@dataclass(frozen=True, slots=True)
+class AutopilotConfig:
+    """What a user configures about the autopilot (SI units)."""
+
+    instance: int = 0
+    controller: str = DEFAULT_CONTROLLER
+    gains: dict[str, float] | None = None
+    plant: PlantParams = field(default_factory=PlantParams)  #: as the user knows it (M, L0, k; m for baselines)
+    origin: Home = DEFAULT_HOME  #: global position of the local frame's origin (world ENU 0, 0, 0)
+    commander: CommanderConfig = field(default_factory=CommanderConfig)
+    idle: float = 0.1  #: armed-on-the-ground rotor speed, fraction of w_max
+    start_armed: bool = False  #: boot armed and holding the first frame's position (airborne scenarios)
+
+    @property
+    def sysid(self) -> int:
+        """MAVLink system id, 1 + instance."""
+        return 1 + self.instance
+
+
+class OffboardHandler:
+    """SET_POSITION_TARGET_LOCAL_NED -> commander setpoints; refusals said once per second (wall)."""
+
+    msg_types = ("SET_POSITION_TARGET_LOCAL_NED",)
+
+    def __init__(self, ap: "Autopilot") -> None:
+        self.ap = ap
+        self._said: dict[str, float] = {}
+
+    def handle(self, msg, now: float) -> list:
+        """Accept or refuse one setpoint; no reply message (refusals go out as STATUSTEXT)."""
+        ap = self.ap
+        if msg.target_system not in (0, ap.cfg.sysid):
+            return []
+        yaw_now = ap.meas.euler[2] if ap.meas else 0.0
+        try:
+            sp = setpoint_from_local_ned(msg, yaw_now)
+        except ValueError as e:
+            why, wall = str(e), ap.clocks.wall
+            if wall - self._said.get(why, -math.inf) >= 1.0:
+                self._said[why] = wall
+                ap.commander.reject(Result.DENIED, f"Offboard setpoint refused: {why}")
+            return []
+        ap.commander.offboard_setpoint(sp, ap.clocks.wall)
+        return []
+
+
+class Autopilot:
+    """One vehicle's flight stack over one simulator channel and any number of GCS channels."""
+
+    def __init__(self, cfg: AutopilotConfig, sim: MavChannel, gcs: list[MavChannel],
+                 controller: Controller | None = None) -> None:
+        self.cfg = cfg
+        self.sim = sim
+        self.controller = controller or make_controller(cfg.controller, cfg.plant, cfg.gains)
+        self.commander = Commander(cfg.commander)
+        self.clocks = Clocks()
+        self.meas: Measurement | None = None
+        self.assembler = FrameAssembler()
+        self.encoder = ActuatorEncoder()
+        self.sim_schedule = TelemetryScheduler({tm.HEARTBEAT: 1.0})
+        self.links: list[tuple[MavChannel, TelemetryScheduler]] = []
+        self.frames = 0
+        self._w_max = cfg.plant.w_max
+        self._idle = (cfg.idle,) * 4
+        self._controls = (0.0, 0.0, 0.0, 0.0)
+        self._last_t: float | None = None
+        self._last_answer: bytes | None = None
+        self._period = 0.001
+        self._last_frame_wall = -math.inf
+        self._last_wall_heartbeat = -math.inf
+        self._text_id = 0
+        offboard = OffboardHandler(self)
+        for ch in gcs:
+            sched = TelemetryScheduler(tm.DEFAULT_RATES)
+            ch.router.add(CommandHandler(self.commander, sched, cfg.origin, self.clocks, cfg.sysid, COMPONENT,
+                                         self.build))
+            ch.router.add(offboard)
+            self.links.append((ch, sched))
+        if cfg.start_armed:
+            self.commander.arm(0.0, force=True)
+        self._flush_events()
+
+    # ---------------------------------------------------------------- inputs from the shell
+    def on_sim_datagram(self, data: bytes, wall: float) -> None:
+        """A datagram from the simulator arrived at wall-clock time wall (s)."""
+        self.clocks.wall = wall
+        add = self.assembler.add
+        for msg in self.sim.parse(data):
+            meas = add(msg)
+            if meas is not None:
+                self._frame(meas, wall)
+
+    def on_gcs_datagram(self, ch: MavChannel, data: bytes, wall: float) -> None:
+        """A datagram from a ground station / API client on channel ch arrived at wall time wall (s)."""
+        self.clocks.wall = wall
+        now = self.clocks.now
+        for msg in ch.parse(data):
+            replies = ch.router.dispatch(msg, now)
+            ch.send(replies)
+        self._flush_events()
+
+    def tick(self, wall: float) -> None:
+        """Called when nothing arrived for a while: heartbeats on the wall clock while the simulator is silent."""
+        self.clocks.wall = wall
+        if wall - self._last_frame_wall >= SIM_SILENT_S and wall - self._last_wall_heartbeat >= 1.0:
+            self._last_wall_heartbeat = wall
+            hb = tm.heartbeat(self.commander)
+            self.sim.send([hb])
+            for ch, _ in self.links:
+                ch.send([hb])
+        self._flush_events()
+
+    # ---------------------------------------------------------------- the per-frame path
+    def _frame(self, meas: Measurement, wall: float) -> None:
+        t = meas.t
+        last = self._last_t
+        if last is not None and t == last and self._last_answer is not None:
+            self.sim.transport.send(self._last_answer)  # the simulator re-sent an unanswered frame
+            return
+        if last is not None and t < last:
+            self.commander.reject(Result.FAILED, f"Simulator time went back to {t:.3f} s: restarted?")
+            self.controller.reset()
+            last = None
+        if last is not None:
+            self._period = t - last
+        self._last_t, self._last_frame_wall = t, wall
+        self.meas = meas
+        self.clocks.now = t
+        self.frames += 1
+        t_us = round(t * 1e6)
+        cmd = self.commander
+        cmd.on_frame(VehicleState(t, meas.pos, meas.vel, meas.euler), wall)
+        out = cmd.update(t, wall)
+        if out.motors == Motors.FLY:
+            if out.reset_controller:
+                self.controller.reset()
+            c = self.controller.update(meas, out.ref, self._period)
+            if math.isfinite(c.thrust) and all(math.isfinite(v) for v in c.torque):
+                w_max = self._w_max
+                w = allocation.rotors_from_wrench(self.cfg.plant, c.thrust, c.torque)
+                self._controls = (w[0] / w_max, w[1] / w_max, w[2] / w_max, w[3] / w_max)
+            else:
+                cmd.reject(Result.FAILED, "Controller output not finite: last command kept")
+        else:
+            self._controls = self._idle if out.motors == Motors.IDLE else (0.0, 0.0, 0.0, 0.0)
+        sim = self.sim
+        sim.time_us = t_us
+        answer = sim.pack([self.encoder.fill(t_us, self._controls, cmd.armed)])
+        sim.transport.send(answer)
+        self._last_answer = answer
+        if self.sim_schedule.due(t):
+            sim.send([tm.heartbeat(cmd)])
+        for ch, sched in self.links:
+            ids = sched.due(t)
+            if ids:
+                ch.time_us = t_us
+                ch.send([m for i in ids for m in self.build(i)])
+        if cmd.events:
+            self._flush_events()
+
+    # ---------------------------------------------------------------- telemetry
+    def build(self, msg_id: int) -> list:
+        """Messages for one telemetry id now ([] when it can't be built yet)."""
+        cmd, meas, origin = self.commander, self.meas, self.cfg.origin
+        if msg_id == tm.HEARTBEAT:
+            return [tm.heartbeat(cmd)]
+        if msg_id == tm.SYS_STATUS:
+            fresh = self.clocks.wall - self._last_frame_wall <= cmd.config.sim_timeout
+            return [tm.sys_status(fresh, cmd.prearm_failure(self.clocks.wall) is None)]
+        if msg_id == tm.EXTENDED_SYS_STATE:
+            return [tm.extended_sys_state(cmd.landed)]
+        if msg_id == tm.AUTOPILOT_VERSION:
+            return [tm.autopilot_version(self.cfg.sysid)]
+        if msg_id == tm.GPS_GLOBAL_ORIGIN:
+            return [tm.gps_global_origin(origin, self.clocks.now)]
+        if msg_id == tm.HOME_POSITION:
+            return [tm.home_position(cmd.home, origin, self.clocks.now)] if cmd.home else []
+        if meas is None:
+            return []
+        if msg_id == tm.ATTITUDE:
+            return [tm.attitude(meas)]
+        if msg_id == tm.LOCAL_POSITION_NED:
+            return [tm.local_position_ned(meas)]
+        if msg_id == tm.GLOBAL_POSITION_INT:
+            return [tm.global_position_int(meas, origin, cmd.home[2] if cmd.home else 0.0)]
+        if msg_id == tm.NAMED_VALUE_FLOAT:
+            return tm.named_values(meas, self.controller.estimates())
+        return []
+
+    def _flush_events(self) -> None:
+        """Send queued commander events as STATUSTEXT on every GCS link (and log them)."""
+        events, self.commander.events = self.commander.events, []
+        for severity, text in events:
+            log.log(logging.WARNING if severity <= Severity.WARNING else logging.INFO, "%s", text)
+            self._text_id = self._text_id % 65535 + 1
+            msgs = tm.statustext(int(severity), text, self._text_id)
+            for ch, _ in self.links:
+                ch.send(msgs)

@@ -1,0 +1,162 @@
+"""COMMAND_LONG / COMMAND_INT handling: decode, run on the commander, answer COMMAND_ACK (one per link)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+from autopilot.commander import Commander, Result
+from autopilot.mission.geo import Home, global_to_local
+from autopilot.link.channel import mavlink as M
+from autopilot.modes import mode_from_px4
+from autopilot.telemetry import TelemetryScheduler
+
+FORCE_MAGIC = 21196  #: ARM_DISARM param2 that forces arming/disarming
+INT32_MAX = 2**31 - 1  #: COMMAND_INT x/y value meaning "not given"
+_GLOBAL_AMSL = (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT)
+_GLOBAL_REL = (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
+
+
+@dataclass(slots=True)
+class Clocks:
+    """The two clocks, set by the process shell before each dispatch: simulated and wall (s)."""
+
+    now: float = 0.0
+    wall: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Cmd:
+    """A command with COMMAND_LONG's layout; x, y, z in degrees/degrees/m for global frames,
+    m for local ones (COMMAND_INT already scaled); frame None for COMMAND_LONG (global AMSL)."""
+
+    command: int
+    p1: float
+    p2: float
+    p3: float
+    p4: float
+    x: float
+    y: float
+    z: float
+    frame: int | None
+
+
+def cmd_from_message(msg) -> Cmd:
+    """Normalise a COMMAND_LONG or COMMAND_INT message."""
+    if msg.get_type() == "COMMAND_LONG":
+        return Cmd(msg.command, msg.param1, msg.param2, msg.param3, msg.param4,
+                   msg.param5, msg.param6, msg.param7, None)
+    local = msg.frame in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED)
+    scale = 1e-4 if local else 1e-7
+
+    def xy(v: int) -> float:
+        return math.nan if v == INT32_MAX else v * scale
+
+    return Cmd(msg.command, msg.param1, msg.param2, msg.param3, msg.param4, xy(msg.x), xy(msg.y), msg.z, msg.frame)
+
+
+class CommandHandler:
+    """Answers every command for this system with one COMMAND_ACK; STATUSTEXT comes from the commander."""
+
+    msg_types = ("COMMAND_LONG", "COMMAND_INT")
+
+    def __init__(self, commander: Commander, scheduler: TelemetryScheduler, origin: Home,
+                 clocks: Clocks, sysid: int, compid: int,
+                 message_builder: Callable[[int], list] | None = None) -> None:
+        """message_builder(msg_id) -> messages for REQUEST_MESSAGE / GET_MESSAGE_INTERVAL replies ([] = can't)."""
+        self.cmd, self.sched, self.origin, self.clocks = commander, scheduler, origin, clocks
+        self.sysid, self.compid = sysid, compid
+        self.build = message_builder or (lambda msg_id: [])
+        self._table: dict[int, Callable[[Cmd], tuple[Result, list]]] = {
+            M.MAV_CMD_COMPONENT_ARM_DISARM: self._arm,
+            M.MAV_CMD_NAV_TAKEOFF: self._takeoff,
+            M.MAV_CMD_NAV_LAND: lambda c: (self.cmd.land()[0], []),
+            M.MAV_CMD_NAV_RETURN_TO_LAUNCH: lambda c: (self.cmd.rtl()[0], []),
+            M.MAV_CMD_DO_SET_MODE: self._set_mode,
+            M.MAV_CMD_DO_REPOSITION: self._reposition,
+            M.MAV_CMD_SET_MESSAGE_INTERVAL: self._set_interval,
+            M.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_interval,
+            M.MAV_CMD_REQUEST_MESSAGE: self._request,
+            M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: lambda c: self._request_id(148),
+        }
+
+    def handle(self, msg, now: float) -> list:
+        """COMMAND_ACK (and any reply message) for a command addressed to us; [] if not ours."""
+        if msg.target_system not in (0, self.sysid) or msg.target_component not in (0, self.compid):
+            return []
+        c = cmd_from_message(msg)
+        fn = self._table.get(c.command)
+        if fn is None:
+            result, extra = Result.UNSUPPORTED, []
+        else:
+            result, extra = fn(c)
+        ack = M.MAVLink_command_ack_message(c.command, int(result), 0, 0,
+                                            msg.get_srcSystem(), msg.get_srcComponent())
+        return [ack, *extra]
+
+    # ------------------------------------------------------------------ commands
+    def _arm(self, c: Cmd) -> tuple[Result, list]:
+        force = round(c.p2) == FORCE_MAGIC if math.isfinite(c.p2) else False
+        if c.p1 == 1.0:
+            return self.cmd.arm(self.clocks.wall, force)[0], []
+        if c.p1 == 0.0:
+            return self.cmd.disarm(force)[0], []
+        return self.cmd.reject(Result.DENIED, f"ARM_DISARM: param1 {c.p1} is not 0 or 1")[0], []
+
+    def _z_enu(self, c: Cmd) -> float:
+        """The command's altitude as world ENU z (m); NaN when not given."""
+        if c.frame in _GLOBAL_REL:
+            return (self.cmd.home[2] if self.cmd.home else 0.0) + c.z
+        if c.frame in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED):
+            return -c.z
+        return c.z - self.origin.alt_m  # COMMAND_LONG and global frames: AMSL
+
+    def _takeoff(self, c: Cmd) -> tuple[Result, list]:
+        z = self._z_enu(c)
+        return self.cmd.takeoff(z if math.isfinite(z) else None, self.clocks.wall)[0], []
+
+    def _set_mode(self, c: Cmd) -> tuple[Result, list]:
+        if not (math.isfinite(c.p1) and math.isfinite(c.p2) and math.isfinite(c.p3)):
+            return self.cmd.reject(Result.DENIED, "Set mode: parameters not finite")[0], []
+        if not int(c.p1) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            return self.cmd.reject(Result.DENIED, "Set mode: only custom (PX4) modes")[0], []
+        mode = mode_from_px4(int(c.p2), int(c.p3))
+        if mode is None:
+            return self.cmd.reject(Result.DENIED, f"Set mode: unknown PX4 mode {int(c.p2)}/{int(c.p3)}")[0], []
+        return self.cmd.set_mode(mode, self.clocks.wall)[0], []
+
+    def _reposition(self, c: Cmd) -> tuple[Result, list]:
+        if c.frame in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED):
+            east, north = c.y, c.x
+        elif math.isfinite(c.x) and math.isfinite(c.y):
+            east, north, _ = global_to_local(c.x, c.y, 0.0, self.origin)
+        else:
+            east = north = math.nan
+        z = self._z_enu(c)
+        yaw = math.pi / 2.0 - c.p4 if math.isfinite(c.p4) else None  # param4: NED yaw in rad, as PX4 reads it
+        speed = c.p1 if math.isfinite(c.p1) and c.p1 > 0 else None
+        return self.cmd.reposition((east, north, z), yaw, speed)[0], []
+
+    def _set_interval(self, c: Cmd) -> tuple[Result, list]:
+        if not (math.isfinite(c.p1) and math.isfinite(c.p2)):
+            return self.cmd.reject(Result.DENIED, "Set interval: parameters not finite")[0], []
+        if self.sched.set_interval(int(c.p1), c.p2, self.clocks.now):
+            return Result.ACCEPTED, []
+        return self.cmd.reject(Result.DENIED, f"Message {int(c.p1)} can't be streamed")[0], []
+
+    def _get_interval(self, c: Cmd) -> tuple[Result, list]:
+        if not math.isfinite(c.p1):
+            return Result.DENIED, []
+        msg_id = int(c.p1)
+        return Result.ACCEPTED, [M.MAVLink_message_interval_message(msg_id, self.sched.interval_us(msg_id))]
+
+    def _request(self, c: Cmd) -> tuple[Result, list]:
+        if not math.isfinite(c.p1):
+            return self.cmd.reject(Result.DENIED, "Request message: id not finite")[0], []
+        return self._request_id(int(c.p1))
+
+    def _request_id(self, msg_id: int) -> tuple[Result, list]:
+        msgs = self.build(msg_id)
+        if not msgs:
+            return self.cmd.reject(Result.DENIED, f"Message {msg_id} can't be sent now")[0], []
+        return Result.ACCEPTED, msgs

@@ -1,0 +1,1 @@
+"""Link layer: byte transports, MAVLink channels (pymavlink codec), message routing, tlog."""

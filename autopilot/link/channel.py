@@ -1,0 +1,59 @@
+"""A MAVLink channel: one transport, one pymavlink MAVLink object (encode, parse, later signing), a tlog."""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+
+from autopilot.link.router import Message, Router  # noqa: E402
+from autopilot.link.tlog import TlogWriter  # noqa: E402
+from autopilot.link.transport import Transport  # noqa: E402
+
+
+class MavChannel:
+    """Encodes and sends, receives and parses MAVLink 2 on one transport; routes what it parses."""
+
+    def __init__(self, name: str, transport: Transport, sysid: int, compid: int,
+                 tlog: TlogWriter | None = None) -> None:
+        self.name = name
+        self.transport = transport
+        self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.mav.robust_parsing = True  # skip garbage instead of raising
+        self.router = Router()
+        self.tlog = tlog
+        self.time_us = 0  #: stamp for the tlog, us (the autopilot's clock)
+        self.bad_packets = 0
+
+    def parse(self, data: bytes) -> list[Message]:
+        """Messages in one datagram; undecodable bytes are counted in bad_packets and skipped."""
+        msgs = self.mav.parse_buffer(data) or []
+        good = []
+        for m in msgs:
+            if m.get_type() == "BAD_DATA":
+                self.bad_packets += 1
+            else:
+                good.append(m)
+        if self.tlog is not None and good:
+            self.tlog.write(self.time_us, [m.get_msgbuf() for m in good])
+        return good
+
+    def pack(self, msgs: list[Message]) -> bytes:
+        """Encode messages into one datagram (advances the sequence number)."""
+        mav = self.mav
+        bufs = [m.pack(mav) for m in msgs]
+        if self.tlog is not None and bufs:
+            self.tlog.write(self.time_us, bufs)
+        return b"".join(bufs)
+
+    def send(self, msgs: list[Message]) -> None:
+        """Encode messages and send them as one datagram."""
+        if msgs:
+            self.transport.send(self.pack(msgs))
+
+    def receive(self) -> list[Message]:
+        """Parse everything waiting on the transport."""
+        out: list[Message] = []
+        for data, _addr in self.transport.recv():
+            out.extend(self.parse(data))
+        return out

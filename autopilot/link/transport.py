@@ -1,0 +1,83 @@
+"""Byte transports under a MAVLink channel: the interface and its UDP implementation."""
+from __future__ import annotations
+
+import socket
+from typing import Protocol
+
+Address = tuple[str, int]
+
+
+class Transport(Protocol):
+    """Moves datagrams; knows the peer to send to (the one it last heard, or a default)."""
+
+    def send(self, data: bytes) -> None:
+        """Send one datagram to the current peer (dropped if there is none)."""
+
+    def recv(self) -> list[tuple[bytes, Address]]:
+        """All datagrams waiting now (never blocks), with their source addresses."""
+
+    def fileno(self) -> int:
+        """A selectable descriptor that becomes readable when data waits."""
+
+    def close(self) -> None:
+        """Release the transport."""
+
+
+class UdpTransport:
+    """Non-blocking UDP socket bound to a local address; answers whoever talked to it last."""
+
+    def __init__(self, local: Address, peer: Address | None = None) -> None:
+        """local: address to bind (port 0: ephemeral); peer: where to send until someone talks to us."""
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(local)
+        self.sock.setblocking(False)
+        self.peer = peer
+        self.sent_errors = 0  #: sends refused (nobody listening at the peer yet)
+
+    @property
+    def local(self) -> Address:
+        """The bound address (with the real port when ephemeral)."""
+        return self.sock.getsockname()
+
+    def send(self, data: bytes) -> None:
+        """Send one datagram to the current peer; a refused send is counted, not raised."""
+        if self.peer is None:
+            return
+        try:
+            self.sock.sendto(data, self.peer)
+        except OSError:  # ICMP port unreachable from an earlier send, or buffer full
+            self.sent_errors += 1
+
+    def recv(self) -> list[tuple[bytes, Address]]:
+        """Drain the socket; the last sender becomes the peer."""
+        out = []
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                break
+            except ConnectionRefusedError:  # a late ICMP error for an earlier send
+                continue
+            out.append((data, addr))
+            self.peer = addr
+        return out
+
+    def recv_one(self) -> tuple[bytes, Address] | None:
+        """One waiting datagram or None (the fast path for the simulator link)."""
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                return None
+            except ConnectionRefusedError:
+                continue
+            self.peer = addr
+            return data, addr
+
+    def fileno(self) -> int:
+        """The socket's descriptor."""
+        return self.sock.fileno()
+
+    def close(self) -> None:
+        """Close the socket."""
+        self.sock.close()

@@ -1,0 +1,64 @@
+"""The simulator link's content: sensor frames in (NED/FRD -> ENU/FLU), rotor commands out."""
+from __future__ import annotations
+
+from autopilot.control.base import Measurement
+from autopilot.link.channel import mavlink
+from sitl.physics import frames
+
+SAFETY_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+class FrameAssembler:
+    """Collects one frame's messages; LOCAL_POSITION_NED completes it into a Measurement."""
+
+    def __init__(self) -> None:
+        self._euler = (0.0, 0.0, 0.0)
+        self._rates = (0.0, 0.0, 0.0)
+        self._swing_a: float | None = None
+        self._swing_b: float | None = None
+        self.cable_length: float | None = None  #: last CABLE_L ground truth, m
+        self.cable_tension: float | None = None  #: last CABLE_T ground truth, N
+
+    def add(self, msg) -> Measurement | None:
+        """Take one message; return the Measurement when the frame is complete."""
+        kind = msg.get_type()
+        if kind == "ATTITUDE":
+            self._euler = frames.frd_to_euler(msg.roll, msg.pitch, msg.yaw)
+            self._rates = frames.rates_frd_to_flu((msg.rollspeed, msg.pitchspeed, msg.yawspeed))
+        elif kind == "NAMED_VALUE_FLOAT":
+            name = msg.name
+            if name == "SWING_A":
+                self._swing_a = msg.value
+            elif name == "SWING_B":
+                self._swing_b = msg.value
+            elif name == "CABLE_L":
+                self.cable_length = msg.value
+            elif name == "CABLE_T":
+                self.cable_tension = msg.value
+        elif kind == "LOCAL_POSITION_NED":
+            a, b = self._swing_a, self._swing_b
+            self._swing_a = self._swing_b = None
+            return Measurement(
+                t=msg.time_boot_ms * 1e-3,
+                pos=frames.ned_to_enu((msg.x, msg.y, msg.z)),
+                vel=frames.ned_to_enu((msg.vx, msg.vy, msg.vz)),
+                euler=self._euler,
+                rates=self._rates,
+                swing=(a, b) if a is not None and b is not None else None,
+            )
+        return None
+
+
+class ActuatorEncoder:
+    """Fills one reusable HIL_ACTUATOR_CONTROLS message with rotor commands."""
+
+    def __init__(self) -> None:
+        self.msg = mavlink.MAVLink_hil_actuator_controls_message(0, [0.0] * 16, 0, 0)
+
+    def fill(self, time_usec: int, controls: tuple[float, float, float, float], armed: bool):
+        """The message for this frame: controls = rotor speeds / w_max in [0, 1], PX4 quad-X order."""
+        m = self.msg
+        m.time_usec = time_usec
+        m.controls = [controls[0], controls[1], controls[2], controls[3]] + [0.0] * 12
+        m.mode = SAFETY_ARMED if armed else 0
+        return m

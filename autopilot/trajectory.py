@@ -1,0 +1,120 @@
+"""Smooth point-to-point reference (world ENU): position, velocity, acceleration within limits.
+
+A cascade of a shaped velocity command (straight line to the target, slowing so that it can
+stop with half the acceleration limit), an acceleration command and a jerk limit, integrated
+one step at a time: pure code, time comes in as dt.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.control.base import Reference, Vec3
+
+_KP = 1.0  #: 1/s, position -> velocity gain near the target
+_KV = 4.0  #: 1/s, velocity -> acceleration gain (critically damped with _KP)
+
+
+@dataclass(frozen=True, slots=True)
+class TrajectoryLimits:
+    """Limits of the generated reference (SI units)."""
+
+    speed_xy: float = 2.0  #: m/s horizontal
+    speed_up: float = 1.0  #: m/s climbing
+    speed_down: float = 0.7  #: m/s descending
+    acc: float = 1.5  #: m/s^2, norm of the acceleration
+    jerk: float = 6.0  #: m/s^3, norm of the jerk
+    yaw_rate: float = 1.0  #: rad/s
+
+
+def wrap_pi(a: float) -> float:
+    """Angle wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _capped(speed: float | None, limit: float) -> float:
+    return limit if speed is None or not speed > 0 else min(float(speed), limit)
+
+
+def _clamp_norm(v: Vec3, limit: float) -> Vec3:
+    n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    if n <= limit or n == 0.0:
+        return v
+    s = limit / n
+    return (v[0] * s, v[1] * s, v[2] * s)
+
+
+class TrajectoryGenerator:
+    """Generates the reference from its current state toward a target position and yaw."""
+
+    def __init__(self, limits: TrajectoryLimits | None = None) -> None:
+        self.limits = limits or TrajectoryLimits()
+        self.reset((0.0, 0.0, 0.0))
+
+    def reset(self, pos: Vec3, vel: Vec3 = (0.0, 0.0, 0.0), yaw: float = 0.0) -> None:
+        """Start from this state (m, m/s, rad), target = the point where it can stop."""
+        self.pos = tuple(map(float, pos))
+        self.vel = tuple(map(float, vel))
+        self.acc: Vec3 = (0.0, 0.0, 0.0)
+        self.yaw = float(yaw)
+        self.target = self.stopping_point()
+        self.target_yaw = self.yaw
+        self.speed_xy = self.limits.speed_xy
+        self.speed_down = self.limits.speed_down
+
+    def stopping_point(self) -> Vec3:
+        """Where the reference comes to rest if it brakes now at half the acceleration limit (m)."""
+        v = self.vel
+        s = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        k = s / self.limits.acc  # s^2 / (2 * acc/2) / s
+        return (self.pos[0] + v[0] * k, self.pos[1] + v[1] * k, self.pos[2] + v[2] * k)
+
+    def set_target(self, pos: Vec3, yaw: float | None = None, speed_xy: float | None = None,
+                   speed_down: float | None = None) -> None:
+        """Go to pos (m) and yaw (rad, None keeps it); speeds (m/s) capped at the limits, None: the limit."""
+        self.target = tuple(map(float, pos))
+        if yaw is not None:
+            self.target_yaw = wrap_pi(float(yaw))
+        self.speed_xy = _capped(speed_xy, self.limits.speed_xy)
+        self.speed_down = _capped(speed_down, self.limits.speed_down)
+
+    def distance(self) -> float:
+        """Distance from the reference to the target (m)."""
+        return math.dist(self.pos, self.target)
+
+    def at_target(self, tol: float = 0.05) -> bool:
+        """True when the reference is within tol (m) of the target and nearly at rest."""
+        v = self.vel
+        return self.distance() < tol and v[0] * v[0] + v[1] * v[1] + v[2] * v[2] < tol * tol
+
+    def _velocity_command(self) -> Vec3:
+        lim = self.limits
+        e = (self.target[0] - self.pos[0], self.target[1] - self.pos[1], self.target[2] - self.pos[2])
+        d = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+        if d < 1e-9:
+            return (0.0, 0.0, 0.0)
+        s = min(_KP * d, math.sqrt(lim.acc * d)) / d  # sqrt(2 * (acc/2) * d): brake at half the limit
+        v = (e[0] * s, e[1] * s, e[2] * s)
+        scale = 1.0
+        h = math.hypot(v[0], v[1])
+        if h > self.speed_xy:
+            scale = self.speed_xy / h
+        vz_lim = lim.speed_up if v[2] > 0 else self.speed_down
+        if abs(v[2]) * scale > vz_lim:
+            scale = vz_lim / abs(v[2])
+        return (v[0] * scale, v[1] * scale, v[2] * scale)
+
+    def step(self, dt: float) -> Reference:
+        """Advance the reference by dt seconds and return it."""
+        lim = self.limits
+        vc = self._velocity_command()
+        ac = _clamp_norm(tuple(_KV * (vc[i] - self.vel[i]) for i in range(3)), lim.acc)
+        da = _clamp_norm(tuple(ac[i] - self.acc[i] for i in range(3)), lim.jerk * dt)
+        a = (self.acc[0] + da[0], self.acc[1] + da[1], self.acc[2] + da[2])
+        v = (self.vel[0] + a[0] * dt, self.vel[1] + a[1] * dt, self.vel[2] + a[2] * dt)
+        self.pos = (self.pos[0] + v[0] * dt, self.pos[1] + v[1] * dt, self.pos[2] + v[2] * dt)
+        self.vel, self.acc = v, a
+        dyaw = wrap_pi(self.target_yaw - self.yaw)
+        step = lim.yaw_rate * dt
+        self.yaw = wrap_pi(self.yaw + max(-step, min(step, dyaw)))
+        return Reference(pos=self.pos, vel=self.vel, acc=self.acc, yaw=self.yaw)
