@@ -8,10 +8,14 @@ from __future__ import annotations
 from typing import Callable
 
 from autopilot.control.base import Command, Controller, Measurement, Reference
+from autopilot.control.energy import energy_defaults, make_energy
+from autopilot.control.pid_lqr import make_pid_lqr, pid_lqr_defaults
 from autopilot.control.sliding_mode import lsmc_defaults, make_lsmc, make_nftsmc, nftsmc_defaults
 
 _LAWS: dict[str, tuple[Callable, Callable[[], dict[str, float]]]] = {
     "nftsmc": (make_nftsmc, nftsmc_defaults),
+    "pid-lqr": (make_pid_lqr, pid_lqr_defaults),
+    "energy": (make_energy, energy_defaults),
     "lsmc": (make_lsmc, lsmc_defaults),
 }
 CONTROLLER_NAMES = tuple(_LAWS)

@@ -26,12 +26,13 @@ ChannelLaw = Callable[[float, float, ChannelGains], tuple[float, float, float]]
 CHANNELS = ("XY", "Z", "ATT", "YAW", "SWA", "SWB")
 
 
-def _common(prefix: str) -> dict[str, float]:
+def _common(prefix: str, ad_floor: float) -> dict[str, float]:
     """Gains shared by both surfaces: adaptation (paper Table 3), limits, observer, coupling."""
     return {
         f"{prefix}_ETA1": 8.0,  # adaptation gain while |v_z| > v0
         f"{prefix}_ETA2": 50.0,  # adaptation gain while |v_z| <= v0
         f"{prefix}_V0": 0.5,  # m/s, switching speed
+        f"{prefix}_AD_FLOOR": ad_floor,  # lower bound on the adaptation factor ds/de_dot (0: the paper's law)
         f"{prefix}_TILT_MAX": 0.6,  # rad, limit on the commanded tilt
         f"{prefix}_OBS_W0": 40.0,  # rad/s, bandwidth of the swing-rate observer
         f"{prefix}_SW_CPL": 1.0,  # coupling v = u_xy + CPL u_swing (MODEL.md: +1 damps)
@@ -39,21 +40,22 @@ def _common(prefix: str) -> dict[str, float]:
 
 
 def nftsmc_defaults() -> dict[str, float]:
-    """NFTSMC gains: paper Table 2 for x, y, z, alpha, beta (k_z = 2 chosen), attitude chosen."""
+    """NFTSMC gains: paper Tables 2 and 3; k_z = 4, the boundary layers, attitude gains and the
+    adaptation floor chosen here (docs/controllers.md)."""
     mu1, mu2 = 9.0 / 7.0, 11.0 / 7.0
     rows = {
-        "XY": (0.2, 1.5, 1.5, 0.1, 0.05),
-        "Z": (0.5, 0.85, 2.0, 0.1, 0.05),
+        "XY": (0.2, 1.5, 1.5, 0.1, 0.1),
+        "Z": (0.5, 0.85, 4.0, 0.1, 0.05),
         "ATT": (5.0, 0.1, 200.0, 5.0, 0.05),
         "YAW": (5.0, 0.1, 200.0, 5.0, 0.05),
-        "SWA": (0.5, 1.5, 2.0, 0.1, 0.05),
-        "SWB": (0.5, 1.5, 2.1, 0.1, 0.05),
+        "SWA": (0.5, 1.5, 2.0, 0.1, 0.01),
+        "SWB": (0.5, 1.5, 2.1, 0.1, 0.01),
     }
     out: dict[str, float] = {}
     for ch, (c1, c2, k, eps, delta) in rows.items():
         out.update(channel_table(f"NFT_{ch}", NFT_FIELDS, c1=c1, c2=c2, k=k, eps=eps,
                                  mu1=mu1, mu2=mu2, delta=delta))
-    out.update(_common("NFT"))
+    out.update(_common("NFT", 0.3))
     return out
 
 
@@ -70,7 +72,7 @@ def lsmc_defaults() -> dict[str, float]:
     out: dict[str, float] = {}
     for ch, (lam, k, eps, delta) in rows.items():
         out.update(channel_table(f"LSM_{ch}", LINEAR_FIELDS, c1=lam, k=k, eps=eps, delta=delta))
-    out.update(_common("LSM"))
+    out.update(_common("LSM", 0.0))
     return out
 
 
@@ -88,6 +90,7 @@ class SlidingModeController(Controller):
         self.gx, self.gz, self.gatt, self.gyaw, self.ga, self.gb = (
             channel_gains(gains, f"{prefix}_{ch}", fields) for ch in CHANNELS)
         self.eta1, self.eta2, self.v0 = gains[f"{prefix}_ETA1"], gains[f"{prefix}_ETA2"], gains[f"{prefix}_V0"]
+        self.ad_floor = gains[f"{prefix}_AD_FLOOR"]
         self.tilt_max, self.cpl = gains[f"{prefix}_TILT_MAX"], gains[f"{prefix}_SW_CPL"]
         w0 = gains[f"{prefix}_OBS_W0"]
         self._obs_a, self._obs_b, self._obs_l = RateObserver(w0), RateObserver(w0), RateObserver(w0)
@@ -121,7 +124,7 @@ class SlidingModeController(Controller):
         uz = (M * (azd + g + wz) + self.Tz_hat) / cc
         uz = min(max(uz, 0.0), self.thrust_max)
         gamma = self.eta1 if abs(vz) > self.v0 else self.eta2
-        self.Tz_hat += gamma * dsz * sz / M * dt
+        self.Tz_hat += gamma * max(dsz, self.ad_floor) * sz / M * dt
 
         # swing angles, their observed rates, and the force / length estimates
         if meas.swing is not None:
