@@ -14,31 +14,26 @@ from sitl.physics.params import PlantParams
 Vec3 = tuple[float, float, float]
 Speeds = tuple[float, float, float, float]
 
-#: spin direction of each rotor about body +z (+1 CCW seen from above)
-SPIN = (1.0, 1.0, -1.0, -1.0)
+_SQRT_HALF = sqrt(0.5)
 
 
 def wrench_from_rotors(p: PlantParams, w: Sequence[float]) -> tuple[float, Vec3]:
     """Collective thrust (N) and body FLU torques (N m) of four rotor speeds (rad/s)."""
     f1, f2, f3, f4 = (p.c_T * wi * wi for wi in w)
-    a = p.d * sqrt(0.5)
+    a = p.d * _SQRT_HALF
     km = p.c_M / p.c_T
     return f1 + f2 + f3 + f4, (a * (-f1 + f2 + f3 - f4), a * (-f1 + f2 - f3 + f4), km * (-f1 - f2 + f3 + f4))
 
 
 def rotors_from_wrench(p: PlantParams, thrust: float, torque: Vec3) -> Speeds:
     """Rotor speeds (rad/s, clamped to [0, w_max]) that give a thrust (N) and body torques (N m)."""
-    a = p.d * sqrt(0.5)
+    a = p.d * _SQRT_HALF
     b, c, e = torque[0] / a, torque[1] / a, torque[2] * p.c_T / p.c_M
-    forces = (thrust - b - c - e, thrust + b + c - e, thrust + b - c + e, thrust - b + c + e)
-    w_max, k = p.w_max, 0.25 / p.c_T
-    out = []
-    for f in forces:
-        w = sqrt(f * k) if f > 0.0 else 0.0
-        out.append(w if w < w_max else w_max)
-    return (out[0], out[1], out[2], out[3])
-
-
-def rotor_momentum_speed(w: Sequence[float]) -> float:
-    """Signed sum of rotor speeds by spin direction, Omega (rad/s), for the gyroscopic torque."""
-    return w[0] + w[1] - w[2] - w[3]
+    k, w_max = 0.25 / p.c_T, p.w_max
+    f1, f2, f3, f4 = thrust - b - c - e, thrust + b + c - e, thrust + b - c + e, thrust - b + c + e
+    w1 = sqrt(f1 * k) if f1 > 0.0 else 0.0
+    w2 = sqrt(f2 * k) if f2 > 0.0 else 0.0
+    w3 = sqrt(f3 * k) if f3 > 0.0 else 0.0
+    w4 = sqrt(f4 * k) if f4 > 0.0 else 0.0
+    return (w1 if w1 < w_max else w_max, w2 if w2 < w_max else w_max,
+            w3 if w3 < w_max else w_max, w4 if w4 < w_max else w_max)
