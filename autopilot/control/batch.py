@@ -1,0 +1,193 @@
+"""Sliding-mode controllers of N vehicles stepped together (numpy over vehicles).
+
+`BatchSlidingMode` is `sliding_mode.SlidingModeController` (NFTSMC or LSMC) vectorised: built
+from one single-vehicle controller per vehicle, it reads their gains and repeats their
+update in the same floating-point order, so vehicle i gets the command controller i would
+give. Arrays have the vehicle on the last axis; world ENU, body FLU, SI units.
+"""
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import numpy as np
+
+from autopilot.control.sliding import ChannelGains, linear_channel, nft_channel
+from autopilot.control.sliding_mode import SlidingModeController
+
+
+def sig(x: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """Sign-preserving power |x|^a sgn(x), elementwise (as sliding.sig)."""
+    p = np.abs(x) ** a
+    return np.where(x >= 0.0, p, -p)
+
+
+class ChannelArrays:
+    """Gains of C channels of N vehicles, each field an array of shape (C, N), with derived constants."""
+
+    def __init__(self, rows: Sequence[Sequence[ChannelGains]]) -> None:
+        g = np.array(rows, dtype=float).transpose(2, 0, 1)  # (field, C, N)
+        self.c1, self.c2, self.k, self.eps, self.mu1, self.mu2, self.delta = g
+        self.c1mu1, self.c2mu2 = self.c1 * self.mu1, self.c2 * self.mu2
+        self.mu1m1, self.twom2, self.mu2m1 = self.mu1 - 1.0, 2.0 - self.mu2, self.mu2 - 1.0
+
+
+BatchLaw = Callable[[np.ndarray, np.ndarray, ChannelArrays], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def nft_channels(e: np.ndarray, e_dot: np.ndarray, g: ChannelArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Terminal law of C channels at once, (w, s, ds/de_dot) each (C, N), as sliding.nft_channel."""
+    ae, ad = np.abs(e), np.abs(e_dot)
+    s = e + g.c1 * sig(e, g.mu1) + g.c2 * sig(e_dot, g.mu2)
+    w = (sig(e_dot, g.twom2) * (1.0 + g.c1mu1 * ae ** g.mu1m1) / g.c2mu2
+         + g.k * s + g.eps * np.clip(s / g.delta, -1.0, 1.0))
+    return w, s, g.c2mu2 * ad ** g.mu2m1
+
+
+def linear_channels(e: np.ndarray, e_dot: np.ndarray, g: ChannelArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Linear law of C channels at once, (w, s, ds/de_dot) each (C, N), as sliding.linear_channel."""
+    s = e_dot + g.c1 * e
+    w = g.c1 * e_dot + g.k * s + g.eps * np.clip(s / g.delta, -1.0, 1.0)
+    return w, s, np.ones_like(s)
+
+
+_BATCH_LAWS: dict[Callable, BatchLaw] = {nft_channel: nft_channels, linear_channel: linear_channels}
+
+
+class BatchObserver:
+    """RateObserver of N signals at once (observer.RateObserver, same update order)."""
+
+    def __init__(self, w0: np.ndarray, zeta: np.ndarray) -> None:
+        self.w0, self.zeta = w0, zeta
+        self.w0w0, self.zw2 = w0 * w0, 2.0 * zeta * w0
+        self.started = False
+        self.x = self.v = np.zeros_like(w0)
+
+    def update(self, y: np.ndarray, dt: float, mask: np.ndarray) -> np.ndarray:
+        """Feed samples y (N,) taken dt seconds apart where mask holds; returns the rates (N,)."""
+        if not self.started:
+            self.x, self.v, self.started = np.where(mask, y, self.x), np.zeros_like(y), True
+            return self.v
+        r = y - self.x
+        v = self.v + self.w0w0 * r * dt
+        x = self.x + (v + self.zw2 * r) * dt
+        self.v, self.x = np.where(mask, v, self.v), np.where(mask, x, self.x)
+        return self.v
+
+
+class BatchSlidingMode:
+    """N SlidingModeControllers (one law, any gains and vehicle parameters each) updated together."""
+
+    def __init__(self, controllers: Sequence[SlidingModeController]) -> None:
+        laws = {c._law for c in controllers}
+        if len(laws) != 1 or not laws <= set(_BATCH_LAWS):
+            raise ValueError("a batch needs controllers of one sliding-mode law (nftsmc or lsmc)")
+        self.name = controllers[0].name
+        self._law = _BATCH_LAWS[laws.pop()]
+
+        def col(attr: str) -> np.ndarray:
+            return np.array([getattr(c, attr) for c in controllers], dtype=float)
+
+        self.M, self.L0, self.kc, self.g = col("M"), col("L0"), col("kc"), col("g")
+        self.Ixx, self.Iyy, self.Izz = col("Ixx"), col("Iyy"), col("Izz")
+        self.thrust_max = col("thrust_max")
+        self.eta1, self.eta2, self.v0 = col("eta1"), col("eta2"), col("v0")
+        self.ad_floor, self.tilt_max, self.cpl = col("ad_floor"), col("tilt_max"), col("cpl")
+        self.lim = np.sin(self.tilt_max)
+        #: stage 1 channels z, x, y, alpha, beta; stage 2 phi, theta, psi
+        self.g1 = ChannelArrays([[c.gz for c in controllers], [c.gx for c in controllers], [c.gx for c in controllers],
+                                 [c.ga for c in controllers], [c.gb for c in controllers]])
+        self.g2 = ChannelArrays([[c.gatt for c in controllers], [c.gatt for c in controllers],
+                                 [c.gyaw for c in controllers]])
+        self._obs = [BatchObserver(np.array([getattr(c, name).w0 for c in controllers], dtype=float),
+                                   np.array([getattr(c, name).zeta for c in controllers], dtype=float))
+                     for name in ("_obs_a", "_obs_b", "_obs_l")]
+        self.n = len(controllers)
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero the force estimates and the observers."""
+        self.Tz_hat = np.zeros(self.n)
+        self.T_hat = np.zeros(self.n)
+        self.L_hat = self.L0.copy()
+        for obs in self._obs:
+            obs.started = False
+            obs.x = obs.v = np.zeros(self.n)
+
+    def estimates(self) -> dict[str, np.ndarray]:
+        """Cable force (N) and length (m) estimates of every vehicle, shape (N,)."""
+        return {"cable_force": self.T_hat, "cable_length": self.L_hat}
+
+    def update(self, pos: np.ndarray, vel: np.ndarray, euler: np.ndarray, euler_rates: np.ndarray,
+               swing: np.ndarray, has_swing: np.ndarray, ref, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """One step of every controller: thrusts (N,) in N and torques (3, N) in N m.
+
+        pos, vel, euler (3, N) world ENU / rad; euler_rates (3, N) rad/s, the Euler angle
+        derivatives the single controller derives from the gyro rates; swing (2, N) rad, used
+        where has_swing (N,) holds; ref a Reference shared by all vehicles.
+        """
+        M, g = self.M, self.g
+        x, y, z = pos
+        vx, vy, vz = vel
+        phi, theta, psi = euler
+        dphi, dtheta, dpsi = euler_rates
+        (xd, yd, zd), (vxd, vyd, vzd), (axd, ayd, azd) = ref.pos, ref.vel, ref.acc
+        a, b = swing
+
+        # observers first: the stage-1 channels need the swing rates
+        da = self._obs[0].update(a, dt, has_swing)
+        db = self._obs[1].update(b, dt, has_swing)
+        w1, s1, ds1 = self._law(np.array([zd - z, xd - x, yd - y, -a, -b]),
+                                np.array([vzd - vz, vxd - vx, vyd - vy, -da, -db]), self.g1)
+        wz, wx, wy, wa, wb = w1
+
+        # altitude with the adaptive vertical cable force
+        cc = np.maximum(np.cos(phi) * np.cos(theta), 0.5)
+        uz = (M * (azd + g + wz) + self.Tz_hat) / cc
+        uz = np.minimum(np.maximum(uz, 0.0), self.thrust_max)
+        gamma = np.where(np.abs(vz) > self.v0, self.eta1, self.eta2)
+        self.Tz_hat = self.Tz_hat + gamma * np.maximum(ds1[0], self.ad_floor) * s1[0] / M * dt
+
+        # force and length estimates
+        ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
+        T_hat = self.Tz_hat / np.maximum(ca * cb, 0.1)
+        L_hat = self.L0 + np.maximum(T_hat, 0.0) / self.kc
+        self.T_hat = np.where(has_swing, T_hat, self.Tz_hat)
+        self.L_hat = np.where(has_swing, L_hat, self.L_hat)
+        dL = self._obs[2].update(self.L_hat, dt, has_swing)
+        tx_hat = np.where(has_swing, self.T_hat * sa * cb, 0.0)
+        ty_hat = np.where(has_swing, self.T_hat * sb, 0.0)
+
+        # horizontal loop and the anti-swing coupling
+        uzs = np.maximum(uz, 1e-3)
+        ux = (M * (axd + wx) + tx_hat) / uzs
+        uy = (M * (ayd + wy) + ty_hat) / uzs
+        L = np.maximum(self.L_hat, 0.1)
+        f_a = -2.0 * dL * da / L + 2.0 * da * db * sb / cb
+        f_b = -2.0 * dL * db / L - da * da * sb * cb
+        u_a = (wa - f_a) * M * L * cb / uzs
+        u_b = (wb - f_b) * M * L / uzs
+        ux = np.where(has_swing, ux + self.cpl * u_a, ux)
+        uy = np.where(has_swing, uy + self.cpl * u_b, uy)
+        phi_d, theta_d = self._tilt(ux, uy, ref.yaw)
+
+        # attitude loop
+        e_yaw = (ref.yaw - psi + np.pi) % (2.0 * np.pi) - np.pi
+        w2, _, _ = self._law(np.array([phi_d - phi, theta_d - theta, e_yaw]),
+                             np.array([-dphi, -dtheta, -dpsi]), self.g2)
+        w_phi, w_theta, w_psi = w2
+        tau_x = self.Ixx * w_phi - dtheta * dpsi * (self.Iyy - self.Izz)
+        tau_y = self.Iyy * w_theta - dphi * dpsi * (self.Izz - self.Ixx)
+        tau_z = self.Izz * w_psi - dphi * dtheta * (self.Ixx - self.Iyy)
+        return uz, np.array([tau_x, tau_y, tau_z])
+
+    def _tilt(self, vx: np.ndarray, vy: np.ndarray, psi_d: float) -> tuple[np.ndarray, np.ndarray]:
+        """Desired (phi_d, theta_d), rad, as attitude.tilt_from_direction with each vehicle's tilt limit."""
+        lim = self.lim
+        n = np.hypot(vx, vy)
+        over = n > lim
+        vx = np.where(over, vx * lim / n, vx)
+        vy = np.where(over, vy * lim / n, vy)
+        sps, cps = np.sin(psi_d), np.cos(psi_d)
+        phi_d = np.arcsin(vx * sps - vy * cps)
+        theta_d = np.arcsin(np.clip((vx * cps + vy * sps) / np.cos(phi_d), -1.0, 1.0))
+        return phi_d, theta_d
