@@ -11,6 +11,8 @@ API:
 - ``item_position(item, home) -> (x, y, z) | None``: the item's target in world ENU metres
   relative to home; NaN x and y mean "the vehicle's horizontal position" (TAKEOFF / LAND
   with no coordinates); None for items without a position (RTL, DO_CHANGE_SPEED).
+- ``uses_current_xy(item)``: TAKEOFF / LAND with no horizontal position (NaN, or 0, 0 in a
+  global frame): flown from where the vehicle is.
 - ``is_home_placeholder(first, count)``: True when item 0 is the home line of a QGC WPL 110 file
   (NAV_WAYPOINT in the absolute-altitude GLOBAL frame, followed by more items); such an
   item is stored and downloaded back, never flown and not checked against the geofence.
@@ -92,7 +94,7 @@ class MissionItem:
     def to_int_msg(self, target_system: int, target_component: int) -> mav.MAVLink_mission_item_int_message:
         """MISSION_ITEM_INT for this item (x, y scaled to integers; ValueError if they are not finite)."""
         scale = INT_SCALE_LOCAL if self.frame == FRAME_LOCAL_NED else INT_SCALE_GLOBAL
-        if _uses_current_xy(self) and self.frame in FRAMES_GLOBAL:
+        if uses_current_xy(self) and self.frame in FRAMES_GLOBAL:
             xi = yi = 0
         elif isfinite(self.x) and isfinite(self.y):
             xi, yi = round(self.x * scale), round(self.y * scale)
@@ -132,7 +134,7 @@ class Refusal:
     reason: str
 
 
-def _uses_current_xy(item: MissionItem) -> bool:
+def uses_current_xy(item: MissionItem) -> bool:
     """True for TAKEOFF / LAND items that give no horizontal position (NaN, or 0,0 global)."""
     if item.command not in (NAV_TAKEOFF, NAV_LAND):
         return False
@@ -150,7 +152,7 @@ def item_position(item: MissionItem, home: Home) -> Vec3 | None:
     else:
         alt = item.z if item.frame in FRAMES_ABSOLUTE else item.z + home.alt_m
         x, y, z = global_to_local(item.x, item.y, alt, home)
-    if _uses_current_xy(item):
+    if uses_current_xy(item):
         x, y = nan, nan
     return (x, y, z)
 
@@ -163,7 +165,7 @@ def is_home_placeholder(first: MissionItem, count: int) -> bool:
 
 def _check_numbers(item: MissionItem) -> Refusal | None:
     """Coordinates present and in range for the item's frame."""
-    if _uses_current_xy(item):
+    if uses_current_xy(item):
         pass
     elif item.frame in FRAMES_GLOBAL:
         if not (isfinite(item.x) and -90.0 <= item.x <= 90.0):

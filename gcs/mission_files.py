@@ -1,0 +1,290 @@
+"""Mission files: QGC WPL 110 (``.waypoints``), QGC ``.plan`` JSON and a local-NED TOML list.
+
+API:
+- ``load_mission(path) -> MissionFile`` (``items``, ``home`` or None, ``format``), by
+  extension: ``.waypoints`` / ``.txt`` WPL 110, ``.plan`` QGC plan, ``.toml`` local list;
+  ``save_mission(path, items, home=None)`` the same way.
+- ``parse_wpl(text)`` / ``format_wpl(items)``, ``parse_plan(text)`` /
+  ``format_plan(items, home)``, ``parse_toml(text)`` / ``format_toml(items, home)``.
+- ``MissionFileError`` (a ValueError) names the file, line or item, and what is wrong.
+
+WPL 110 keeps every line as an item, item 0 included: when it is the home line (absolute
+GLOBAL NAV_WAYPOINT) it is also returned as ``home``; the vehicle stores it and does not fly
+it (docs/missions.md). ``.plan`` SimpleItems become items, ``plannedHomePosition`` the home;
+ComplexItems (survey, corridor) are refused. The TOML list (read with ``tomllib``, no
+extra dependency) is in metres about home, north / east / alt (or down), written as
+MAV_FRAME_LOCAL_NED items; TAKEOFF and LAND without north / east become
+GLOBAL_RELATIVE_ALT_INT items at 0, 0 ("where the vehicle is"). Writing TOML converts
+global items to local NED about ``home``.
+"""
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from pymavlink.dialects.v20 import common as mav
+
+from autopilot.mission.geo import DEFAULT_HOME, Home
+from autopilot.mission.items import (DO_CHANGE_SPEED, FRAME_LOCAL_NED, FRAME_MISSION, FRAMES_GLOBAL,
+                                     FRAMES_RELATIVE, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH,
+                                     NAV_TAKEOFF, NAV_WAYPOINT, MissionItem, is_home_placeholder,
+                                     item_position, uses_current_xy)
+
+
+class MissionFileError(ValueError):
+    """A mission file cannot be read or written; the message says where and why."""
+
+
+@dataclass
+class MissionFile:
+    """Items read from a file, the home position it gives (or None) and its format name."""
+
+    items: list[MissionItem]
+    home: Home | None
+    format: str
+
+
+# -- QGC WPL 110 ---------------------------------------------------------------------------
+WPL_HEADER = "QGC WPL 110"
+
+
+def parse_wpl(text: str, where: str = "<wpl>") -> MissionFile:
+    """Items of a QGC WPL 110 file (index current frame command p1..p4 x y z autocontinue)."""
+    lines = text.splitlines()
+    if not lines or not lines[0].strip().startswith(WPL_HEADER):
+        raise MissionFileError(f"{where}:1: first line must be '{WPL_HEADER}'")
+    items = []
+    for n, line in enumerate(lines[1:], start=2):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        cols = line.split()
+        if len(cols) != 12:
+            raise MissionFileError(f"{where}:{n}: expected 12 columns, found {len(cols)}")
+        try:
+            seq, current, frame, command, autocontinue = (int(cols[i]) for i in (0, 1, 2, 3, 11))
+            p1, p2, p3, p4, x, y, z = (float(c) for c in cols[4:11])
+        except ValueError as e:
+            raise MissionFileError(f"{where}:{n}: {e}") from None
+        if seq != len(items):
+            raise MissionFileError(f"{where}:{n}: index {seq}, expected {len(items)}")
+        items.append(MissionItem(seq, frame, command, p1, p2, p3, p4, x, y, z, autocontinue, current))
+    home = None
+    if items and is_home_placeholder(items[0], len(items)):
+        home = Home(items[0].x, items[0].y, items[0].z)
+    return MissionFile(items, home, "wpl")
+
+
+def format_wpl(items: list[MissionItem]) -> str:
+    """QGC WPL 110 text for items (tab separated, exact float reprs)."""
+    out = [WPL_HEADER]
+    for i, it in enumerate(items):
+        nums = (it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z)
+        out.append("\t".join([str(i), str(it.current), str(it.frame), str(it.command),
+                              *(repr(float(v)) for v in nums), str(it.autocontinue)]))
+    return "\n".join(out) + "\n"
+
+
+# -- QGC .plan -----------------------------------------------------------------------------
+def _num(v) -> float:
+    """JSON number or null (NaN)."""
+    return math.nan if v is None else float(v)
+
+
+def parse_plan(text: str, where: str = "<plan>") -> MissionFile:
+    """SimpleItems of a QGroundControl .plan file, and its planned home position."""
+    try:
+        plan = json.loads(text)
+        mission = plan["mission"]
+        raw = mission["items"]
+    except (ValueError, KeyError, TypeError) as e:
+        raise MissionFileError(f"{where}: not a QGC plan ({e})") from None
+    items = []
+    for n, it in enumerate(raw):
+        if it.get("type") != "SimpleItem":
+            raise MissionFileError(f"{where}: item {n}: {it.get('type')} ({it.get('complexItemType', '?')}) "
+                                   "is not supported; only SimpleItems")
+        try:
+            params = [_num(v) for v in it["params"]]
+            if len(params) != 7:
+                raise ValueError(f"{len(params)} params, expected 7")
+            items.append(MissionItem(len(items), int(it["frame"]), int(it["command"]), *params,
+                                     int(bool(it.get("autoContinue", True)))))
+        except (ValueError, KeyError, TypeError) as e:
+            raise MissionFileError(f"{where}: item {n}: {e}") from None
+    home = None
+    if mission.get("plannedHomePosition"):
+        lat, lon, alt = (_num(v) for v in mission["plannedHomePosition"])
+        home = Home(lat, lon, alt)
+    return MissionFile(items, home, "plan")
+
+
+def _json_num(v: float) -> float | None:
+    return None if math.isnan(v) else v
+
+
+def format_plan(items: list[MissionItem], home: Home | None = None) -> str:
+    """QGroundControl .plan JSON for items (SimpleItems) and a planned home position."""
+    simple = [{"type": "SimpleItem", "command": it.command, "frame": it.frame, "doJumpId": i + 1,
+               "autoContinue": bool(it.autocontinue),
+               "params": [_json_num(v) for v in (it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z)]}
+              for i, it in enumerate(items)]
+    mission = {"version": 2, "firmwareType": mav.MAV_AUTOPILOT_PX4, "vehicleType": mav.MAV_TYPE_QUADROTOR,
+               "cruiseSpeed": 2, "hoverSpeed": 2, "items": simple,
+               "plannedHomePosition": [home.lat_deg, home.lon_deg, home.alt_m] if home else None}
+    plan = {"fileType": "Plan", "version": 1, "groundStation": "qspse", "mission": mission,
+            "geoFence": {"version": 2, "circles": [], "polygons": []},
+            "rallyPoints": {"version": 2, "points": []}}
+    return json.dumps(plan, indent=2) + "\n"
+
+
+# -- local-NED TOML ------------------------------------------------------------------------
+TOML_TYPES = {"takeoff": NAV_TAKEOFF, "waypoint": NAV_WAYPOINT, "loiter": NAV_LOITER_TIME,
+              "land": NAV_LAND, "rtl": NAV_RETURN_TO_LAUNCH, "speed": DO_CHANGE_SPEED}
+_KEYS = {
+    "takeoff": {"alt", "down", "north", "east", "yaw"},
+    "waypoint": {"alt", "down", "north", "east", "yaw", "hold", "radius"},
+    "loiter": {"alt", "down", "north", "east", "time"},
+    "land": {"north", "east", "yaw"},
+    "rtl": set(),
+    "speed": {"speed", "kind"},
+}
+SPEED_KINDS = {"horizontal": 1, "climb": 2, "descent": 3}
+
+
+def _toml_item(seq: int, entry: dict, defaults: dict, where: str) -> MissionItem:
+    """One [[item]] table as a MissionItem."""
+    kind = entry.get("type")
+    if kind not in TOML_TYPES:
+        raise MissionFileError(f"{where}: type {kind!r} is not one of {', '.join(TOML_TYPES)}")
+    unknown = set(entry) - _KEYS[kind] - {"type"}
+    if unknown:
+        raise MissionFileError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} for {kind}")
+    cmd = TOML_TYPES[kind]
+    if kind == "rtl":
+        return MissionItem(seq, FRAME_MISSION, cmd)
+    if kind == "speed":
+        if "speed" not in entry:
+            raise MissionFileError(f"{where}: speed needs 'speed' (m/s)")
+        speed_kind = entry.get("kind", "horizontal")
+        if speed_kind not in SPEED_KINDS:
+            raise MissionFileError(f"{where}: kind {speed_kind!r} is not one of {', '.join(SPEED_KINDS)}")
+        return MissionItem(seq, FRAME_MISSION, cmd, SPEED_KINDS[speed_kind], float(entry["speed"]), -1.0)
+    if "alt" in entry and "down" in entry:
+        raise MissionFileError(f"{where}: give alt or down, not both")
+    if kind != "land" and "alt" not in entry and "down" not in entry:
+        raise MissionFileError(f"{where}: {kind} needs alt (m above home) or down (m)")
+    down = -float(entry["alt"]) if "alt" in entry else float(entry.get("down", 0.0))
+    yaw = float(entry.get("yaw", math.nan))
+    p1 = float(entry.get("hold", entry.get("time", 0.0)))
+    p2 = float(entry.get("radius", defaults.get("acceptance_radius", 0.0))) if kind == "waypoint" else 0.0
+    has_xy = "north" in entry or "east" in entry
+    if kind in ("takeoff", "land") and not has_xy:
+        return MissionItem(seq, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, cmd, p1, p2, 0.0, yaw, 0.0, 0.0, -down)
+    if not has_xy:
+        raise MissionFileError(f"{where}: {kind} needs north and east (m)")
+    north, east = float(entry.get("north", 0.0)), float(entry.get("east", 0.0))
+    return MissionItem(seq, FRAME_LOCAL_NED, cmd, p1, p2, 0.0, yaw, north, east, down)
+
+
+def parse_toml(text: str, where: str = "<toml>") -> MissionFile:
+    """Items of a local-NED TOML mission ([mission] defaults, [[item]] tables)."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise MissionFileError(f"{where}: {e}") from None
+    unknown = set(doc) - {"mission", "item"}
+    if unknown:
+        raise MissionFileError(f"{where}: unknown table(s) {', '.join(sorted(unknown))}")
+    defaults = doc.get("mission", {})
+    if set(defaults) - {"acceptance_radius"}:
+        raise MissionFileError(f"{where}: [mission] knows only acceptance_radius")
+    try:
+        items = [_toml_item(i, e, defaults, f"{where}: item {i}") for i, e in enumerate(doc.get("item", []))]
+    except (TypeError, ValueError) as e:
+        if isinstance(e, MissionFileError):
+            raise
+        raise MissionFileError(f"{where}: {e}") from None
+    return MissionFile(items, None, "toml")
+
+
+def _fmt(v: float) -> str:
+    return repr(round(float(v), 4))
+
+
+def _north_east_alt(it: MissionItem, home: Home | None) -> tuple[float, float, float]:
+    """Item position as north, east (m; NaN = where the vehicle is) and alt (m above home)."""
+    here_rel = uses_current_xy(it) and it.frame in FRAMES_RELATIVE
+    if it.frame in FRAMES_GLOBAL and home is None and not here_rel:
+        raise MissionFileError(f"item {it.seq}: a global item needs the home position to go to TOML")
+    if it.frame not in FRAMES_GLOBAL | {FRAME_LOCAL_NED}:
+        raise MissionFileError(f"item {it.seq}: frame {it.frame} has no TOML form")
+    east, north, alt = item_position(it, home or DEFAULT_HOME)
+    return north, east, alt
+
+
+def _toml_lines(it: MissionItem, kind: str, home: Home | None) -> list[str]:
+    """key = value lines of one [[item]] table."""
+    if kind == "rtl":
+        return []
+    if kind == "speed":
+        name = {v: k for k, v in SPEED_KINDS.items()}.get(int(it.param1), "horizontal")
+        return [f"speed = {_fmt(it.param2)}", f'kind = "{name}"']
+    north, east, alt = _north_east_alt(it, home)
+    lines = [] if math.isnan(north) else [f"north = {_fmt(north)}", f"east = {_fmt(east)}"]
+    if kind != "land":
+        lines.append(f"alt = {_fmt(alt)}")
+    if kind == "waypoint":
+        lines += [f"{key} = {_fmt(v)}" for key, v in (("hold", it.param1), ("radius", it.param2))
+                  if v and not math.isnan(v)]
+    if kind == "loiter":
+        lines.append(f"time = {_fmt(it.param1)}")
+    elif not math.isnan(it.param4):
+        lines.append(f"yaw = {_fmt(it.param4)}")
+    return lines
+
+
+def format_toml(items: list[MissionItem], home: Home | None = None) -> str:
+    """Local-NED TOML for items; global items are converted about home (needed then)."""
+    kinds = {v: k for k, v in TOML_TYPES.items()}
+    out = ["# qspse mission: metres about home, north / east / alt (up)"]
+    for it in items:
+        kind = kinds.get(it.command)
+        if kind is None:
+            raise MissionFileError(f"item {it.seq}: command {it.command} has no TOML form")
+        out += ["", "[[item]]", f'type = "{kind}"', *_toml_lines(it, kind, home)]
+    return "\n".join(out) + "\n"
+
+
+# -- by file name --------------------------------------------------------------------------
+_READERS = {".waypoints": parse_wpl, ".txt": parse_wpl, ".plan": parse_plan, ".toml": parse_toml}
+
+
+def load_mission(path: str | Path) -> MissionFile:
+    """Read a mission file; the format comes from the extension (.waypoints/.txt, .plan, .toml)."""
+    path = Path(path)
+    reader = _READERS.get(path.suffix.lower())
+    if reader is None:
+        raise MissionFileError(f"{path}: unknown mission format; use .waypoints, .plan or .toml")
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise MissionFileError(f"{path}: {e.strerror}") from None
+    return reader(text, str(path))
+
+
+def save_mission(path: str | Path, items: list[MissionItem], home: Home | None = None) -> None:
+    """Write a mission file; the format comes from the extension (.waypoints/.txt, .plan, .toml)."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in (".waypoints", ".txt"):
+        text = format_wpl(items)
+    elif suffix == ".plan":
+        text = format_plan(items, home)
+    elif suffix == ".toml":
+        text = format_toml(items, home)
+    else:
+        raise MissionFileError(f"{path}: unknown mission format; use .waypoints, .plan or .toml")
+    path.write_text(text)
