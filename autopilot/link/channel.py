@@ -30,7 +30,8 @@ class MavChannel:
         msgs = self.mav.parse_buffer(data) or []
         good = []
         for m in msgs:
-            if m.get_type() == "BAD_DATA":
+            kind = m.get_type()
+            if kind == "BAD_DATA" or kind.startswith("UNKNOWN_"):
                 self.bad_packets += 1
             else:
                 good.append(m)
