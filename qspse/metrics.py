@@ -113,6 +113,21 @@ def summary(tr: Trace) -> dict:
                              "swing": adjusting_time(tr, "ke_load") if load else None,
                              "system": adjusting_time(tr, "ke_total")},
         "phase_lag_s": {a: phase_lag_s(tr, a) for a in "xy"},
-        "hold_error_m": hold_error_m(tr) if sc.target is not None else None,
-        "energy_threshold_J": ENERGY_THRESHOLD_J,
     }
+
+
+def rise_time_s(tr: Trace, fraction: float = 0.9) -> float | None:
+    """First time (s) the distance to a set point falls below (1 - fraction) of its initial value."""
+    if tr.scenario.target is None:
+        return None
+    d = np.sqrt(sum((tr[a] - tr.scenario.target[i]) ** 2 for i, a in enumerate("xyz")))
+    if d[0] < 1e-9:
+        return None
+    below = np.nonzero(d <= (1.0 - fraction) * d[0])[0]
+    return float(tr["t"][below[0]]) if below.size else None
+
+
+def extras(tr: Trace) -> dict:
+    """Figures beyond the paper's tables: hold error after 10 s (m), 90 % rise time (s), threshold (J)."""
+    return {"hold_error_m": hold_error_m(tr) if tr.scenario.target is not None else None,
+            "rise_time_s": rise_time_s(tr), "energy_threshold_J": ENERGY_THRESHOLD_J}
