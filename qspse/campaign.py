@@ -138,8 +138,8 @@ def draws(c: Campaign) -> list[Draw]:
         v.update({name: float(values[i]) for name, values in drawn.items()})
         s, w = math.radians(float(v["swing_deg"])), float(v["wind"])
         out.append(Draw(i, str(v["controller"]), float(v["mass"]), float(v["stiffness"]), float(v["damping"]),
-                        (s * math.cos(swing_dir[i]), s * math.sin(swing_dir[i])),
-                        (w * math.cos(wind_dir[i]), w * math.sin(wind_dir[i]), 0.0), float(v["gust"])))
+                        (s * math.cos(swing_dir[i]) + 0.0, s * math.sin(swing_dir[i]) + 0.0),  # + 0.0: no -0.0
+                        (w * math.cos(wind_dir[i]) + 0.0, w * math.sin(wind_dir[i]) + 0.0, 0.0), float(v["gust"])))
     return out
 
 
@@ -348,10 +348,11 @@ def _tick(n: int) -> None:
 
 def _job(args: tuple) -> list[dict]:
     """A pool task: a batch of draws, or one draw on the single path."""
-    kind, base, batch, gains = args
+    kind, c, batch = args  # the Campaign travels, not its Scenario (whose reference is a closure)
+    base = c.base()
     if kind == "batch":
-        return fly_batch(base, batch, gains, _tick)
-    rows = [fly_single(base, d, gains) for d in batch]
+        return fly_batch(base, batch, c.gains, _tick)
+    rows = [fly_single(base, d, c.gains) for d in batch]
     _tick(len(batch) * int(round(base.duration / base.dt)))
     return rows
 
@@ -362,12 +363,13 @@ def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | N
     workers = workers or os.cpu_count() or 1
     jobs = []
     for name in sorted({d.controller for d in all_draws}):
+        make_controller(name, base.params, c.gains)  # ValueError for an unknown law or gain, before any work
         group = [d for d in all_draws if d.controller == name]
         if batchable(name):
             size = math.ceil(len(group) / workers)
-            jobs += [("batch", base, group[i:i + size], c.gains) for i in range(0, len(group), size)]
+            jobs += [("batch", c, group[i:i + size]) for i in range(0, len(group), size)]
         else:
-            jobs += [("single", base, [d], c.gains) for d in group]
+            jobs += [("single", c, [d]) for d in group]
     total = len(all_draws) * int(round(base.duration / base.dt))
     ctx = mp.get_context("spawn")
     counter = ctx.Value("q", 0)
