@@ -29,7 +29,7 @@ from pymavlink.dialects.v20 import common as mav
 
 from autopilot.mission.geo import DEFAULT_HOME, Home
 from autopilot.mission.items import (DO_CHANGE_SPEED, FRAME_LOCAL_NED, FRAME_MISSION, FRAMES_GLOBAL,
-                                     FRAMES_RELATIVE, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH,
+                                     FRAMES_RELATIVE, NAV_DELAY, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH,
                                      NAV_TAKEOFF, NAV_WAYPOINT, MissionItem, is_home_placeholder,
                                      item_position, uses_current_xy)
 
@@ -142,13 +142,14 @@ def format_plan(items: list[MissionItem], home: Home | None = None) -> str:
 
 # -- local-NED TOML ------------------------------------------------------------------------
 TOML_TYPES = {"takeoff": NAV_TAKEOFF, "waypoint": NAV_WAYPOINT, "loiter": NAV_LOITER_TIME,
-              "land": NAV_LAND, "rtl": NAV_RETURN_TO_LAUNCH, "speed": DO_CHANGE_SPEED}
+              "land": NAV_LAND, "rtl": NAV_RETURN_TO_LAUNCH, "delay": NAV_DELAY, "speed": DO_CHANGE_SPEED}
 _KEYS = {
     "takeoff": {"alt", "down", "north", "east", "yaw"},
     "waypoint": {"alt", "down", "north", "east", "yaw", "hold", "radius"},
     "loiter": {"alt", "down", "north", "east", "time"},
     "land": {"north", "east", "yaw"},
     "rtl": set(),
+    "delay": {"time"},
     "speed": {"speed", "kind"},
 }
 SPEED_KINDS = {"horizontal": 1, "climb": 2, "descent": 3}
@@ -165,6 +166,10 @@ def _toml_item(seq: int, entry: dict, defaults: dict, where: str) -> MissionItem
     cmd = TOML_TYPES[kind]
     if kind == "rtl":
         return MissionItem(seq, FRAME_MISSION, cmd)
+    if kind == "delay":
+        if "time" not in entry:
+            raise MissionFileError(f"{where}: delay needs 'time' (s)")
+        return MissionItem(seq, FRAME_MISSION, cmd, float(entry["time"]), -1.0, -1.0, -1.0)
     if kind == "speed":
         if "speed" not in entry:
             raise MissionFileError(f"{where}: speed needs 'speed' (m/s)")
@@ -229,6 +234,8 @@ def _toml_lines(it: MissionItem, kind: str, home: Home | None) -> list[str]:
     """key = value lines of one [[item]] table."""
     if kind == "rtl":
         return []
+    if kind == "delay":
+        return [f"time = {_fmt(it.param1)}"]
     if kind == "speed":
         name = {v: k for k, v in SPEED_KINDS.items()}.get(int(it.param1), "horizontal")
         return [f"speed = {_fmt(it.param2)}", f'kind = "{name}"']

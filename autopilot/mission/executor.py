@@ -17,8 +17,9 @@ API:
 Rules: a position item is reached inside its horizontal acceptance radius and within
 ``altitude_acceptance`` of its altitude (TAKEOFF: at or above its altitude less
 ``altitude_acceptance``), then after its hold time (NAV_WAYPOINT param1, NAV_LOITER_TIME
-param1, s). DO_CHANGE_SPEED takes effect at once. LAND and RTL end when ``landed``. Every
-item, DO_ items too, is reported by MISSION_ITEM_REACHED once. After the last item the
+param1, s). NAV_DELAY holds where the vehicle is for param1 s. DO_CHANGE_SPEED takes
+effect at once. LAND and RTL end when ``landed``. Every item but RTL, DO_ items too, is
+reported by MISSION_ITEM_REACHED once (no report for RTL, as PX4: MAVSDK counts on it). After the last item the
 mission is COMPLETE: the vehicle holds at the last target, or stays landed (action LAND)
 when the mission ended with LAND or RTL. A QGC WPL home line at item 0
 (``items.is_home_placeholder``) is skipped without a MISSION_ITEM_REACHED. ``autocontinue`` is ignored (always continue).
@@ -34,7 +35,7 @@ from pymavlink.dialects.v20 import common as mav
 from sitl.physics.frames import frd_to_euler
 
 from .geo import Home
-from .items import (DO_CHANGE_SPEED, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH,
+from .items import (DO_CHANGE_SPEED, NAV_DELAY, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH,
                     NAV_TAKEOFF, NAV_WAYPOINT, SPEED_DEFAULT, SPEED_NO_CHANGE, MissionItem,
                     is_home_placeholder, item_position)
 
@@ -133,6 +134,8 @@ class MissionExecutor:
     def _enter_item(self) -> None:
         """Forget progress on the current item (anchor and reach time)."""
         self._anchor: tuple[float, float] | None = None
+        self._started_at = 0.0
+        self._entry: Vec3 = (0.0, 0.0, 0.0)
         self._reached_at: float | None = None
 
     def update(self, pos: Vec3, home: Home, now: float, landed: bool = False) -> Step:
@@ -150,7 +153,8 @@ class MissionExecutor:
             if not done:
                 step.target = self._last_target = target
                 return step
-            step.messages.append(mav.MAVLink_mission_item_reached_message(item.seq))
+            if item.command != NAV_RETURN_TO_LAUNCH:
+                step.messages.append(mav.MAVLink_mission_item_reached_message(item.seq))
             self.current += 1
             self._enter_item()
         self.state = mav.MISSION_STATE_COMPLETE
@@ -181,6 +185,10 @@ class MissionExecutor:
             return self._target(Action.RTL, (0.0, 0.0, pos[2]), None, item), landed
         if self._anchor is None:
             self._anchor = (pos[0], pos[1])
+            self._started_at = now
+            self._entry = self._last_target.position if self._last_target else tuple(pos)
+        if item.command == NAV_DELAY:
+            return self._target(Action.HOLD, self._entry, None, item), now - self._started_at >= item.param1
         x, y, z = item_position(item, home)
         if isnan(x):
             x, y = self._anchor

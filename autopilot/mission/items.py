@@ -10,7 +10,7 @@ API:
   MAV_MISSION_* result code and a sentence, or None when it can.
 - ``item_position(item, home) -> (x, y, z) | None``: the item's target in world ENU metres
   relative to home; NaN x and y mean "the vehicle's horizontal position" (TAKEOFF / LAND
-  with no coordinates); None for items without a position (RTL, DO_CHANGE_SPEED).
+  with no coordinates); None for items without a position (RTL, NAV_DELAY, DO_CHANGE_SPEED).
 - ``uses_current_xy(item)``: TAKEOFF / LAND with no horizontal position (NaN, or 0, 0 in a
   global frame): flown from where the vehicle is.
 - ``is_home_placeholder(first, count)``: True when item 0 is the home line of a QGC WPL 110 file
@@ -32,6 +32,7 @@ NAV_LOITER_TIME = mav.MAV_CMD_NAV_LOITER_TIME
 NAV_RETURN_TO_LAUNCH = mav.MAV_CMD_NAV_RETURN_TO_LAUNCH
 NAV_LAND = mav.MAV_CMD_NAV_LAND
 NAV_TAKEOFF = mav.MAV_CMD_NAV_TAKEOFF
+NAV_DELAY = mav.MAV_CMD_NAV_DELAY
 DO_CHANGE_SPEED = mav.MAV_CMD_DO_CHANGE_SPEED
 
 SUPPORTED_COMMANDS = {
@@ -40,6 +41,7 @@ SUPPORTED_COMMANDS = {
     NAV_RETURN_TO_LAUNCH: "NAV_RETURN_TO_LAUNCH",
     NAV_LAND: "NAV_LAND",
     NAV_TAKEOFF: "NAV_TAKEOFF",
+    NAV_DELAY: "NAV_DELAY",
     DO_CHANGE_SPEED: "DO_CHANGE_SPEED",
 }
 POSITION_COMMANDS = {NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LAND, NAV_TAKEOFF}
@@ -188,6 +190,8 @@ def _check_params(item: MissionItem) -> Refusal | None:
     hold_ok = p1 >= 0.0 and isfinite(p1) or (isnan(p1) and item.command == NAV_WAYPOINT)
     if item.command in (NAV_WAYPOINT, NAV_LOITER_TIME) and not hold_ok:
         return Refusal(mav.MAV_MISSION_INVALID_PARAM1, f"hold time {p1} s must be >= 0")
+    if item.command == NAV_DELAY and not (0.0 <= p1 < inf):
+        return Refusal(mav.MAV_MISSION_INVALID_PARAM1, f"delay {p1} s must be >= 0 (no time of day)")
     if item.command == NAV_WAYPOINT and not (isnan(p2) or 0.0 <= p2 < inf):
         return Refusal(mav.MAV_MISSION_INVALID_PARAM2, f"acceptance radius {p2} m must be >= 0")
     if item.command == DO_CHANGE_SPEED:

@@ -66,6 +66,10 @@ down = -2.0
 time = 2.0
 
 [[item]]
+type = "delay"
+time = 1.5
+
+[[item]]
 type = "land"
 """
 
@@ -132,7 +136,7 @@ def test_toml_local_ned_items_fly_where_they_say():
     f = parse_toml(TOML)
     cmds = [i.command for i in f.items]
     assert cmds == [mav.MAV_CMD_NAV_TAKEOFF, mav.MAV_CMD_NAV_WAYPOINT, mav.MAV_CMD_DO_CHANGE_SPEED,
-                    mav.MAV_CMD_NAV_LOITER_TIME, mav.MAV_CMD_NAV_LAND]
+                    mav.MAV_CMD_NAV_LOITER_TIME, mav.MAV_CMD_NAV_DELAY, mav.MAV_CMD_NAV_LAND]
     wp = f.items[1]
     assert wp.frame == mav.MAV_FRAME_LOCAL_NED and (wp.x, wp.y, wp.z) == (5.0, 2.0, -3.5)
     assert (wp.param1, wp.param2, wp.param4) == (1.0, 0.4, 90.0)
@@ -153,6 +157,7 @@ def test_toml_local_ned_items_fly_where_they_say():
     ('[[item]]\ntype = "waypoint"\nalt = 2\n', "needs north and east"),
     ('[[item]]\ntype = "takeoff"\n', "needs alt"),
     ('[[item]]\ntype = "speed"\n', "needs 'speed'"),
+    ('[[item]]\ntype = "delay"\n', "needs 'time'"),
     ('[[item]]\ntype = "waypoint"\nnorth = "x"\neast = 1\nalt = 2\n', "could not convert"),
     ('[items]\n', "unknown table"),
     ('[[item]\n', "<toml>"),

@@ -102,6 +102,7 @@ REFUSALS = [
     ("negative hold", wp(1, 1, 3, param1=-1.0), mav.MAV_MISSION_INVALID_PARAM1, "hold time"),
     ("negative radius", wp(1, 1, 3, param2=-1.0), mav.MAV_MISSION_INVALID_PARAM2, "acceptance radius"),
     ("bad speed", MissionItem(0, mav.MAV_FRAME_MISSION, mav.MAV_CMD_DO_CHANGE_SPEED, param1=1, param2=0.0), mav.MAV_MISSION_INVALID_PARAM2, "speed"),
+    ("time-of-day delay", MissionItem(0, mav.MAV_FRAME_MISSION, mav.MAV_CMD_NAV_DELAY, param1=-1.0, param2=12), mav.MAV_MISSION_INVALID_PARAM1, "delay"),
     ("beyond fence", wp(300.0, 0.0, 3.0), mav.MAV_MISSION_DENIED, "geofence"),
     ("above fence", wp(1.0, 0.0, 60.0), mav.MAV_MISSION_DENIED, "geofence"),
 ]
