@@ -11,7 +11,8 @@ max_items=500, timeout=1.0, retries=5)``.
 - ``home`` and ``fence`` are attributes the autopilot updates when parameters change;
   ``mission`` is the stored mission (a tuple), ``revision`` counts changes to it. A new
   mission is loaded into the executor (``executor.load``); MISSION_SET_CURRENT calls
-  ``executor.set_current``.
+  ``executor.set_current``. ``set_current(seq) -> (ok, messages)`` serves
+  MAV_CMD_DO_SET_MISSION_CURRENT (what MAVProxy's ``wp set`` sends) for the commander.
 
 Protocol: MISSION_COUNT -> MISSION_REQUEST_INT 0..n-1 -> MISSION_ITEM_INT (or legacy
 MISSION_ITEM) -> MISSION_ACK. Each item is checked as it arrives (``items.check_item``);
@@ -197,12 +198,20 @@ class MissionServer:
             self._store([])
         return [self._ack(partner, mav.MAV_MISSION_ACCEPTED, msg.mission_type)]
 
+    def set_current(self, seq: int) -> tuple[bool, list]:
+        """Make item seq current (MISSION_SET_CURRENT, or MAV_CMD_DO_SET_MISSION_CURRENT from
+        the commander); returns whether it was done and the messages to send (MISSION_CURRENT,
+        after a warning STATUSTEXT when seq is out of range)."""
+        ok = self.executor.set_current(seq)
+        current = self.executor.mission_current(self.executor.state == mav.MISSION_STATE_ACTIVE)
+        if ok:
+            return True, [current]
+        return False, [*statustext(mav.MAV_SEVERITY_WARNING,
+                                   f"Mission item {seq} cannot be current: the mission has {len(self.mission)} items"),
+                       current]
+
     def _on_set_current(self, msg, partner, now) -> list:
-        if self.executor.set_current(msg.seq):
-            return [self.executor.mission_current(self.executor.state == mav.MISSION_STATE_ACTIVE)]
-        return [*statustext(mav.MAV_SEVERITY_WARNING,
-                            f"Mission item {msg.seq} cannot be current: the mission has {len(self.mission)} items"),
-                self.executor.mission_current(self.executor.state == mav.MISSION_STATE_ACTIVE)]
+        return self.set_current(msg.seq)[1]
 
     _HANDLERS = {
         "MISSION_COUNT": _on_count,

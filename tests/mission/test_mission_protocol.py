@@ -201,6 +201,10 @@ def test_clear_and_set_current():
     with pytest.raises(MissionError, match="refused"):
         client.set_current(40)
     assert server.executor.current == 3
+    ok, out = server.set_current(1)  # the MAV_CMD_DO_SET_MISSION_CURRENT path
+    assert ok and out[0].get_type() == "MISSION_CURRENT" and out[0].seq == 1 and out[0].total == len(MISSION)
+    ok, out = server.set_current(99)
+    assert not ok and out[-1].seq == 1 and "99" in texts(out)[0]
     client.clear()
     assert server.mission == () and client.download() == []
 
