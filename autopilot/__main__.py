@@ -34,7 +34,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     d, c, pp = AutopilotConfig(), CommanderConfig(), PlantParams()
     p.add_argument("--instance", "-i", type=int, default=0, help="instance i: ports + i, system id 1 + i (default 0)")
     p.add_argument("--host", default="127.0.0.1", help="address of the simulator and the local bind (default 127.0.0.1)")
-    p.add_argument("--gcs-host", default="127.0.0.1", help="where the GCS and API streams go until someone talks")
+    p.add_argument("--gcs-remote", type=_address, default=None, metavar="HOST:PORT",
+                   help=f"where the GCS stream goes until someone talks (default 127.0.0.1:{GCS_REMOTE})")
+    p.add_argument("--api-remote", type=_address, default=None, metavar="HOST:PORT",
+                   help=f"where the API stream goes until someone talks (default 127.0.0.1:{API_REMOTE_BASE} + i)")
     p.add_argument("--controller", choices=CONTROLLER_NAMES, default=DEFAULT_CONTROLLER,
                    help=f"control law (default {DEFAULT_CONTROLLER})")
     p.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
@@ -61,6 +64,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
 
 
+def _address(text: str) -> tuple[str, int]:
+    host, _, port = text.rpartition(":")
+    return (host or "127.0.0.1", int(port))
+
+
 def _gains(items: list[str]) -> dict[str, float] | None:
     out = {}
     for item in items:
@@ -82,10 +90,10 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
     tlog = TlogWriter(open(args.tlog, "wb")) if args.tlog else None
     sysid = cfg.sysid
     sim = MavChannel("sim", UdpTransport((args.host, 0), (args.host, SIM_BASE_PORT + i)), sysid, COMPONENT, tlog)
-    gcs = MavChannel("gcs", UdpTransport((args.host, GCS_LOCAL_BASE + i), (args.gcs_host, GCS_REMOTE)),
-                     sysid, COMPONENT, tlog)
-    api = MavChannel("api", UdpTransport((args.host, API_LOCAL_BASE + i), (args.gcs_host, API_REMOTE_BASE + i)),
-                     sysid, COMPONENT, tlog)
+    gcs_remote = args.gcs_remote or ("127.0.0.1", GCS_REMOTE)
+    api_remote = args.api_remote or ("127.0.0.1", API_REMOTE_BASE + i)
+    gcs = MavChannel("gcs", UdpTransport((args.host, GCS_LOCAL_BASE + i), gcs_remote), sysid, COMPONENT, tlog)
+    api = MavChannel("api", UdpTransport((args.host, API_LOCAL_BASE + i), api_remote), sysid, COMPONENT, tlog)
     return Autopilot(cfg, sim, [gcs, api]), [(sim, True), (gcs, False), (api, False)]
 
 
