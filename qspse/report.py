@@ -262,6 +262,10 @@ def plot_case(traces: dict, case: str, out: Path) -> list[str]:
                 ax.plot(tr["t"], y, color=COLORS[ctrl], lw=1.0, label=LABELS[ctrl])
             if with_ref:
                 ax.plot(tr["t"], tr[f"{col}_ref"], "k--", lw=0.8, label="reference")
+            if stem == "kinetic_energy":
+                ax.set_yscale("log")
+                ax.set_ylim(1e-7, None)
+                ax.axhline(ENERGY_THRESHOLD_J, color="k", ls=":", lw=0.8, label="adjusting threshold")
             ax.set_ylabel(f"{label}")
             ax.grid(alpha=0.3)
         axes[0, 0].set_title(f"Case {case}: {ylabel}")

@@ -1,0 +1,21 @@
+"""Closed-loop runs shared by the scenario tests: every (case, controller) flown once per session."""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import pytest
+
+from qspse.scenarios import scenario
+from qspse.simulate import Trace, run
+
+
+@lru_cache(maxsize=None)
+def flown(case: str, controller: str) -> Trace:
+    """The recorded run of one paper scenario with one controller (default gains)."""
+    return run(scenario(case), controller)
+
+
+@pytest.fixture
+def fly():
+    """Access to the cached runs: fly(case, controller) -> Trace."""
+    return flown
