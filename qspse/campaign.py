@@ -7,7 +7,8 @@ controller, flown together in batches (numpy over vehicles) on every core.
 - `draws(campaign)` turns it into `Draw`s, one per run; `Draw.scenario` and `Draw.wind`
   give exactly what the single-run path (`qspse.simulate.run`) would fly.
 - `run_campaign` flies them; every run yields the figures of `qspse.metrics.summary`,
-  flattened to one row ("overshoot_m.x", ...), computed on the fly instead of from a trace.
+  flattened to one row ("overshoot_m.x", ...), and of `qspse.metrics.extras`, computed on
+  the fly instead of from a trace.
 """
 from __future__ import annotations
 
@@ -31,6 +32,13 @@ from qspse.simulate import COLUMNS, Trace
 from sitl.physics import Plant, Wind
 from sitl.physics.batch import BatchPlant, euler_rates_from_body_rates
 
+#: numpy's AVX-512 loops (SVML) give arcsin, arctan2 and power within an ulp of libm but not
+#: equal to it, and closed loops amplify an ulp to 1e-6 in 15 s; the workers start with them off
+#: (names of numpy 1.x and 2.x; numpy ignores the ones it does not dispatch), which makes the
+#: batched runs bit-equal to the single-run path (pure-Python math) and costs no speed here.
+NUMPY_ENV = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR AVX512F AVX512CD AVX512_SKX "
+                                         "AVX512_CLX AVX512_CNL AVX512_KNL AVX512_KNM"}
+RISE_FRACTION = 0.9  #: metrics.rise_time_s's default fraction
 Progress = Callable[[int, int], None]  #: called with (vehicle-steps done, vehicle-steps in all)
 
 
@@ -163,7 +171,7 @@ def flat(summary: dict) -> dict:
 
 
 class OnlineMetrics:
-    """The figures of metrics.summary for N runs of one scenario, accumulated row by row.
+    """The figures of metrics.summary and metrics.extras for N runs of one scenario, accumulated row by row.
 
     Row i is the state after i steps (as simulate.run records it); each figure follows the
     definition in qspse.metrics and gives the same number without keeping the trace
@@ -178,6 +186,8 @@ class OnlineMetrics:
         self.dmax = np.full((3, n), -np.inf)
         self.dmin = np.full((3, n), np.inf)
         self.hold = np.full(n, -np.inf)
+        self.rise_row = np.full(n, -1)
+        self.rise_level = None
         self.swing_max = np.zeros((2, n))
         self.crossed = np.zeros((2, n), dtype=bool)
         self.last_above = np.full((3, n), -1)
@@ -197,6 +207,11 @@ class OnlineMetrics:
             d = pos - np.reshape(sc.target, (3, 1))
             np.maximum(self.dmax, d, out=self.dmax)
             np.minimum(self.dmin, d, out=self.dmin)
+            dist = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+            if i == 0:
+                self.rise_start = dist
+                self.rise_level = (1.0 - RISE_FRACTION) * dist
+            self.rise_row = np.where((self.rise_row < 0) & (dist <= self.rise_level), i, self.rise_row)
             if self.t[i] >= self.hold_from:
                 e = pos - np.reshape(ref_pos, (3, 1))
                 np.maximum(self.hold, np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]), out=self.hold)
@@ -217,7 +232,7 @@ class OnlineMetrics:
             self.window_xy[k, 2:4] = np.reshape(ref_pos[0:2], (2, 1))
 
     def rows(self, controller: str) -> list[dict]:
-        """One flattened summary per run, keys as flat(metrics.summary(...))."""
+        """One row per run, keys as flat(metrics.summary(tr)) followed by metrics.extras(tr)."""
         sc, n = self.sc, len(self.has_load)
         target = sc.target
         swing = np.where(self.crossed, self.swing_max, self.last_swing) if sc.swing_after_release else self.swing_max
@@ -243,6 +258,8 @@ class OnlineMetrics:
             for j, a in enumerate("xy"):
                 row[f"phase_lag_s.{a}"] = self._phase_lag(j, v, controller) if target is None else None
             row["hold_error_m"] = float(self.hold[v]) if target is not None and np.isfinite(self.hold[v]) else None
+            rises = target is not None and self.rise_start[v] >= 1e-9 and self.rise_row[v] >= 0
+            row["rise_time_s"] = float(self.t[self.rise_row[v]]) if rises else None
             row["energy_threshold_J"] = metrics.ENERGY_THRESHOLD_J
             out.append(row)
         return out
@@ -322,13 +339,13 @@ def fly_batch(base: Scenario, batch: Sequence[Draw], gains: dict | None = None,
 
 
 def fly_single(base: Scenario, d: Draw, gains: dict | None = None) -> dict:
-    """One draw through the single-run path (qspse.simulate.run and qspse.metrics.summary)."""
+    """One draw through the single-run path (qspse.simulate.run, metrics.summary and metrics.extras)."""
     from qspse.simulate import run
 
     if d.wind() is not None:
         raise ValueError(f"controller {d.controller!r} has no batched form, and the single-run path flies no wind")
     tr = run(d.scenario(base), d.controller, gains)
-    return {**d.row(), **flat(metrics.summary(tr))}
+    return {**d.row(), **flat(metrics.summary(tr)), **metrics.extras(tr)}
 
 
 _counter = None
@@ -373,13 +390,22 @@ def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | N
     total = len(all_draws) * int(round(base.duration / base.dt))
     ctx = mp.get_context("spawn")
     counter = ctx.Value("q", 0)
-    with ctx.Pool(min(workers, len(jobs)), initializer=_init_worker, initargs=(counter,)) as pool:
-        pending = pool.map_async(_job, jobs, chunksize=1)
-        while not pending.ready():
-            pending.wait(0.25)
-            if progress is not None:
-                progress(counter.value, total)
-        results = pending.get()
+    saved = {k: os.environ.get(k) for k in NUMPY_ENV}
+    os.environ.update(NUMPY_ENV)  # inherited by the spawned workers only: numpy reads it on import
+    try:
+        with ctx.Pool(min(workers, len(jobs)), initializer=_init_worker, initargs=(counter,)) as pool:
+            pending = pool.map_async(_job, jobs, chunksize=1)
+            while not pending.ready():
+                pending.wait(0.25)
+                if progress is not None:
+                    progress(counter.value, total)
+            results = pending.get()
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
     if progress is not None:
         progress(total, total)
     return sorted((row for rows in results for row in rows), key=lambda r: r["run"])

@@ -1,0 +1,60 @@
+"""The batched plant gives, vehicle by vehicle, what a single Plant gives (same inputs, 1e-9)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sitl.physics import ForcePulse, Plant, PlantParams, SwingPulse, Wind
+from sitl.physics.batch import BatchPlant
+
+PARAMS = [PlantParams(), PlantParams(m=0.2, k=9.0, c=3.5), PlantParams(m=0.0), PlantParams(m=1.0, k=24.0, K0=0.05, K1=0.1)]
+WINDS = [None, Wind(mean=(2.0, -1.0, 0.0)), Wind(mean=(0.5, 0.5, 0.0), gust=1.0, seed=3), Wind(gust=2.0, seed=7)]
+PULSES = (SwingPulse(start=0.1, duration=0.1, alpha_acc=2.0, beta_acc=-1.0), ForcePulse(0.25, 0.05, (1.0, 0.0, -2.0)))
+INITIAL = [dict(pos=(0.0, 0.0, 2.0)), dict(pos=(1.0, -1.0, 3.0), vel=(0.3, 0.0, -0.1), swing=(0.4, -0.2)),
+           dict(euler=(0.1, -0.05, 0.7), rates=(0.2, 0.1, -0.3)), dict(swing=(-0.3, 0.6), swing_rates=(1.0, -0.5))]
+
+
+def wrench(p: PlantParams, k: int, v: int) -> tuple[float, tuple[float, float, float]]:
+    """A varying thrust (N) and torque (N m) for step k of vehicle v."""
+    return ((p.M + p.m) * p.g * (1.0 + 0.2 * np.sin(0.01 * k + v)),
+            (0.02 * np.sin(0.013 * k), -0.015 * np.cos(0.007 * k + v), 0.004 * np.sin(0.02 * k)))
+
+
+def stacked(initial: list[dict]) -> dict:
+    """BatchPlant.reset arguments from one Plant.reset dict per vehicle."""
+    keys = {"pos": (0.0,) * 3, "vel": (0.0,) * 3, "euler": (0.0,) * 3, "rates": (0.0,) * 3,
+            "swing": (0.0, 0.0), "swing_rates": (0.0, 0.0)}
+    return {k: np.array([d.get(k, dflt) for d in initial]).T for k, dflt in keys.items()}
+
+
+@pytest.mark.parametrize("integrator", ["euler", "semi-implicit"])
+def test_batch_plant_matches_single_plants(integrator):
+    steps = 400
+    singles = []
+    for p, w, init in zip(PARAMS, WINDS, INITIAL):
+        plant = Plant(p, model="euler", integrator=integrator, ground=False, wind=w, pulses=PULSES)
+        plant.reset(**init)
+        singles.append(plant)
+    batch = BatchPlant(PARAMS, integrator=integrator, winds=WINDS, pulses=PULSES)
+    batch.reset(**stacked(INITIAL))
+    for k in range(steps):
+        cmds = [wrench(p, k, v) for v, p in enumerate(PARAMS)]
+        for plant, (thrust, torque) in zip(singles, cmds):
+            plant.step_wrench(thrust, torque)
+        batch.step_wrench(np.array([c[0] for c in cmds]), np.array([c[1] for c in cmds]).T)
+    assert batch.t == pytest.approx(singles[0].t, abs=1e-12)
+    for v, plant in enumerate(singles):
+        assert np.max(np.abs(batch.y[:, v] - np.array(plant.y))) < 1e-9
+        assert batch.tension[v] == pytest.approx(plant.tension, abs=1e-9)
+        assert batch.cable_length[v] == pytest.approx(plant.cable_length, abs=1e-12)
+        assert np.allclose(batch.body_rates[:, v], plant.body_rates, atol=1e-9, rtol=0)
+        assert np.allclose([e[v] for e in batch.kinetic_energy()], plant.kinetic_energy, atol=1e-9, rtol=0)
+        if plant.params.has_load:
+            assert np.allclose(batch.swing[:, v], plant.swing, atol=1e-12, rtol=0)
+    # the run did something: loads swung, winds and pulses acted
+    assert np.max(np.abs(batch.swing[:, [0, 1, 3]])) > 0.05
+
+
+def test_unsupported_integrator_is_refused_by_name():
+    with pytest.raises(ValueError, match="rk4"):
+        BatchPlant([PlantParams()], integrator="rk4")
