@@ -4,7 +4,7 @@ API:
 - ``MissionExecutor(acceptance_radius=1.0, altitude_acceptance=0.8)`` (metres; an item's
   own acceptance radius, NAV_WAYPOINT param2 > 0, wins over the default).
 - ``load(items)``: new mission (state NOT_STARTED, current 0);
-  ``set_current(seq) -> bool``; ``start()`` / ``pause()`` when the commander enters or
+  ``set_current(seq) -> bool`` (a COMPLETE mission becomes PAUSED: ``start()`` flies on); ``start()`` / ``pause()`` when the commander enters or
   leaves AUTO.MISSION; ``current``, ``state`` (MISSION_STATE_*), ``items``.
 - ``update(pos, home, now, landed=False) -> Step``: ``pos`` is the vehicle's world ENU
   position about home (m), ``home`` a ``geo.Home``, ``now`` seconds on the autopilot's
@@ -99,6 +99,7 @@ class MissionExecutor:
         self._speeds: dict[str, float | None] = {"xy": None, "up": None, "down": None}
         self._enter_item()
         self._last_target: Target | None = None
+        self._hold_pos: Vec3 | None = None
         self._announced = -1
 
     def set_current(self, seq: int) -> bool:
@@ -107,7 +108,7 @@ class MissionExecutor:
             return False
         self.current = seq
         if self.state == mav.MISSION_STATE_COMPLETE:
-            self.state = mav.MISSION_STATE_ACTIVE
+            self.state = mav.MISSION_STATE_PAUSED  # resumable: start() flies on from seq
         self._enter_item()
         return True
 
@@ -119,11 +120,13 @@ class MissionExecutor:
             self.current = 0
             self._enter_item()
         self.state = mav.MISSION_STATE_ACTIVE
+        self._hold_pos = None
 
     def pause(self) -> None:
         """Suspend an active mission (the commander left AUTO.MISSION)."""
         if self.state == mav.MISSION_STATE_ACTIVE:
             self.state = mav.MISSION_STATE_PAUSED
+            self._hold_pos = None
 
     def mission_current(self, in_mission_mode: bool) -> mav.MAVLink_mission_current_message:
         """MISSION_CURRENT with seq, total, mission_state and mission_mode (1 in mission, 2 suspended)."""
@@ -140,9 +143,9 @@ class MissionExecutor:
 
     def update(self, pos: Vec3, home: Home, now: float, landed: bool = False) -> Step:
         """Advance on the vehicle's ENU position (m) at time now (s); returns target and messages."""
-        step = Step(self._hold_target(pos))
         if self.state != mav.MISSION_STATE_ACTIVE:
-            return step
+            return Step(self._idle_target(pos))
+        step = Step(Target(Action.HOLD, tuple(pos)))  # replaced below
         self.current = max(self.current, self._first)
         while self.current < len(self.items):
             item = self.items[self.current]
@@ -161,16 +164,19 @@ class MissionExecutor:
         self.current = len(self.items) - 1
         self._announced = self.current
         step.messages.append(self.mission_current(True))
-        step.target = self._hold_target(pos)
+        step.target = self._idle_target(pos)
         return step
 
-    def _hold_target(self, pos: Vec3) -> Target:
-        """Target when not flying an item: stay landed after LAND / RTL, else hold the last target."""
+    def _idle_target(self, pos: Vec3) -> Target:
+        """Target when no item is flown: complete, stay landed after LAND / RTL or hold the last
+        target; not started or paused, hold where the vehicle was when it stopped."""
         last = self._last_target
-        if last is None:
-            return Target(Action.HOLD, tuple(pos))
-        action = Action.LAND if last.action in (Action.LAND, Action.RTL) else Action.HOLD
-        return Target(action, last.position, last.yaw, seq=last.seq)
+        if self.state == mav.MISSION_STATE_COMPLETE and last is not None:
+            action = Action.LAND if last.action in (Action.LAND, Action.RTL) else Action.HOLD
+            return Target(action, last.position, last.yaw, seq=last.seq)
+        if self._hold_pos is None:
+            self._hold_pos = tuple(pos)
+        return Target(Action.HOLD, self._hold_pos)
 
     def _item_step(self, item: MissionItem, pos: Vec3, home: Home, now: float,
                    landed: bool) -> tuple[Target, bool]:

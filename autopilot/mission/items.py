@@ -165,29 +165,33 @@ def is_home_placeholder(first: MissionItem, count: int) -> bool:
             and first.frame in FRAMES_ABSOLUTE)
 
 
-def _check_numbers(item: MissionItem) -> Refusal | None:
-    """Coordinates present and in range for the item's frame."""
-    if uses_current_xy(item):
-        pass
-    elif item.frame in FRAMES_GLOBAL:
+def _check_xy(item: MissionItem) -> Refusal | None:
+    """Horizontal coordinates present and in range for the item's frame."""
+    if item.frame in FRAMES_GLOBAL:
         if not (isfinite(item.x) and -90.0 <= item.x <= 90.0):
             return Refusal(mav.MAV_MISSION_INVALID_PARAM5_X, f"latitude {item.x} not in [-90, 90]")
         if not (isfinite(item.y) and -180.0 <= item.y <= 180.0):
             return Refusal(mav.MAV_MISSION_INVALID_PARAM6_Y, f"longitude {item.y} not in [-180, 180]")
-    else:
-        if not isfinite(item.x):
-            return Refusal(mav.MAV_MISSION_INVALID_PARAM5_X, f"x {item.x} is not a number")
-        if not isfinite(item.y):
-            return Refusal(mav.MAV_MISSION_INVALID_PARAM6_Y, f"y {item.y} is not a number")
-    if item.command != NAV_LAND and not isfinite(item.z):
-        return Refusal(mav.MAV_MISSION_INVALID_PARAM7, f"altitude {item.z} is not a number")
+        return None
+    if not isfinite(item.x):
+        return Refusal(mav.MAV_MISSION_INVALID_PARAM5_X, f"x {item.x} is not a number")
+    if not isfinite(item.y):
+        return Refusal(mav.MAV_MISSION_INVALID_PARAM6_Y, f"y {item.y} is not a number")
     return None
+
+
+def _check_numbers(item: MissionItem) -> Refusal | None:
+    """Coordinates present and in range (LAND needs no altitude, TAKEOFF / LAND no x, y)."""
+    refusal = None if uses_current_xy(item) else _check_xy(item)
+    if refusal is None and item.command != NAV_LAND and not isfinite(item.z):
+        refusal = Refusal(mav.MAV_MISSION_INVALID_PARAM7, f"altitude {item.z} is not a number")
+    return refusal
 
 
 def _check_params(item: MissionItem) -> Refusal | None:
     """Command parameters 1-4 in range (NaN means "default" where MAVLink allows it)."""
     p1, p2 = item.param1, item.param2
-    hold_ok = p1 >= 0.0 and isfinite(p1) or (isnan(p1) and item.command == NAV_WAYPOINT)
+    hold_ok = (0.0 <= p1 < inf) or (isnan(p1) and item.command == NAV_WAYPOINT)
     if item.command in (NAV_WAYPOINT, NAV_LOITER_TIME) and not hold_ok:
         return Refusal(mav.MAV_MISSION_INVALID_PARAM1, f"hold time {p1} s must be >= 0")
     if item.command == NAV_DELAY and not (0.0 <= p1 < inf):

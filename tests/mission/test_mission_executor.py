@@ -128,7 +128,12 @@ def test_not_started_and_paused_hold_position():
     assert ex.mission_current(False).mission_state == mav.MISSION_STATE_PAUSED
     assert ex.mission_current(False).mission_mode == 2
     step = ex.update((2.0, 2.0, 3.0), DEFAULT_HOME, 0.2)
-    assert step.target.action == Action.HOLD and step.target.position == pytest.approx((5.0, 0.0, 3.0))
+    assert step.target.action == Action.HOLD and step.target.position == (2.0, 2.0, 3.0)
+    step = ex.update((2.5, 2.0, 3.0), DEFAULT_HOME, 0.3)  # holds where it stopped, not where it drifts
+    assert step.target.position == (2.0, 2.0, 3.0)
+    ex.start()
+    step = ex.update((2.5, 2.0, 3.0), DEFAULT_HOME, 0.4)
+    assert step.target.action == Action.GOTO and step.target.position == pytest.approx((5.0, 0.0, 3.0))
 
 
 def test_set_current_jumps_and_rtl_ends_when_landed():
@@ -145,6 +150,14 @@ def test_set_current_jumps_and_rtl_ends_when_landed():
     assert ex.state == mav.MISSION_STATE_COMPLETE and step.target.action == Action.LAND
     ex.start()  # a complete mission starts over
     assert ex.current == 0 and ex.state == mav.MISSION_STATE_ACTIVE
+    ex.update((0.0, 0.0, 3.0), DEFAULT_HOME, 10.0)
+    ex.set_current(2)
+    ex.update((0.0, 0.0, 0.0), DEFAULT_HOME, 11.0, landed=True)
+    assert ex.state == mav.MISSION_STATE_COMPLETE
+    assert ex.set_current(1) and ex.state == mav.MISSION_STATE_PAUSED  # resumable, not flying by itself
+    assert ex.update((0.0, 0.0, 0.0), DEFAULT_HOME, 12.0).target.action == Action.HOLD
+    ex.start()
+    assert ex.update((0.0, 0.0, 0.0), DEFAULT_HOME, 12.1).target.seq == 1
 
 
 def test_mavsdk_style_mission_delay_and_rtl_not_reported():
