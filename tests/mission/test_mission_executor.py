@@ -1,5 +1,5 @@
 """Mission executor flown by a kinematic point vehicle (moves toward its target at 2 m/s)."""
-from math import hypot, isnan, nan, pi
+from math import hypot, nan, pi
 
 import pytest
 from pymavlink.dialects.v20 import common as mav

@@ -93,3 +93,10 @@ def test_register_float_refuses_bad_definitions():
     n = len(store)
     store.register_float("GAIN_Y", 1.0, 0.0, 2.0, "ok")
     assert len(store) == n + 1 and store.index("GAIN_Y") == n and store.name_at(n) == "GAIN_Y"
+
+
+def test_every_parameter_is_documented():
+    from pathlib import Path
+    doc = (Path(__file__).parents[2] / "docs" / "parameters.md").read_text()
+    missing = [d.name for d in DEFINITIONS if f"| `{d.name}` |" not in doc]
+    assert missing == []
