@@ -245,3 +245,40 @@ def test_client_gives_up_without_answer():
     assert not ex.ok and "no answer after 3 retries" in ex.error
     assert 4.0 <= clock.t < 4.5
     assert sum(m.get_type() == "MISSION_REQUEST_LIST" for m in link.to_vehicle) == 4
+
+
+def test_second_gcs_is_denied_while_an_upload_runs():
+    server, clock, link, client = setup()
+    server.handle(wire(mav.MAVLink_mission_count_message(1, 1, 2)), 0.0)
+    *text, ack = server.handle(wire(mav.MAVLink_mission_count_message(1, 1, 3), src=(254, 1)), 0.1)
+    assert ack.type == mav.MAV_MISSION_DENIED and (ack.target_system, ack.target_component) == (254, 1)
+    *text, ack = server.handle(wire(MISSION[0].to_int_msg(1, 1), src=(254, 1)), 0.2)
+    assert ack.type == mav.MAV_MISSION_DENIED and "another" in texts(text)[0]
+    # the first GCS carries on undisturbed
+    req = server.handle(wire(MISSION[0].to_int_msg(1, 1)), 0.3)
+    assert req[0].get_type() == "MISSION_REQUEST_INT" and req[0].seq == 1
+
+
+def test_gcs_can_cancel_its_upload():
+    server, clock, link, client = setup()
+    server.handle(wire(mav.MAVLink_mission_count_message(1, 1, 2)), 0.0)
+    server.handle(wire(mav.MAVLink_mission_ack_message(1, 1, mav.MAV_MISSION_OPERATION_CANCELLED)), 0.1)
+    assert server.poll(5.0) == []  # no more requests
+    *text, ack = server.handle(wire(MISSION[0].to_int_msg(1, 1)), 5.1)
+    assert ack.type == mav.MAV_MISSION_INVALID_SEQUENCE and server.mission == ()
+
+
+def test_infinite_yaw_and_missing_item_request():
+    server, clock, link, client = setup()
+    with pytest.raises(MissionError, match="INVALID_PARAM4"):
+        client.upload([wp(1, 1, 3, param4=float("inf"))])
+    client.upload(MISSION)
+    *text, ack = server.handle(wire(mav.MAVLink_mission_request_int_message(1, 1, 17)), 0.0)
+    assert ack.type == mav.MAV_MISSION_INVALID_SEQUENCE and "17" in texts(text)[0]
+
+
+def test_empty_count_clears_the_mission():
+    server, clock, link, client = setup()
+    client.upload(MISSION)
+    client.upload([])
+    assert server.mission == () and server.executor.state == mav.MISSION_STATE_NO_MISSION
