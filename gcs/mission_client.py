@@ -29,10 +29,8 @@ class MissionError(RuntimeError):
     """The vehicle refused a mission operation or did not answer."""
 
 
-def result_name(result: int | None) -> str:
-    """MAV_MISSION_* name of a result code ('no answer' for None)."""
-    if result is None:
-        return "no answer"
+def result_name(result: int) -> str:
+    """MAV_MISSION_* name of a result code."""
     entry = mav.enums["MAV_MISSION_RESULT"].get(result)
     return entry.name if entry else str(result)
 
