@@ -46,8 +46,10 @@ class LockstepGate:
         self._sent_at = wall_now
 
     def answer(self, time_usec: int) -> bool:
-        """Take an actuator message's echoed time; True when it answers the pending frame."""
-        if self.pending_us is not None and time_usec == self.pending_us:
+        """Take an actuator message's echoed time; True when it answers the pending frame.
+
+        Matched to the millisecond: an autopilot knows the frame's time from time_boot_ms only."""
+        if self.pending_us is not None and time_usec // 1000 == self.pending_us // 1000:
             self.pending_us = None
             return True
         return False

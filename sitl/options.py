@@ -82,7 +82,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     link = parser.add_argument_group("link and clock")
     link.add_argument("--instance", "-i", type=int, default=d.instance,
                       help="instance number: binds UDP 127.0.0.1:(4560 + i), system id 1 + i (default 0)")
-    link.add_argument("--rate", type=_positive, default=d.rate, help="control rate, Hz (default 1000)")
+    link.add_argument("--rate", type=_positive, default=d.rate, help="control rate, Hz, at most 1000 (default 1000)")
     link.add_argument("--substeps", type=int, default=d.substeps, help="physics steps per control period (default 1)")
     link.add_argument("--cable-rate", type=_positive, default=d.cable_rate,
                       help="rate of the CABLE_L / CABLE_T ground truth, Hz (default 50)")
@@ -148,6 +148,8 @@ def parse(argv: list[str] | None = None) -> SimOptions:
     ns = parser.parse_args(argv)
     if ns.instance < 0 or ns.instance > 250:
         parser.error("--instance must be in 0..250")
+    if ns.rate > 1000.0:
+        parser.error("--rate above 1000 Hz: frames would share a time_boot_ms (use --substeps for finer physics)")
     if ns.free_run and ns.speed is None:
         parser.error("--free-run needs a finite --speed (it steps on the wall clock)")
     return from_namespace(ns)

@@ -4,6 +4,7 @@ from __future__ import annotations
 import logging
 import select
 import socket
+import struct
 import time
 
 from sitl.clock import LockstepGate, Pacer
@@ -25,9 +26,11 @@ class SimServer:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", opts.port))
         self.peer: tuple[str, int] | None = None
+        self._gate = LockstepGate(RESEND_AFTER_S)
         self.truth = TruthLog(open(opts.truth_log, "w")) if opts.truth_log else None
         self._truth_every = max(1, round(opts.rate / opts.truth_rate))
         self._steps = 0
+        self._wall_start = None  #: wall clock at the first frame, s
         self._end_us = round(opts.duration * 1e6) if opts.duration is not None else None
 
     def close(self) -> None:
@@ -66,6 +69,14 @@ class SimServer:
         if self.truth is not None and self._steps % self._truth_every == 0:
             self.truth.write(self.core.t, self.core.plant, self.core.motors.armed)
 
+    def summary(self) -> str:
+        """One line: simulated time run, wall time since the first frame, speed-up, re-sends, refusals."""
+        if self._wall_start is None:
+            return "no autopilot was heard"
+        wall = time.monotonic() - self._wall_start
+        return (f"ran {self.core.t:.3f} s of simulated time in {wall:.3f} s wall: {self.core.t / wall:.2f}x real time, "
+                f"{self._steps} steps, {self._gate.resends} frames re-sent, {self.core.rejected} inputs refused")
+
     def _done(self) -> bool:
         """True once the requested simulated duration has been run."""
         return self._end_us is not None and self.core.t_us >= self._end_us
@@ -73,9 +84,14 @@ class SimServer:
     def run_lockstep(self) -> None:
         """Advance one period per answered frame, paced by the speed factor; re-send unanswered frames."""
         core, sock, clock = self.core, self.sock, time.monotonic
-        pacer, gate = Pacer(self.opts.speed), LockstepGate(RESEND_AFTER_S)
+        pacer, gate = Pacer(self.opts.speed), self._gate
         self.wait_for_autopilot()
+        # a kernel receive timeout on a blocking socket: one syscall per send and per receive
+        # (a Python-level timeout would poll() before each of them)
+        sec, usec = divmod(round(RESEND_AFTER_S * 1e6 / 5), 1_000_000)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", sec, usec))
         pacer.anchor(clock(), core.t)
+        self._wall_start = clock()
         frame = core.frame()
         self._log_truth()
         self._send(frame)
@@ -94,11 +110,10 @@ class SimServer:
                 self._send(frame)
                 gate.sent(core.t_us, clock())
                 continue
-            sock.settimeout(gate.time_to_resend(clock()) or 1e-6)
             try:
                 if self._recv() and gate.answer(core.answered_us):
                     continue
-            except TimeoutError:
+            except BlockingIOError:  # SO_RCVTIMEO expired
                 pass
             if gate.time_to_resend(clock()) == 0.0:
                 self._send(frame)
@@ -114,6 +129,7 @@ class SimServer:
         self.wait_for_autopilot()
         sock.setblocking(False)
         pacer.anchor(clock(), core.t)
+        self._wall_start = clock()
         self._log_truth()
         self._send(core.frame())
         while not self._done():
@@ -137,9 +153,9 @@ def serve(opts: SimOptions) -> int:
     server = SimServer(opts)
     try:
         (server.run_free if opts.free_run else server.run_lockstep)()
-        log.info("t=%.3f s: duration reached, exiting", server.core.t)
+        log.info("duration reached: %s", server.summary())
     except KeyboardInterrupt:
-        log.info("t=%.3f s: interrupted, exiting", server.core.t)
+        log.info("interrupted: %s", server.summary())
     finally:
         server.close()
     return 0

@@ -38,6 +38,12 @@ def test_gate_accepts_only_the_echo_of_the_pending_frame():
     assert not gate.answer(3000)  # a duplicate answer does not release another step
 
 
+def test_gate_matches_the_echo_to_the_millisecond():
+    gate = LockstepGate(0.5)
+    gate.sent(7500, wall_now=0.0)  # a 400 Hz frame: the autopilot only sees time_boot_ms = 7
+    assert gate.answer(7000)
+
+
 def test_gate_resends_after_its_wall_clock_timeout():
     gate = LockstepGate(0.5)
     gate.sent(0, wall_now=1.0)

@@ -23,7 +23,7 @@ def test_instance_rates_physics_and_angles_in_degrees():
 
 
 @pytest.mark.parametrize("argv", [["--speed", "0"], ["--speed", "fast"], ["--free-run", "--speed", "max"],
-                                  ["--load-mass", "-1"], ["--instance", "-1"], ["--scenario", "moon"]])
+                                  ["--load-mass", "-1"], ["--rate", "2000"], ["--instance", "-1"], ["--scenario", "moon"]])
 def test_bad_options_are_refused(argv, capsys):
     with pytest.raises(SystemExit) as exc:
         parse(argv)
