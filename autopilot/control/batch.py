@@ -93,6 +93,9 @@ class BatchSlidingMode:
         self.eta1, self.eta2, self.v0 = col("eta1"), col("eta2"), col("v0")
         self.ad_floor, self.tilt_max, self.cpl = col("ad_floor"), col("tilt_max"), col("cpl")
         self.lim = np.sin(self.tilt_max)
+        inf = float("inf")  # controllers without torque limits
+        self.tq_rp = np.array([getattr(c, "tq_rp", inf) for c in controllers], dtype=float)
+        self.tq_yaw = np.array([getattr(c, "tq_yaw", inf) for c in controllers], dtype=float)
         #: stage 1 channels z, x, y, alpha, beta; stage 2 phi, theta, psi
         self.g1 = ChannelArrays([[c.gz for c in controllers], [c.gx for c in controllers], [c.gx for c in controllers],
                                  [c.ga for c in controllers], [c.gb for c in controllers]])
@@ -178,7 +181,9 @@ class BatchSlidingMode:
         tau_x = self.Ixx * w_phi - dtheta * dpsi * (self.Iyy - self.Izz)
         tau_y = self.Iyy * w_theta - dphi * dpsi * (self.Izz - self.Ixx)
         tau_z = self.Izz * w_psi - dphi * dtheta * (self.Ixx - self.Iyy)
-        return uz, np.array([tau_x, tau_y, tau_z])
+        rp, yaw = self.tq_rp, self.tq_yaw
+        return uz, np.array([np.minimum(np.maximum(tau_x, -rp), rp), np.minimum(np.maximum(tau_y, -rp), rp),
+                             np.minimum(np.maximum(tau_z, -yaw), yaw)])
 
     def _tilt(self, vx: np.ndarray, vy: np.ndarray, psi_d: float) -> tuple[np.ndarray, np.ndarray]:
         """Desired (phi_d, theta_d), rad, as attitude.tilt_from_direction with each vehicle's tilt limit."""
