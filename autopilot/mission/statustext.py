@@ -1,17 +1,20 @@
 """STATUSTEXT messages for any length of text (MAVLink 2 chunking: id, chunk_seq).
 
-API: ``statustext(severity, text, chunk_id=1) -> list[MAVLink_statustext_message]``;
-one message when the text fits in 50 characters (id 0), else 50-character chunks sharing
-``chunk_id`` (1..65535), the last one shorter than 50 (an empty one if needed).
+API: ``statustext(severity, text) -> list[MAVLink_statustext_message]``; one message when
+the text fits in 50 bytes (id 0), else 50-byte chunks sharing a fresh id (1..65535, in
+turn), the last one shorter than 50 (an empty one if needed). MAVProxy joins such chunks.
 """
 from __future__ import annotations
+
+from itertools import cycle
 
 from pymavlink.dialects.v20 import common as mav
 
 TEXT_LEN = 50
+_chunk_ids = cycle(range(1, 65536))
 
 
-def statustext(severity: int, text: str, chunk_id: int = 1) -> list[mav.MAVLink_statustext_message]:
+def statustext(severity: int, text: str) -> list[mav.MAVLink_statustext_message]:
     """STATUSTEXT message(s) carrying text at MAV_SEVERITY severity."""
     data = text.encode("utf-8", "replace")
     if len(data) <= TEXT_LEN:
@@ -19,4 +22,5 @@ def statustext(severity: int, text: str, chunk_id: int = 1) -> list[mav.MAVLink_
     chunks = [data[i:i + TEXT_LEN] for i in range(0, len(data), TEXT_LEN)]
     if len(chunks[-1]) == TEXT_LEN:
         chunks.append(b"")
+    chunk_id = next(_chunk_ids)
     return [mav.MAVLink_statustext_message(severity, c, chunk_id, n) for n, c in enumerate(chunks)]

@@ -282,3 +282,14 @@ def test_empty_count_clears_the_mission():
     client.upload(MISSION)
     client.upload([])
     assert server.mission == () and server.executor.state == mav.MISSION_STATE_NO_MISSION
+
+
+def test_long_statustext_is_chunked_and_joined():
+    from autopilot.mission.statustext import statustext
+    text = "x" * 49 + "y" * 51  # 100 bytes: two full chunks and an empty closing one
+    msgs = [wire(m, (1, 1)) for m in statustext(4, text)]
+    assert [len(m.text) for m in msgs] == [50, 50, 0] and len({m.id for m in msgs}) == 1 and msgs[0].id != 0
+    assert [m.chunk_seq for m in msgs] == [0, 1, 2] and texts(msgs) == [text]
+    short = statustext(4, "short")
+    assert len(short) == 1 and short[0].id == 0
+    assert statustext(4, "z" * 60)[0].id != msgs[0].id
