@@ -1,5 +1,8 @@
-"""In-process closed loop: a scenario's plant (paper setup: Euler attitude model, forward
-Euler at the scenario step, torques applied directly) driven by one controller.
+"""In-process closed loop: a scenario's plant driven by one controller.
+
+Two plant setups: "paper" (the paper's: Euler attitude model, forward Euler at the scenario
+step, torques applied directly) and "rigid" (quaternion rigid body with motor lag,
+semi-implicit Euler, the command turned into four clamped rotor speeds by the allocation).
 
 The measurement is built from the plant's outputs (position, velocity, Euler angles, body
 rates, swing angles); the controller never sees the swing rates, the load mass or the cable
@@ -14,6 +17,9 @@ import numpy as np
 from autopilot.control import Controller, Measurement, make_controller
 from qspse.scenarios import Scenario
 from sitl.physics import Plant
+from sitl.physics.allocation import rotors_from_wrench
+
+SETUPS = {"paper": ("euler", "euler"), "rigid": ("rigid", "semi-implicit")}  #: setup -> (model, integrator)
 
 #: recorded columns, in order (world ENU, rad, m, N, J)
 COLUMNS = ("t", "x", "y", "z", "x_ref", "y_ref", "z_ref", "phi", "theta", "psi",
@@ -34,20 +40,31 @@ class Trace:
         return self.data[:, COLUMNS.index(name)]
 
 
-def make_plant(sc: Scenario) -> Plant:
-    """The paper's plant for a scenario, reset to its initial state."""
-    plant = Plant(params=sc.params, model="euler", integrator="euler", dt=sc.dt, ground=False,
+def make_plant(sc: Scenario, setup: str = "paper") -> Plant:
+    """The plant of a scenario in one of SETUPS, reset to the scenario's initial state."""
+    if setup not in SETUPS:
+        raise ValueError(f"unknown plant setup {setup!r}; known: {', '.join(SETUPS)}")
+    model, integrator = SETUPS[setup]
+    plant = Plant(params=sc.params, model=model, integrator=integrator, dt=sc.dt, ground=False,
                   pulses=sc.pulses)
     plant.reset(**sc.initial)
     return plant
 
 
-def run(sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, float] | None = None) -> Trace:
-    """Fly scenario sc with a controller (a name or an instance) and record every step."""
+def run(sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, float] | None = None,
+        setup: str = "paper") -> Trace:
+    """Fly scenario sc with a controller (a name or an instance) on a plant setup; record every step."""
     ctrl = make_controller(controller, sc.params, gains) if isinstance(controller, str) else controller
     ctrl.reset()
-    plant = make_plant(sc)
-    dt, ref_at, update, step = sc.dt, sc.reference, ctrl.update, plant.step_wrench
+    plant = make_plant(sc, setup)
+    if setup == "paper":
+        step = plant.step_wrench
+    else:
+        params, step_rotors = sc.params, plant.step_rotors
+
+        def step(thrust: float, torque: tuple[float, float, float]) -> None:
+            step_rotors(rotors_from_wrench(params, thrust, torque))
+    dt, ref_at, update = sc.dt, sc.reference, ctrl.update
     steps = int(round(sc.duration / dt))
     rows = []
     append = rows.append

@@ -18,3 +18,17 @@ def tilt_from_direction(vx: float, vy: float, psi_d: float, max_tilt: float) -> 
     phi_d = math.asin(vx * sps - vy * cps)
     theta_d = math.asin(max(-1.0, min(1.0, (vx * cps + vy * sps) / math.cos(phi_d))))
     return phi_d, theta_d
+
+
+def torque_limits(params, frac_rp: float, frac_yaw: float) -> tuple[float, float]:
+    """Roll/pitch and yaw torque limits (N m): fractions of what the four rotors can give about
+    each axis from half thrust (differential c_T w_max^2 / 2 per rotor), quad X of arm d."""
+    f_half = 0.5 * params.c_T * params.w_max ** 2
+    arm = params.d * math.sqrt(0.5)
+    return frac_rp * 4.0 * arm * f_half, frac_yaw * 4.0 * (params.c_M / params.c_T) * f_half
+
+
+def clip_torque(tau_x: float, tau_y: float, tau_z: float, rp_max: float, yaw_max: float) -> tuple[float, float, float]:
+    """Torques (N m) clipped to the roll/pitch and yaw limits, body FLU."""
+    return (min(max(tau_x, -rp_max), rp_max), min(max(tau_y, -rp_max), rp_max),
+            min(max(tau_z, -yaw_max), yaw_max))

@@ -32,6 +32,8 @@ def energy_defaults() -> dict[str, float]:
         "ENG_GAMMA": 0.5,  # kg s^2/m^2, adaptation gain of the total mass
         "ENG_TILT_MAX": 0.6,  # rad
         "ENG_OBS_W0": 40.0,  # rad/s, swing-rate observer bandwidth
+        "ENG_TQ_RP": 0.4,  # roll/pitch torque limit, fraction of the rotors' authority
+        "ENG_TQ_YAW": 0.3,  # yaw torque limit, fraction of the rotors' authority
         "LQR_Q_ANG": 400.0,
         "LQR_Q_RATE": 1.0,
         "LQR_R": 1.0,
@@ -50,7 +52,7 @@ class EnergyController(Controller):
         self.kp, self.kd, self.lam = g["ENG_KP"], g["ENG_KD"], g["ENG_LAMBDA"]
         self.lz, self.kz, self.gamma = g["ENG_Z_LAM"], g["ENG_Z_K"], g["ENG_GAMMA"]
         self.tilt_max = g["ENG_TILT_MAX"]
-        self.att = LqrAttitude(params, g["LQR_Q_ANG"], g["LQR_Q_RATE"], g["LQR_R"])
+        self.att = LqrAttitude(params, g["LQR_Q_ANG"], g["LQR_Q_RATE"], g["LQR_R"], g["ENG_TQ_RP"], g["ENG_TQ_YAW"])
         self._obs_a, self._obs_b = RateObserver(g["ENG_OBS_W0"]), RateObserver(g["ENG_OBS_W0"])
         self.reset()
 

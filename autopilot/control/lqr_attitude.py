@@ -11,6 +11,7 @@ import numpy as np
 from scipy.linalg import solve_continuous_are
 from sitl.physics.frames import euler_rates_from_body_rates, wrap_pi
 
+from autopilot.control.attitude import clip_torque, torque_limits
 from autopilot.control.base import Vec3
 
 
@@ -26,15 +27,17 @@ def lqr_axis_gain(inertia: float, q_ang: float, q_rate: float, r: float) -> tupl
 class LqrAttitude:
     """Torques (N m, body FLU) that hold a desired (phi, theta, psi) by per-axis LQR."""
 
-    def __init__(self, params, q_ang: float, q_rate: float, r: float) -> None:
+    def __init__(self, params, q_ang: float, q_rate: float, r: float, frac_rp: float, frac_yaw: float) -> None:
         self.I = (params.Ixx, params.Iyy, params.Izz)
+        self.rp_max, self.yaw_max = torque_limits(params, frac_rp, frac_yaw)
         self.k = tuple(lqr_axis_gain(i, q_ang, q_rate, r) for i in self.I)
 
     def torque(self, euler: Vec3, rates: Vec3, phi_d: float, theta_d: float, psi_d: float) -> Vec3:
-        """LQR torque for the attitude error, plus cancellation of the Euler cross-coupling."""
+        """LQR torque for the attitude error plus cancellation of the Euler cross-coupling, clipped."""
         dphi, dtheta, dpsi = euler_rates_from_body_rates(euler, rates)
         ixx, iyy, izz = self.I
         (k1, k2), (k3, k4), (k5, k6) = self.k
-        return (k1 * (phi_d - euler[0]) - k2 * dphi - dtheta * dpsi * (iyy - izz),
-                k3 * (theta_d - euler[1]) - k4 * dtheta - dphi * dpsi * (izz - ixx),
-                k5 * wrap_pi(psi_d - euler[2]) - k6 * dpsi - dphi * dtheta * (ixx - iyy))
+        return clip_torque(k1 * (phi_d - euler[0]) - k2 * dphi - dtheta * dpsi * (iyy - izz),
+                           k3 * (theta_d - euler[1]) - k4 * dtheta - dphi * dpsi * (izz - ixx),
+                           k5 * wrap_pi(psi_d - euler[2]) - k6 * dpsi - dphi * dtheta * (ixx - iyy),
+                           self.rp_max, self.yaw_max)

@@ -16,7 +16,7 @@ from typing import Callable
 
 from sitl.physics.frames import euler_rates_from_body_rates, wrap_pi
 
-from autopilot.control.attitude import tilt_from_direction
+from autopilot.control.attitude import clip_torque, tilt_from_direction, torque_limits
 from autopilot.control.base import Command, Controller, Measurement, Reference
 from autopilot.control.gains import LINEAR_FIELDS, NFT_FIELDS, channel_gains, channel_table, merged
 from autopilot.control.observer import RateObserver
@@ -34,6 +34,8 @@ def _common(prefix: str, ad_floor: float) -> dict[str, float]:
         f"{prefix}_V0": 0.5,  # m/s, switching speed
         f"{prefix}_AD_FLOOR": ad_floor,  # lower bound on the adaptation factor ds/de_dot (0: the paper's law)
         f"{prefix}_TILT_MAX": 0.6,  # rad, limit on the commanded tilt
+        f"{prefix}_TQ_RP": 0.4,  # roll/pitch torque limit, fraction of the rotors' authority
+        f"{prefix}_TQ_YAW": 0.3,  # yaw torque limit, fraction of the rotors' authority
         f"{prefix}_OBS_W0": 40.0,  # rad/s, bandwidth of the swing-rate observer
         f"{prefix}_SW_CPL": 1.0,  # coupling v = u_xy + CPL u_swing (MODEL.md: +1 damps)
     }
@@ -92,6 +94,7 @@ class SlidingModeController(Controller):
         self.eta1, self.eta2, self.v0 = gains[f"{prefix}_ETA1"], gains[f"{prefix}_ETA2"], gains[f"{prefix}_V0"]
         self.ad_floor = gains[f"{prefix}_AD_FLOOR"]
         self.tilt_max, self.cpl = gains[f"{prefix}_TILT_MAX"], gains[f"{prefix}_SW_CPL"]
+        self.tq_rp, self.tq_yaw = torque_limits(params, gains[f"{prefix}_TQ_RP"], gains[f"{prefix}_TQ_YAW"])
         w0 = gains[f"{prefix}_OBS_W0"]
         self._obs_a, self._obs_b, self._obs_l = RateObserver(w0), RateObserver(w0), RateObserver(w0)
         self.reset()
@@ -166,7 +169,7 @@ class SlidingModeController(Controller):
         tau_x = self.Ixx * w_phi - dtheta * dpsi * (self.Iyy - self.Izz)
         tau_y = self.Iyy * w_theta - dphi * dpsi * (self.Izz - self.Ixx)
         tau_z = self.Izz * w_psi - dphi * dtheta * (self.Ixx - self.Iyy)
-        return Command(uz, (tau_x, tau_y, tau_z))
+        return Command(uz, clip_torque(tau_x, tau_y, tau_z, self.tq_rp, self.tq_yaw))
 
 
 def make_nftsmc(params, gains: dict[str, float] | None = None) -> SlidingModeController:

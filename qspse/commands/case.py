@@ -7,7 +7,7 @@ import json
 from autopilot.control import CONTROLLER_NAMES, DEFAULT_CONTROLLER
 from qspse.metrics import ENERGY_THRESHOLD_J, extras, summary
 from qspse.scenarios import SCENARIOS, scenario
-from qspse.simulate import run as simulate
+from qspse.simulate import SETUPS, run as simulate
 
 HELP = "run one paper scenario in-process (1, 2, 2p, 3, noload) and print its metrics"
 
@@ -29,6 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--controller", choices=CONTROLLER_NAMES, default=DEFAULT_CONTROLLER)
     parser.add_argument("--gain", type=parse_gain, action="append", default=[], metavar="NAME=VALUE",
                         help="override one gain (names: autopilot.control.gain_defaults)")
+    parser.add_argument("--plant", choices=list(SETUPS), default="paper",
+                        help="paper: Euler model, forward Euler, torques applied (default); rigid: rigid body, motor lag, rotor speeds")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -39,7 +41,7 @@ def _fmt(v) -> str:
 def run(args: argparse.Namespace) -> int:
     """Simulate, then print the summary (text or JSON); 2 on a bad gain."""
     try:
-        tr = simulate(scenario(args.case), args.controller, dict(args.gain) or None)
+        tr = simulate(scenario(args.case), args.controller, dict(args.gain) or None, args.plant)
     except ValueError as exc:
         print(f"qspse case: {exc}")
         return 2
@@ -48,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(s))
         return 0
     x = extras(tr)
-    print(f"{tr.scenario.title}, controller {tr.controller}")
+    print(f"{tr.scenario.title}, controller {tr.controller}, plant {args.plant}")
     print("overshoot (m):        " + ", ".join(f"{k} {_fmt(v)}" for k, v in s["overshoot_m"].items()))
     print("max swing (deg):      " + ", ".join(f"{k} {_fmt(v)}" for k, v in s["max_swing_deg"].items()))
     t_est = tr.scenario.estimate_time

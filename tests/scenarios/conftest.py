@@ -10,12 +10,12 @@ from qspse.simulate import Trace, run
 
 
 @lru_cache(maxsize=None)
-def flown(case: str, controller: str) -> Trace:
-    """The recorded run of one paper scenario with one controller (default gains)."""
-    return run(scenario(case), controller)
+def flown(case: str, controller: str, setup: str = "paper") -> Trace:
+    """The recorded run of one paper scenario with one controller (default gains) on a plant setup."""
+    return run(scenario(case), controller, setup=setup)
 
 
 @pytest.fixture
 def fly():
-    """Access to the cached runs: fly(case, controller) -> Trace."""
+    """Access to the cached runs: fly(case, controller[, setup]) -> Trace."""
     return flown

@@ -86,3 +86,16 @@ def test_anti_swing_coupling_sign_damps_and_the_opposite_sign_does_not():
     bad_swing = np.degrees(np.nanmax(np.abs(bad["beta"][window])))
     assert good_swing < 2.0
     assert bad_swing > 30.0 or np.isnan(bad["beta"]).any()
+
+
+@pytest.mark.parametrize("controller", CONTROLLER_NAMES)
+def test_every_controller_flies_the_rigid_body_through_the_rotors(fly, controller):
+    """Off the paper's setup: quaternion rigid body, 20 ms motor lag, clamped rotor speeds."""
+    hover = fly("1", controller, "rigid")
+    assert np.all(np.isfinite(hover.data[:, STATE]))
+    assert hold_error_m(hover, since=10.0) < 0.05
+    assert max_swing_deg(hover, "beta") < 30.0
+    spiral = fly("3", controller, "rigid")
+    t = spiral["t"]
+    err = np.sqrt(sum((spiral[a] - spiral[f"{a}_ref"]) ** 2 for a in "xyz"))
+    assert err[t >= 10.0].max() < 1.0
