@@ -38,6 +38,7 @@ def _common(prefix: str, ad_floor: float) -> dict[str, float]:
         f"{prefix}_TQ_YAW": 0.3,  # yaw torque limit, fraction of the rotors' authority
         f"{prefix}_OBS_W0": 40.0,  # rad/s, bandwidth of the swing-rate observer
         f"{prefix}_SW_CPL": 1.0,  # coupling v = u_xy + CPL u_swing (MODEL.md: +1 damps)
+        f"{prefix}_SW_FF": 0.0,  # swing reference: 0 the paper's alpha_d = beta_d = 0, 1 the steady swing of ref.acc
     }
 
 
@@ -78,6 +79,13 @@ def lsmc_defaults() -> dict[str, float]:
     return out
 
 
+def steady_swing(ax: float, ay: float, az: float, g: float) -> tuple[float, float]:
+    """Swing angles (alpha, beta), rad, of a load carried at constant acceleration (ax, ay, az) m/s^2:
+    the cable then lies along a + g e3."""
+    nz = az + g
+    return math.atan2(ax, nz), math.atan2(ay, math.hypot(ax, nz))
+
+
 class SlidingModeController(Controller):
     """Adaptive sliding-mode controller with anti-swing coupling (NFTSMC or linear surface)."""
 
@@ -93,6 +101,7 @@ class SlidingModeController(Controller):
             channel_gains(gains, f"{prefix}_{ch}", fields) for ch in CHANNELS)
         self.eta1, self.eta2, self.v0 = gains[f"{prefix}_ETA1"], gains[f"{prefix}_ETA2"], gains[f"{prefix}_V0"]
         self.ad_floor = gains[f"{prefix}_AD_FLOOR"]
+        self.sw_ff = gains[f"{prefix}_SW_FF"]
         self.tilt_max, self.cpl = gains[f"{prefix}_TILT_MAX"], gains[f"{prefix}_SW_CPL"]
         self.tq_rp, self.tq_yaw = torque_limits(params, gains[f"{prefix}_TQ_RP"], gains[f"{prefix}_TQ_YAW"])
         w0 = gains[f"{prefix}_OBS_W0"]
@@ -152,8 +161,12 @@ class SlidingModeController(Controller):
         # anti-swing loop coupled into the horizontal command
         if meas.swing is not None:
             L = max(self.L_hat, 0.1)
-            wa, _, _ = law(-a, -da, self.ga)
-            wb, _, _ = law(-b, -db, self.gb)
+            a_d = b_d = 0.0
+            if self.sw_ff:
+                a_d, b_d = steady_swing(axd, ayd, azd, g)
+                a_d, b_d = self.sw_ff * a_d, self.sw_ff * b_d
+            wa, _, _ = law(a_d - a, -da, self.ga)
+            wb, _, _ = law(b_d - b, -db, self.gb)
             f_a = -2.0 * dL * da / L + 2.0 * da * db * sb / cb
             f_b = -2.0 * dL * db / L - da * da * sb * cb
             u_a = (wa - f_a) * M * L * cb / uzs
