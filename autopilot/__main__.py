@@ -13,53 +13,44 @@ import signal
 import sys
 import time
 
-from autopilot.app import Autopilot, AutopilotConfig
-from autopilot.commander import CommanderConfig
-from autopilot.control import CONTROLLER_NAMES, DEFAULT_CONTROLLER
+from autopilot.app import COMPONENT, Autopilot, AutopilotConfig
+from autopilot.control import CONTROLLER_NAMES
 from autopilot.link.channel import MavChannel
 from autopilot.link.tlog import TlogWriter
 from autopilot.link.transport import UdpTransport
-from autopilot.mission.geo import DEFAULT_HOME, Home
-from autopilot.app import COMPONENT
+from autopilot.params import CONTROLLERS
 from sitl.physics import PlantParams
 
 SIM_BASE_PORT = 4560
 GCS_LOCAL_BASE, GCS_REMOTE = 18570, 14550
 API_LOCAL_BASE, API_REMOTE_BASE = 14580, 14540
-TICK_S = 0.2  #: wall seconds the loop waits for data before calling Autopilot.tick
+TICK_S = 0.02  #: wall seconds between Autopilot.tick calls (heartbeats when idle, parameter/mission streams)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The autopilot's command-line options."""
-    d, c, pp = AutopilotConfig(), CommanderConfig(), PlantParams()
+    d, pp = AutopilotConfig(), PlantParams()
     p.add_argument("--instance", "-i", type=int, default=0, help="instance i: ports + i, system id 1 + i (default 0)")
     p.add_argument("--host", default="127.0.0.1", help="address of the simulator and the local bind (default 127.0.0.1)")
     p.add_argument("--gcs-remote", type=_address, default=None, metavar="HOST:PORT",
                    help=f"where the GCS stream goes until someone talks (default 127.0.0.1:{GCS_REMOTE})")
     p.add_argument("--api-remote", type=_address, default=None, metavar="HOST:PORT",
                    help=f"where the API stream goes until someone talks (default 127.0.0.1:{API_REMOTE_BASE} + i)")
-    p.add_argument("--controller", choices=CONTROLLER_NAMES, default=DEFAULT_CONTROLLER,
-                   help=f"control law (default {DEFAULT_CONTROLLER})")
-    p.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
-                   help="override a controller gain (repeatable), names as autopilot.control.gain_defaults")
+    p.add_argument("--controller", choices=CONTROLLER_NAMES, default=None,
+                   help="control law, sets parameter QSP_CTRL (default: the parameter's value, nftsmc)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="set a parameter at boot (repeatable), e.g. MIS_TAKEOFF_ALT=2 or a controller gain")
+    p.add_argument("--param-file", default=None, metavar="JSON",
+                   help="load parameters from and save changes to this file (default: not saved)")
     v = p.add_argument_group("vehicle as the user configures it (the load mass is unknown to nftsmc)")
     v.add_argument("--mass", type=float, default=pp.M, help=f"quadrotor mass M, kg (default {pp.M})")
     v.add_argument("--cable-l0", type=float, default=pp.L0, help=f"nominal cable length L0, m (default {pp.L0})")
     v.add_argument("--cable-k", type=float, default=pp.k, help=f"nominal cable stiffness k, N/m (default {pp.k})")
     v.add_argument("--load-mass", type=float, default=pp.m,
                    help=f"load mass, kg, for the laws that are given it (pid-lqr, energy; default {pp.m})")
-    f = p.add_argument_group("flight")
-    f.add_argument("--takeoff-alt", type=float, default=c.takeoff_alt,
-                   help=f"takeoff altitude above home when NAV_TAKEOFF gives NaN, m (default {c.takeoff_alt})")
-    f.add_argument("--rtl-alt", type=float, default=c.rtl_alt, help=f"minimum RTL return altitude above home, m (default {c.rtl_alt})")
-    f.add_argument("--offboard-timeout", type=float, default=c.offboard_timeout,
-                   help=f"offboard setpoint loss timeout, s on both clocks (default {c.offboard_timeout})")
-    f.add_argument("--idle", type=float, default=d.idle, help=f"armed idle rotor speed, fraction of w_max (default {d.idle})")
-    f.add_argument("--armed", action="store_true",
+    p.add_argument("--idle", type=float, default=d.idle, help=f"armed idle rotor speed, fraction of w_max (default {d.idle})")
+    p.add_argument("--armed", action="store_true",
                    help="boot armed, holding the first frame's position (for airborne scenarios such as case1)")
-    f.add_argument("--home", type=float, nargs=3, metavar=("LAT", "LON", "ALT"),
-                   default=(DEFAULT_HOME.lat_deg, DEFAULT_HOME.lon_deg, DEFAULT_HOME.alt_m),
-                   help="global position (deg, deg, m AMSL) of the local origin (default PX4 SITL's)")
     p.add_argument("--tlog", default=None, metavar="FILE", help="write every MAVLink packet of every link to FILE (.tlog)")
     p.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
 
@@ -69,23 +60,24 @@ def _address(text: str) -> tuple[str, int]:
     return (host or "127.0.0.1", int(port))
 
 
-def _gains(items: list[str]) -> dict[str, float] | None:
+def _params(items: list[str], controller: str | None) -> dict[str, float]:
     out = {}
+    if controller is not None:
+        out["QSP_CTRL"] = float(next(k for k, v in CONTROLLERS.items() if v == controller))
     for item in items:
-        name, _, value = item.partition("=")
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--param {item!r}: expected NAME=VALUE")
         out[name.strip()] = float(value)
-    return out or None
+    return out
 
 
 def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, bool]]]:
     """The Autopilot and its channels (channel, is_simulator) from parsed options."""
     i = args.instance
     cfg = AutopilotConfig(
-        instance=i, controller=args.controller, gains=_gains(args.gain),
-        plant=PlantParams(M=args.mass, m=args.load_mass, L0=args.cable_l0, k=args.cable_k),
-        origin=Home(*args.home),
-        commander=CommanderConfig(takeoff_alt=args.takeoff_alt, rtl_alt=args.rtl_alt,
-                                  offboard_timeout=args.offboard_timeout),
+        instance=i, plant=PlantParams(M=args.mass, m=args.load_mass, L0=args.cable_l0, k=args.cable_k),
+        params=_params(args.param, args.controller), param_file=args.param_file,
         idle=args.idle, start_armed=args.armed)
     tlog = TlogWriter(open(args.tlog, "wb")) if args.tlog else None
     sysid = cfg.sysid
@@ -130,9 +122,9 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     ap, channels = build(args)
     logging.getLogger("autopilot").info(
-        "system %d: simulator 127.0.0.1:%d, GCS %d -> %d, API %d -> %d, controller %s",
-        ap.cfg.sysid, SIM_BASE_PORT + args.instance, GCS_LOCAL_BASE + args.instance, GCS_REMOTE,
-        API_LOCAL_BASE + args.instance, API_REMOTE_BASE + args.instance, args.controller)
+        "system %d: simulator 127.0.0.1:%d, GCS %d, API %d, controller %s",
+        ap.cfg.sysid, SIM_BASE_PORT + args.instance, GCS_LOCAL_BASE + args.instance,
+        API_LOCAL_BASE + args.instance, ap.controller.name)
     try:
         run(ap, channels)
     except KeyboardInterrupt:

@@ -10,12 +10,16 @@ import logging
 import math
 from dataclasses import dataclass, field
 
-from autopilot.commander import Commander, CommanderConfig, Motors, Result, Severity, VehicleState
+from autopilot.commander import Commander, Motors, Result, Severity, VehicleState
 from autopilot.commands import Clocks, CommandHandler
-from autopilot.control import DEFAULT_CONTROLLER, Controller, Measurement, make_controller
-from autopilot.mission.geo import DEFAULT_HOME, Home
+from autopilot.control import Controller, Measurement, gain_defaults, make_controller
 from autopilot.link.channel import MavChannel
+from autopilot.mission import MissionExecutor, MissionServer
+from autopilot.mission.protocol import MissionServer as _MS
 from autopilot.offboard import setpoint_from_local_ned
+from autopilot.param_binding import COMMANDER_PARAMS, HOME_PARAMS, commander_config, controller_gains, controller_name
+from autopilot.params import ParamServer, ParamStore
+from autopilot.modes import Mode
 from autopilot.sim_link import ActuatorEncoder, FrameAssembler
 from autopilot.telemetry import TelemetryScheduler
 from autopilot import telemetry_messages as tm
@@ -31,11 +35,9 @@ class AutopilotConfig:
     """What a user configures about the autopilot (SI units)."""
 
     instance: int = 0
-    controller: str = DEFAULT_CONTROLLER
-    gains: dict[str, float] | None = None
     plant: PlantParams = field(default_factory=PlantParams)  #: as the user knows it (M, L0, k; m for baselines)
-    origin: Home = DEFAULT_HOME  #: global position of the local frame's origin (world ENU 0, 0, 0)
-    commander: CommanderConfig = field(default_factory=CommanderConfig)
+    params: dict[str, float] = field(default_factory=dict)  #: parameter values set at boot (over the file)
+    param_file: str | None = None  #: where parameters persist (None: not saved)
     idle: float = 0.1  #: armed-on-the-ground rotor speed, fraction of w_max
     start_armed: bool = False  #: boot armed and holding the first frame's position (airborne scenarios)
 
@@ -72,6 +74,23 @@ class OffboardHandler:
         return []
 
 
+class _WallClocked:
+    """Routes a protocol server's message types to it with the wall clock (GCS protocols retry on wall time)."""
+
+    def __init__(self, server, msg_types: tuple[str, ...], clocks: Clocks, on_use=None) -> None:
+        self.server, self.msg_types, self.clocks, self.on_use = server, msg_types, clocks, on_use
+
+    def handle(self, msg, now: float) -> list:
+        """The server's answer at wall time."""
+        if self.on_use is not None:
+            self.on_use()
+        return self.server.handle(msg, self.clocks.wall)
+
+
+PARAM_TYPES = ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET")
+MISSION_TYPES = tuple(_MS._HANDLERS)
+
+
 class Autopilot:
     """One vehicle's flight stack over one simulator channel and any number of GCS channels."""
 
@@ -79,9 +98,27 @@ class Autopilot:
                  controller: Controller | None = None) -> None:
         self.cfg = cfg
         self.sim = sim
-        self.controller = controller or make_controller(cfg.controller, cfg.plant, cfg.gains)
-        self.commander = Commander(cfg.commander)
         self.clocks = Clocks()
+        self.params = ParamStore(path=cfg.param_file)
+        boot_texts = [(Severity.WARNING, w) for w in self.params.load()]
+        if "QSP_CTRL" in cfg.params:
+            self.params.set("QSP_CTRL", cfg.params["QSP_CTRL"])
+        controller_gains(self.params, controller_name(self.params))  # registers the law's gains
+        for name, value in cfg.params.items():
+            why = self.params.set(name, value)
+            if why:
+                boot_texts.append((Severity.WARNING, f"Parameter not set: {why}"))
+        self.origin = self.params.home()
+        self.commander = Commander(commander_config(self.params))
+        self.commander.events.extend(boot_texts)
+        self._injected_controller = controller is not None
+        self.controller = controller or self._make_controller()
+        self._controller_stale = False
+        self.mission = MissionExecutor(self.params["NAV_ACC_RAD"], self.params["NAV_MC_ALT_RAD"])
+        self.mission_server = MissionServer(self.mission, cfg.sysid, COMPONENT, self.origin, self.params.fence())
+        self.commander.mission, self.commander.mission_origin = self.mission, self.origin
+        self._mission_link: MavChannel | None = None
+        self.params.subscribe(self._on_param)
         self.meas: Measurement | None = None
         self.assembler = FrameAssembler()
         self.encoder = ActuatorEncoder()
@@ -96,13 +133,18 @@ class Autopilot:
         self._period = 0.001
         self._last_frame_wall = -math.inf
         self._last_wall_heartbeat = -math.inf
-        self._text_id = 0
+        self.param_servers: list[tuple[MavChannel, ParamServer]] = []
         offboard = OffboardHandler(self)
         for ch in gcs:
             sched = TelemetryScheduler(tm.DEFAULT_RATES)
-            ch.router.add(CommandHandler(self.commander, sched, cfg.origin, self.clocks, cfg.sysid, COMPONENT,
-                                         self.build))
+            ch.router.add(CommandHandler(self.commander, sched, lambda: self.origin, self.clocks, cfg.sysid,
+                                         COMPONENT, self.build, self.mission_server))
             ch.router.add(offboard)
+            ps = ParamServer(self.params, cfg.sysid, COMPONENT)
+            ch.router.add(_WallClocked(ps, PARAM_TYPES, self.clocks))
+            ch.router.add(_WallClocked(self.mission_server, MISSION_TYPES, self.clocks,
+                                       lambda ch=ch: setattr(self, "_mission_link", ch)))
+            self.param_servers.append((ch, ps))
             self.links.append((ch, sched))
         if cfg.start_armed:
             self.commander.arm(0.0, force=True)
@@ -123,7 +165,12 @@ class Autopilot:
         self.clocks.wall = wall
         now = self.clocks.now
         for msg in ch.parse(data):
-            replies = ch.router.dispatch(msg, now)
+            try:
+                replies = ch.router.dispatch(msg, now)
+            except Exception as e:  # a bug must not take the vehicle down: say it, keep flying
+                log.exception("handling %s", msg.get_type())
+                self.commander.reject(Result.FAILED, f"{msg.get_type()} failed: {type(e).__name__}: {e}")
+                replies = []
             ch.send(replies)
         self._flush_events()
 
@@ -136,7 +183,33 @@ class Autopilot:
             self.sim.send([hb])
             for ch, _ in self.links:
                 ch.send([hb])
+        for ch, ps in self.param_servers:
+            ch.send(ps.poll(wall))
+        if self._mission_link is not None:
+            self._mission_link.send(self.mission_server.poll(wall))
         self._flush_events()
+
+    # ---------------------------------------------------------------- parameters
+    def _make_controller(self) -> Controller:
+        name = controller_name(self.params)
+        return make_controller(name, self.cfg.plant, controller_gains(self.params, name))
+
+    def _on_param(self, name: str, value: float) -> None:
+        """A parameter changed: apply it (the control law only while not flying)."""
+        p = self.params
+        if name in COMMANDER_PARAMS:
+            self.commander.configure(commander_config(p))
+        elif name in HOME_PARAMS:
+            self.origin = p.home()
+            self.mission_server.home = self.commander.mission_origin = self.origin
+        elif name in ("NAV_ACC_RAD", "NAV_MC_ALT_RAD"):
+            self.mission.acceptance_radius, self.mission.altitude_acceptance = p["NAV_ACC_RAD"], p["NAV_MC_ALT_RAD"]
+        elif name.startswith("GF_"):
+            self.mission_server.fence = p.fence()
+        elif not self._injected_controller and (name == "QSP_CTRL" or name in gain_defaults(controller_name(p))):
+            self._controller_stale = True
+            if self.commander.armed:
+                self.commander.say(Severity.NOTICE, f"{name} takes effect after disarming")
 
     # ---------------------------------------------------------------- the per-frame path
     def _frame(self, meas: Measurement, wall: float) -> None:
@@ -159,6 +232,9 @@ class Autopilot:
         cmd = self.commander
         cmd.on_frame(VehicleState(t, meas.pos, meas.vel, meas.euler), wall)
         out = cmd.update(t, wall)
+        if self._controller_stale and not cmd.armed:
+            self._controller_stale = False
+            self.controller = self._make_controller()
         if out.motors == Motors.FLY:
             if out.reset_controller:
                 self.controller.reset()
@@ -183,13 +259,17 @@ class Autopilot:
             if ids:
                 ch.time_us = t_us
                 ch.send([m for i in ids for m in self.build(i)])
+        if cmd.mission_messages:
+            msgs, cmd.mission_messages = cmd.mission_messages, []
+            for ch, _ in self.links:
+                ch.send(msgs)
         if cmd.events:
             self._flush_events()
 
     # ---------------------------------------------------------------- telemetry
     def build(self, msg_id: int) -> list:
         """Messages for one telemetry id now ([] when it can't be built yet)."""
-        cmd, meas, origin = self.commander, self.meas, self.cfg.origin
+        cmd, meas, origin = self.commander, self.meas, self.origin
         if msg_id == tm.HEARTBEAT:
             return [tm.heartbeat(cmd)]
         if msg_id == tm.SYS_STATUS:
@@ -197,6 +277,8 @@ class Autopilot:
             return [tm.sys_status(fresh, cmd.prearm_failure(self.clocks.wall) is None)]
         if msg_id == tm.EXTENDED_SYS_STATE:
             return [tm.extended_sys_state(cmd.landed)]
+        if msg_id == tm.MISSION_CURRENT:
+            return [self.mission.mission_current(cmd.mode == Mode.MISSION)]
         if msg_id == tm.AUTOPILOT_VERSION:
             return [tm.autopilot_version(self.cfg.sysid)]
         if msg_id == tm.GPS_GLOBAL_ORIGIN:
@@ -220,7 +302,6 @@ class Autopilot:
         events, self.commander.events = self.commander.events, []
         for severity, text in events:
             log.log(logging.WARNING if severity <= Severity.WARNING else logging.INFO, "%s", text)
-            self._text_id = self._text_id % 65535 + 1
-            msgs = tm.statustext(int(severity), text, self._text_id)
+            msgs = tm.statustext(int(severity), text)
             for ch, _ in self.links:
                 ch.send(msgs)

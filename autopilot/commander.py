@@ -63,8 +63,9 @@ class CommanderConfig:
     rtl_alt: float = 3.0  #: m above home, RTL climbs to this first if lower (RTL_RETURN_ALT)
     land_speed: float = 0.5  #: m/s final descent (MPC_LAND_SPEED)
     offboard_timeout: float = 1.0  #: s of silence on both clocks (COM_OF_LOSS_T)
+    offboard_loss_action: str = "hold"  #: "hold", "land" or "return" (COM_OBL_ACT)
     sim_timeout: float = 0.5  #: s wall, simulator data older than this fails the pre-arm check
-    disarm_land_delay: float = 2.0  #: s landed before auto-disarm (COM_DISARM_LAND)
+    disarm_land_delay: float = 2.0  #: s landed before auto-disarm, < 0: never (COM_DISARM_LAND)
     disarm_preflight: float = 10.0  #: s armed on the ground without taking off (COM_DISARM_PRFLT)
     arm_max_tilt: float = 0.35  #: rad, pre-arm: level enough
     arm_max_speed: float = 0.2  #: m/s, pre-arm: at rest
@@ -119,7 +120,9 @@ class Commander:
         self.home_on_ground = False
         self.events: list[tuple[Severity, str]] = []
         self.gen = TrajectoryGenerator(self.config.limits)
-        self.mission_available = None  #: callable() -> bool, set when a mission server is wired
+        self.mission = None  #: a mission executor (autopilot.mission.MissionExecutor), when wired
+        self.mission_origin = None  #: the mission.geo.Home the executor's positions are about
+        self.mission_messages: list = []  #: MISSION_CURRENT / MISSION_ITEM_REACHED to send
         self._last_frame_wall = -math.inf
         self._sp: Setpoint | None = None
         self._sp_t = -math.inf  # simulated time of the last setpoint
@@ -150,18 +153,26 @@ class Commander:
         """The autopilot's clock: simulated time of the last frame (s), 0 before the first."""
         return self.state.t if self.state else 0.0
 
-    def _say(self, severity: Severity, text: str) -> None:
+    def say(self, severity: Severity, text: str) -> None:
+        """Queue a STATUSTEXT event."""
         self.events.append((severity, text))
 
     def reject(self, result: Result, text: str) -> tuple[Result, str]:
         """Refuse something: queue text as a WARNING STATUSTEXT and return (result, text)."""
-        self._say(Severity.WARNING, text)
+        self.say(Severity.WARNING, text)
         return result, text
+
+    def configure(self, config: CommanderConfig) -> None:
+        """Take new tunables (a parameter changed); the trajectory limits apply from the next target."""
+        self.config = config
+        self.gen.limits = config.limits
 
     def _set_mode(self, mode: Mode) -> None:
         if mode != self.mode:
+            if self.mode == Mode.MISSION and self.mission is not None:
+                self.mission.pause()
             self.mode = mode
-            self._say(Severity.INFO, f"Mode: {mode.label}")
+            self.say(Severity.INFO, f"Mode: {mode.label}")
 
     def _airborne(self) -> bool:
         return self.armed and self.landed != Landed.ON_GROUND
@@ -204,7 +215,7 @@ class Commander:
             self._hold_pending = True
             if self.mode in (Mode.TAKEOFF, Mode.LAND, Mode.RTL, Mode.MISSION):
                 self._set_mode(Mode.LOITER)
-        self._say(Severity.INFO, "Armed" + (" (forced)" if force else ""))
+        self.say(Severity.INFO, "Armed" + (" (forced)" if force else ""))
         return Result.ACCEPTED, "armed"
 
     def disarm(self, force: bool = False) -> tuple[Result, str]:
@@ -222,7 +233,7 @@ class Commander:
         self._takeoff_z = None
         if self.landed != Landed.ON_GROUND:
             self.landed = Landed.ON_GROUND
-        self._say(Severity.INFO, text)
+        self.say(Severity.INFO, text)
 
     # ---------------------------------------------------------------- modes and commands
     def set_mode(self, mode: Mode, wall: float) -> tuple[Result, str]:
@@ -236,8 +247,13 @@ class Commander:
             self._cancel_auto()
             self._set_mode(mode)
             return Result.ACCEPTED, mode.label
-        if mode == Mode.MISSION and not (self.mission_available and self.mission_available()):
-            return self.reject(Result.TEMPORARILY_REJECTED, "Mission denied: no mission")
+        if mode == Mode.MISSION:
+            if self.mission is None or not self.mission.items:
+                return self.reject(Result.TEMPORARILY_REJECTED, "Mission denied: no mission")
+            self._cancel_auto()
+            self._set_mode(mode)
+            self.mission.start()
+            return Result.ACCEPTED, mode.label
         if mode == Mode.TAKEOFF:
             return self.takeoff(None, wall)
         if mode == Mode.LAND:
@@ -288,11 +304,13 @@ class Commander:
         self._cancel_auto()
         self._set_mode(Mode.RTL)
         if self._airborne():
-            self._rtl_phase = "climb"
-            z = max(self._stop_or_pos()[2], self.home[2] + self.config.rtl_alt)
-            p = self._stop_or_pos()
-            self._goto((p[0], p[1], z))
+            self._start_return()
         return Result.ACCEPTED, "rtl"
+
+    def _start_return(self) -> None:
+        self._rtl_phase = "climb"
+        p = self._stop_or_pos()
+        self._goto((p[0], p[1], max(p[2], self.home[2] + self.config.rtl_alt)))
 
     def reposition(self, pos: Vec3, yaw: float | None = None, speed: float | None = None) -> tuple[Result, str]:
         """DO_REPOSITION: fly to pos (m, ENU; NaN components keep the current target) and hold there."""
@@ -372,17 +390,25 @@ class Commander:
     def _decide(self, now: float, wall: float, dt: float) -> Output:
         c, s = self.config, self.state
         if self.mode == Mode.OFFBOARD and not self._offboard_fresh(now, wall):
-            self._say(Severity.CRITICAL, "Failsafe: offboard setpoints lost, holding")
-            self._set_mode(Mode.LOITER)
             self._off_pos = None
-            if self._airborne():
-                self._hold_here()
+            action = c.offboard_loss_action if self._airborne() else "hold"
+            self.say(Severity.CRITICAL, f"Failsafe: offboard setpoints lost, {action}")
+            if action == "land":
+                self.land()
+            elif action == "return" and self.home is not None:
+                self.rtl()
+            else:
+                self._set_mode(Mode.LOITER)
+                if self._airborne():
+                    self._hold_here()
         if not self.armed or s is None:
             return Output(Motors.OFF)
         if self._hold_pending:
             self._hold_pending = False
             if self._airborne():
                 self._hold_here()
+        if self.mode == Mode.MISSION and self.mission is not None:
+            self._mission_step(now)
         if self.landed == Landed.ON_GROUND:
             return self._on_ground(now, wall, dt)
         ref = self._offboard_ref(now, dt) if self.mode == Mode.OFFBOARD else self._auto_ref(dt)
@@ -392,13 +418,13 @@ class Commander:
             self.landed = Landed.ON_GROUND
             self._landing = False
             self._landed_at = now
-            self._say(Severity.INFO, "Landing detected")
+            self.say(Severity.INFO, "Landing detected")
             return self._on_ground(now, wall, dt)
         return Output(Motors.FLY, ref)
 
     def _on_ground(self, now: float, wall: float, dt: float) -> Output:
         c = self.config
-        takeoff = self.mode == Mode.TAKEOFF and self._takeoff_z is not None
+        takeoff = self.mode in (Mode.TAKEOFF, Mode.MISSION) and self._takeoff_z is not None
         offboard = self.mode == Mode.OFFBOARD
         if takeoff or offboard:
             self.landed = Landed.TAKEOFF
@@ -409,9 +435,9 @@ class Commander:
                 return Output(Motors.FLY, self._offboard_ref(now, dt))
             self._gen_live = False
             self._goto((self.state.pos[0], self.state.pos[1], self._takeoff_z))
-            self._say(Severity.INFO, f"Takeoff to {self._takeoff_z - self.home[2]:.1f} m above home")
+            self.say(Severity.INFO, f"Takeoff to {self._takeoff_z - self.home[2]:.1f} m above home")
             return Output(Motors.FLY, self.gen.step(dt))
-        if self._landed_at is not None and now - self._landed_at >= c.disarm_land_delay:
+        if self._landed_at is not None and 0 <= c.disarm_land_delay <= now - self._landed_at:
             self._landed_at = None
             self._disarm("Disarmed: landed")
             return Output(Motors.OFF)
@@ -431,19 +457,49 @@ class Commander:
         if self.mode == Mode.TAKEOFF and self._takeoff_z is not None:
             if self.gen.at_target(0.05) and abs(self.state.pos[2] - self._takeoff_z) < 0.2:
                 self._takeoff_z = None
-                self._say(Severity.INFO, "Takeoff complete")
+                self.say(Severity.INFO, "Takeoff complete")
                 self._set_mode(Mode.LOITER)
                 if self.landed == Landed.TAKEOFF:
                     self.landed = Landed.IN_AIR
-        elif self.mode == Mode.RTL and self._rtl_phase == "climb" and self.gen.at_target(0.1):
+        elif self._rtl_phase == "climb" and self.gen.at_target(0.1):
             self._rtl_phase = "return"
             self.gen.set_target((self.home[0], self.home[1], self.gen.target[2]))
-        elif self.mode == Mode.RTL and self._rtl_phase == "return" and self.gen.at_target(0.1):
+        elif self._rtl_phase == "return" and self.gen.at_target(0.1):
             self._rtl_phase = "land"
             self._start_descent()
         elif self.mode == Mode.LAND and not self._landing:
             self._start_descent()
         return ref
+
+    def _mission_step(self, now: float) -> None:
+        """Ask the mission executor what to fly and steer the generator (or a takeoff) toward it."""
+        from autopilot.mission import Action  # the mission package is optional for the commander
+
+        s = self.state
+        step = self.mission.update(s.pos, self.mission_origin, now, self.landed == Landed.ON_GROUND)
+        self.mission_messages.extend(step.messages)
+        tg = step.target
+        if self.landed == Landed.ON_GROUND:
+            if tg.action in (Action.GOTO, Action.TAKEOFF) and self._takeoff_z is None:
+                self._takeoff_z = max(tg.position[2], self.home[2] + self.config.min_takeoff_alt)
+            return
+        self._takeoff_z = None
+        if tg.action == Action.RTL:
+            if not self._rtl_phase:
+                self._start_return()
+            return
+        if tg.action == Action.LAND:
+            if not self._landing:
+                self._ensure_gen()
+                tgt = (tg.position[0], tg.position[1], self.gen.target[2])
+                if math.hypot(tgt[0] - self.gen.pos[0], tgt[1] - self.gen.pos[1]) > 0.1:
+                    self.gen.set_target(tgt, yaw=tg.yaw, speed_xy=tg.speed_xy)
+                else:
+                    self._start_descent()
+            return
+        self._rtl_phase, self._landing = "", False
+        self._ensure_gen()
+        self.gen.set_target(tg.position, yaw=tg.yaw, speed_xy=tg.speed_xy, speed_down=tg.speed_down)
 
     def _offboard_ref(self, now: float, dt: float) -> Reference:
         """The offboard setpoint, extrapolated with its velocity/acceleration since it arrived."""

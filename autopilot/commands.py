@@ -8,7 +8,7 @@ from typing import Callable
 from autopilot.commander import Commander, Result
 from autopilot.mission.geo import Home, global_to_local
 from autopilot.link.channel import mavlink as M
-from autopilot.modes import mode_from_px4
+from autopilot.modes import Mode, mode_from_px4
 from autopilot.telemetry import TelemetryScheduler
 
 FORCE_MAGIC = 21196  #: ARM_DISARM param2 that forces arming/disarming
@@ -60,11 +60,13 @@ class CommandHandler:
 
     msg_types = ("COMMAND_LONG", "COMMAND_INT")
 
-    def __init__(self, commander: Commander, scheduler: TelemetryScheduler, origin: Home,
+    def __init__(self, commander: Commander, scheduler: TelemetryScheduler, origin: Callable[[], Home],
                  clocks: Clocks, sysid: int, compid: int,
-                 message_builder: Callable[[int], list] | None = None) -> None:
-        """message_builder(msg_id) -> messages for REQUEST_MESSAGE / GET_MESSAGE_INTERVAL replies ([] = can't)."""
-        self.cmd, self.sched, self.origin, self.clocks = commander, scheduler, origin, clocks
+                 message_builder: Callable[[int], list] | None = None, mission_server=None) -> None:
+        """origin() -> the local frame's global origin; message_builder(msg_id) -> messages for
+        REQUEST_MESSAGE ([] = can't); mission_server: an autopilot.mission.MissionServer, if wired."""
+        self.cmd, self.sched, self._origin, self.clocks = commander, scheduler, origin, clocks
+        self.mission_server = mission_server
         self.sysid, self.compid = sysid, compid
         self.build = message_builder or (lambda msg_id: [])
         self._table: dict[int, Callable[[Cmd], tuple[Result, list]]] = {
@@ -79,6 +81,14 @@ class CommandHandler:
             M.MAV_CMD_REQUEST_MESSAGE: self._request,
             M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: lambda c: self._request_id(148),
         }
+        if mission_server is not None:
+            self._table[M.MAV_CMD_MISSION_START] = self._mission_start
+            self._table[M.MAV_CMD_DO_SET_MISSION_CURRENT] = self._mission_current
+
+    @property
+    def origin(self) -> Home:
+        """Global position of the local frame's origin."""
+        return self._origin()
 
     def handle(self, msg, now: float) -> list:
         """COMMAND_ACK (and any reply message) for a command addressed to us; [] if not ours."""
@@ -136,6 +146,20 @@ class CommandHandler:
         yaw = math.pi / 2.0 - c.p4 if math.isfinite(c.p4) else None  # param4: NED yaw in rad, as PX4 reads it
         speed = c.p1 if math.isfinite(c.p1) and c.p1 > 0 else None
         return self.cmd.reposition((east, north, z), yaw, speed)[0], []
+
+    def _mission_start(self, c: Cmd) -> tuple[Result, list]:
+        extra = []
+        if math.isfinite(c.p1) and c.p1 > 0:
+            ok, extra = self.mission_server.set_current(int(c.p1))
+            if not ok:
+                return Result.DENIED, extra
+        return self.cmd.set_mode(Mode.MISSION, self.clocks.wall)[0], extra
+
+    def _mission_current(self, c: Cmd) -> tuple[Result, list]:
+        if not math.isfinite(c.p1):
+            return self.cmd.reject(Result.DENIED, "Set mission current: item not finite")[0], []
+        ok, extra = self.mission_server.set_current(int(c.p1))
+        return (Result.ACCEPTED if ok else Result.DENIED), extra
 
     def _set_interval(self, c: Cmd) -> tuple[Result, list]:
         if not (math.isfinite(c.p1) and math.isfinite(c.p2)):

@@ -17,7 +17,7 @@ def setup():
     cmd.on_frame(VehicleState(1.0, (0.0, 0.0, 0.15), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)), 50.0)
     sched = TelemetryScheduler({0: 1.0, 30: 20.0})
     clocks = Clocks(now=1.0, wall=50.0)
-    h = CommandHandler(cmd, sched, DEFAULT_HOME, clocks, SYS, 1,
+    h = CommandHandler(cmd, sched, lambda: DEFAULT_HOME, clocks, SYS, 1,
                        lambda i: [M.MAVLink_autopilot_version_message(0, 0, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 1)]
                        if i == 148 else [])
     return cmd, sched, h

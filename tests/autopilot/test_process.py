@@ -90,7 +90,7 @@ def test_takeoff_offboard_failsafe_land(stack):
     c.run_sim(2.0)
     assert math.dist(c.enu(), (1.5, 1.0, home_z + 2.5)) < 0.3
     assert c.command(M.MAV_CMD_NAV_LAND, 0, 0, 0, NAN, NAN, NAN, NAN) == M.MAV_RESULT_ACCEPTED
-    assert c.wait(lambda: not c.armed, 90.0), c.texts
+    assert c.wait(lambda: not c.armed, 90.0), (c.texts, c.enu(), c.last["EXTENDED_SYS_STATE"].landed_state, c.last["HEARTBEAT"])
     assert abs(c.enu()[2] - home_z) < 0.05
     seen = []
     for m in c.log:

@@ -1,0 +1,47 @@
+"""What the parameters mean to the autopilot: commander tunables, controller choice and gains."""
+from __future__ import annotations
+
+from autopilot.commander import CommanderConfig
+from autopilot.control import gain_defaults
+from autopilot.params import CONTROLLERS, ParamStore
+from autopilot.params.definitions import OFFBOARD_LOSS_ACTIONS
+from autopilot.trajectory import TrajectoryLimits
+
+#: parameters that feed CommanderConfig
+COMMANDER_PARAMS = frozenset({
+    "MIS_TAKEOFF_ALT", "MPC_XY_VEL_MAX", "MPC_Z_VEL_MAX_UP", "MPC_Z_VEL_MAX_DN", "MPC_TKO_SPEED",
+    "MPC_LAND_SPEED", "MPC_ACC_HOR", "MPC_ACC_UP_MAX", "MPC_ACC_DOWN_MAX", "RTL_RETURN_ALT",
+    "COM_DISARM_LAND", "COM_OF_LOSS_T", "COM_OBL_ACT",
+})
+HOME_PARAMS = frozenset({"QSP_HOME_LAT", "QSP_HOME_LON", "QSP_HOME_ALT"})
+_RETURN = {"return": "return", "land": "land", "hold": "hold"}
+
+
+def commander_config(store: ParamStore) -> CommanderConfig:
+    """CommanderConfig from the current parameter values (SI units)."""
+    limits = TrajectoryLimits(
+        speed_xy=store["MPC_XY_VEL_MAX"],
+        speed_up=min(store["MPC_Z_VEL_MAX_UP"], store["MPC_TKO_SPEED"]),
+        speed_down=store["MPC_Z_VEL_MAX_DN"],
+        acc=min(store["MPC_ACC_HOR"], store["MPC_ACC_UP_MAX"], store["MPC_ACC_DOWN_MAX"]),
+    )
+    return CommanderConfig(
+        takeoff_alt=store["MIS_TAKEOFF_ALT"], rtl_alt=store["RTL_RETURN_ALT"], land_speed=store["MPC_LAND_SPEED"],
+        offboard_timeout=store["COM_OF_LOSS_T"],
+        offboard_loss_action=_RETURN[OFFBOARD_LOSS_ACTIONS[int(store["COM_OBL_ACT"])]],
+        disarm_land_delay=store["COM_DISARM_LAND"], limits=limits)
+
+
+def controller_name(store: ParamStore) -> str:
+    """The control law QSP_CTRL selects."""
+    return CONTROLLERS[int(store["QSP_CTRL"])]
+
+
+def controller_gains(store: ParamStore, name: str) -> dict[str, float]:
+    """Gains of law `name` from the store, registering them (defaults from the law) on first use."""
+    defaults = gain_defaults(name)
+    for gain, default in defaults.items():
+        if gain not in store:
+            lo, hi = (0.0, max(1e4, 10.0 * default)) if default >= 0 else (10.0 * default, 0.0)
+            store.register_float(gain, default, lo, hi, f"{name} gain")
+    return {gain: float(store[gain]) for gain in defaults}
