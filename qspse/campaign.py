@@ -345,7 +345,12 @@ def fly_single(base: Scenario, d: Draw, gains: dict | None = None) -> dict:
     if d.wind() is not None:
         raise ValueError(f"controller {d.controller!r} has no batched form, and the single-run path flies no wind")
     tr = run(d.scenario(base), d.controller, gains)
-    return {**d.row(), **flat(metrics.summary(tr)), **metrics.extras(tr)}
+    if base.target is None or tr["t"][-1] >= metrics.HOLD_FROM_S:
+        extras = metrics.extras(tr)
+    else:  # metrics.hold_error_m has no samples to judge before HOLD_FROM_S (it raises): not applicable
+        extras = {"hold_error_m": None, "rise_time_s": metrics.rise_time_s(tr),
+                  "energy_threshold_J": metrics.ENERGY_THRESHOLD_J}
+    return {**d.row(), **flat(metrics.summary(tr)), **extras}
 
 
 _counter = None
@@ -385,6 +390,8 @@ def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | N
         if batchable(name):
             size = math.ceil(len(group) / workers)
             jobs += [("batch", c, group[i:i + size]) for i in range(0, len(group), size)]
+        elif any(d.wind() is not None for d in group):
+            raise ValueError(f"controller {name!r} has no batched form, and the single-run path flies no wind")
         else:
             jobs += [("single", c, [d]) for d in group]
     total = len(all_draws) * int(round(base.duration / base.dt))

@@ -1,0 +1,36 @@
+"""`qspse campaign` as a user runs it: a real process writing the table and plots; bad options refused."""
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+
+
+def qspse(*args: str) -> subprocess.CompletedProcess:
+    """Run the qspse command in a fresh interpreter."""
+    return subprocess.run([sys.executable, "-m", "qspse.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_campaign_writes_table_summary_and_plots(tmp_path):
+    out = tmp_path / "c"
+    r = qspse("campaign", "--runs", "4", "--duration", "0.3", "--controller", "nftsmc,lsmc", "--mass", "0.3:0.8",
+              "--swing", "5", "--workers", "2", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "100.0%" in r.stderr  # the progress bar reached the end
+    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    assert [row["run"] for row in rows] == ["0", "1", "2", "3"]
+    assert {row["controller"] for row in rows} == {"nftsmc", "lsmc"}
+    assert all(0.3 <= float(row["mass_kg"]) <= 0.8 and float(row["max_swing_deg.alpha"]) > 0.0 for row in rows)
+    summary = (out / "summary.md").read_text()
+    assert "## nftsmc (2 runs)" in summary and "## lsmc (2 runs)" in summary
+    for name in ("figures.png", "histograms.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_bad_options_are_refused_with_a_reason(tmp_path):
+    for args, reason in ((["--mass", "1.0:0.2"], "--mass"), (["--case", "9"], "unknown case"),
+                         (["--controller", "nope"], "unknown controller"), (["--gain", "NFT_XY_K"], "NAME=VALUE")):
+        r = qspse("campaign", "--runs", "1", "--duration", "0.1", "--out", str(tmp_path / "x"), *args)
+        assert r.returncode == 2, args
+        assert reason in r.stderr
+    assert not (tmp_path / "x").exists()
