@@ -66,7 +66,7 @@ def cmd_takeoff(vehicle: Vehicle, args) -> int:
         vehicle.arm()
     vehicle.takeoff(args.altitude)
     print(f"taking off to {args.altitude:.2f} m", flush=True)
-    return _wait(vehicle, args, "takeoff", lambda t: abs(t.altitude - args.altitude) < args.tolerance)
+    return _wait(vehicle, args, "takeoff", lambda t: abs(t.height_above_home - args.altitude) < args.tolerance)
 
 
 def cmd_goto(vehicle: Vehicle, args) -> int:
@@ -104,8 +104,13 @@ def cmd_trajectory(vehicle: Vehicle, args) -> int:
     if not vehicle.wait_until(lambda tel: not math.isnan(tel.position[0]), 5.0):
         print("no position from the vehicle", file=sys.stderr)
         return 1
+    fn = TRAJECTORIES[args.shape]
     z0 = args.alt if args.alt is not None else t.altitude
-    center = (args.center[1], args.center[0])  # (north, east) on the command line -> (x east, y north)
+    if args.center is not None:
+        center = (args.center[1], args.center[0])  # (north, east) on the command line -> (x east, y north)
+    else:  # put the vehicle on the curve at t = 0: no step in the reference
+        start = fn(0.0, Shape(radius=args.radius, omega=args.omega))
+        center = (t.position[1] - start.pos[0], t.position[0] - start.pos[1])
     shape = Shape(center=center, z0=z0, radius=args.radius, omega=args.omega, climb=args.climb)
     yaw = math.radians(args.yaw) if args.yaw is not None else None
     vehicle.stream_rate = args.rate
@@ -116,7 +121,7 @@ def cmd_trajectory(vehicle: Vehicle, args) -> int:
             last[0] = elapsed
             print(watch_line(t), flush=True)
 
-    vehicle.fly_trajectory(TRAJECTORIES[args.shape], shape, args.duration, yaw=yaw, on_progress=progress)
+    vehicle.fly_trajectory(fn, shape, args.duration, yaw=yaw, on_progress=progress)
     vehicle.set_mode("AUTO.LOITER")
     vehicle.stream(None)
     print(f"{args.shape}: done, holding", flush=True)
@@ -176,8 +181,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--radius", type=float, default=2.0, help="m (default 2)")
     p.add_argument("--omega", type=float, default=1.0, help="angular rate, rad/s (default 1)")
     p.add_argument("--climb", type=float, default=None, help="climb rate, m/s (default 0.5 for spiral, else 0)")
-    p.add_argument("--center", type=float, nargs=2, default=(0.0, 0.0), metavar=("N", "E"),
-                   help="centre, local NED m (default 0 0)")
+    p.add_argument("--center", type=float, nargs=2, default=None, metavar=("N", "E"),
+                   help="centre, local NED m (default: where the curve starts at the vehicle; "
+                        "the paper's case 3 placement is --center 0 0)")
     p.add_argument("--alt", type=float, default=None, help="start altitude, m above the origin (default: current)")
     p.add_argument("--duration", type=float, default=15.0, help="vehicle time, s (default 15)")
     p.add_argument("--yaw", type=float, default=None, help="heading, deg NED (default: keep)")

@@ -66,6 +66,11 @@ class Telemetry:
         """Height above the local origin, m (-down)."""
         return -self.position[2]
 
+    @property
+    def height_above_home(self) -> float:
+        """Height above home, m (above the local origin while home is unknown)."""
+        return -(self.position[2] - (self.home_local[2] if self.home_local is not None else 0.0))
+
 
 def _heartbeat(t: Telemetry, msg) -> None:
     if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:

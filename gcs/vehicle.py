@@ -68,6 +68,7 @@ class Vehicle:
         self.target_system: int | None = None
         self.target_component = 1
         self.on_statustext: Callable[[int, str], None] | None = None  #: called with (severity, text)
+        self.on_message: Callable[[object], None] | None = None  #: called with each folded-in message
         self.stream_rate = 50.0  #: offboard setpoint rate, Hz (vehicle time; at least this in wall time)
         self._stream: Callable[[], Setpoint] | None = None
         self._stream_wall = -math.inf
@@ -101,6 +102,8 @@ class Vehicle:
         self.telemetry.update(msg)
         if msg.get_type() == "STATUSTEXT" and self.on_statustext is not None:
             self.on_statustext(msg.severity, msg.text)
+        if self.on_message is not None:
+            self.on_message(msg)
 
     def read(self, timeout: float) -> object | None:
         """Wait up to timeout wall seconds for one message, fold it in and return it (None on timeout)."""

@@ -1,0 +1,23 @@
+"""Fixtures: the three-process stack on a free instance, stopped after each test."""
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from stack import Stack  # noqa: E402
+
+
+@pytest.fixture
+def make_stack(tmp_path):
+    """Start a stack with extra simulator / autopilot arguments; stopped at the end."""
+    stacks = []
+
+    def make(sim_args=(), ap_args=()) -> Stack:
+        stack = Stack(tmp_path, tuple(sim_args), tuple(ap_args))
+        stacks.append(stack)
+        return stack
+
+    yield make
+    for stack in stacks:
+        stack.stop()
