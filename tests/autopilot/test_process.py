@@ -98,3 +98,63 @@ def test_takeoff_offboard_failsafe_land(stack):
             seen.append(m.custom_mode)
     order = [Mode.POSCTL, Mode.TAKEOFF, Mode.LOITER, Mode.OFFBOARD, Mode.LOITER, Mode.LAND]
     assert seen == [m.custom_mode for m in order]
+
+
+def upload_mission(c, items):
+    """Raw mission upload: MISSION_COUNT, answer each MISSION_REQUEST_INT, return the MISSION_ACK type."""
+    c.last.pop("MISSION_ACK", None)
+    c.send(M.MAVLink_mission_count_message(c.sysid, 1, len(items), 0))
+    sent = set()
+
+    def answer():
+        req = c.last.get("MISSION_REQUEST_INT")
+        if req is not None and req.seq not in sent:
+            sent.add(req.seq)
+            c.send(items[req.seq])
+
+    assert c.wait(lambda: "MISSION_ACK" in c.last, 10.0, every=answer)
+    return c.last["MISSION_ACK"].type
+
+
+def test_parameters_and_mission(stack):
+    from autopilot.mission.geo import DEFAULT_HOME, local_to_global
+
+    c = stack
+    c.send(M.MAVLink_param_request_list_message(c.sysid, 1))
+    assert c.wait(lambda: "PARAM_VALUE" in c.last and
+                  len({m.param_id for m in c.log if m.get_type() == "PARAM_VALUE"}) == c.last["PARAM_VALUE"].param_count,
+                  10.0)
+    names = {m.param_id for m in c.log if m.get_type() == "PARAM_VALUE"}
+    assert {"MIS_TAKEOFF_ALT", "COM_OF_LOSS_T", "QSP_CTRL"} <= names
+    c.send(M.MAVLink_param_set_message(c.sysid, 1, b"MIS_TAKEOFF_ALT", 1.5, M.MAV_PARAM_TYPE_REAL32))
+    assert c.wait(lambda: any(m.get_type() == "PARAM_VALUE" and m.param_id == "MIS_TAKEOFF_ALT" and m.param_value == 1.5
+                              for m in c.log), 5.0)
+    home_z = -c.last["LOCAL_POSITION_NED"].z
+    assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == M.MAV_RESULT_ACCEPTED
+    assert c.command(M.MAV_CMD_NAV_TAKEOFF, NAN, 0, 0, NAN, NAN, NAN, NAN) == M.MAV_RESULT_ACCEPTED
+    assert c.wait(lambda: c.mode == Mode.LOITER.custom_mode, 60.0), c.texts
+    assert abs(c.enu()[2] - home_z - 1.5) < 0.15  # the parameter's takeoff altitude
+    # a mission: takeoff to 2 m, a waypoint 2 m east / 1 m north, land there
+    lat, lon, _ = local_to_global(2.0, 1.0, 0.0, DEFAULT_HOME)
+    rel = M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+    items = [
+        M.MAVLink_mission_item_int_message(c.sysid, 1, 0, rel, M.MAV_CMD_NAV_TAKEOFF, 0, 1, 0, 0, 0, NAN, 0, 0, 2.0),
+        M.MAVLink_mission_item_int_message(c.sysid, 1, 1, rel, M.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0.3, 0, NAN,
+                                           round(lat * 1e7), round(lon * 1e7), 2.0),
+        M.MAVLink_mission_item_int_message(c.sysid, 1, 2, rel, M.MAV_CMD_NAV_LAND, 0, 1, 0, 0, 0, NAN, 0, 0, 0.0),
+    ]
+    assert upload_mission(c, items) == M.MAV_MISSION_ACCEPTED
+    assert c.command(M.MAV_CMD_MISSION_START, 0, 0) == M.MAV_RESULT_ACCEPTED
+    assert c.wait(lambda: c.mode == Mode.MISSION.custom_mode, 5.0)
+    closest = [1e9]
+
+    def track():
+        if "LOCAL_POSITION_NED" in c.last:
+            closest[0] = min(closest[0], math.dist(c.enu(), (2.0, 1.0, 2.0)))
+
+    assert c.wait(lambda: not c.armed, 120.0, every=track), c.texts
+    reached = [m.seq for m in c.log if m.get_type() == "MISSION_ITEM_REACHED"]
+    assert sorted(set(reached)) == [0, 1, 2]
+    assert closest[0] < 0.35
+    x, y, z = c.enu()
+    assert math.hypot(x - 2.0, y - 1.0) < 0.6 and abs(z - home_z) < 0.05  # landed where the waypoint was reached
