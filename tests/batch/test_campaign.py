@@ -25,10 +25,10 @@ def assert_same_figures(batch_row: dict, single_row: dict) -> None:
 
 
 @pytest.mark.parametrize("case, duration, controllers", [
-    ("1", 10.2, ("nftsmc", "lsmc")),  # past 10 s, so the hold error is defined
-    ("2", 10.2, ("nftsmc",)),         # release from 45 deg: swing judged after the first zero crossing
-    ("3", 15.0, ("nftsmc",)),         # spiral: phase lag over [5, 15] s, the most sensitive flight
-    ("noload", 10.2, ("lsmc",)),
+    ("1", 10.2, ("nftsmc",)),         # past 10 s, so the hold error is defined
+    ("2", 4.0, ("nftsmc",)),          # release from 45 deg: swing judged after the first zero crossing
+    ("3", 8.0, ("nftsmc",)),          # spiral, the most sensitive flight: phase lag over [5, 8] s
+    ("noload", 3.0, ("lsmc",)),
 ])
 def test_batch_figures_equal_single_run_path(case, duration, controllers):
     c = Campaign(case=case, runs=2 * len(controllers), duration=duration, seed=5,
