@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from autopilot.commander import Commander, Motors, Result, Severity, VehicleState
 from autopilot.commands import Clocks, CommandHandler
 from autopilot.control import Controller, Measurement, gain_defaults, make_controller
-from autopilot.link.channel import MavChannel
+from autopilot.link.channel import MavChannel, mavlink
 from autopilot.mission import MissionExecutor, MissionServer
 from autopilot.mission.protocol import MissionServer as _MS
 from autopilot.offboard import setpoint_from_local_ned
@@ -71,6 +71,21 @@ class OffboardHandler:
                 ap.commander.reject(Result.DENIED, f"Offboard setpoint refused: {why}")
             return []
         ap.commander.offboard_setpoint(sp, ap.clocks.wall)
+        return []
+
+
+class GcsHeartbeatHandler:
+    """Ground-station HEARTBEATs feed the commander's link-loss failsafe."""
+
+    msg_types = ("HEARTBEAT",)
+
+    def __init__(self, ap: "Autopilot") -> None:
+        self.ap = ap
+
+    def handle(self, msg, now: float) -> list:
+        """Note a GCS heartbeat; no reply."""
+        if msg.type == mavlink.MAV_TYPE_GCS:
+            self.ap.commander.gcs_heartbeat(self.ap.clocks.wall)
         return []
 
 
@@ -134,12 +149,13 @@ class Autopilot:
         self._last_frame_wall = -math.inf
         self._last_wall_heartbeat = -math.inf
         self.param_servers: list[tuple[MavChannel, ParamServer]] = []
-        offboard = OffboardHandler(self)
+        offboard, heartbeat = OffboardHandler(self), GcsHeartbeatHandler(self)
         for ch in gcs:
             sched = TelemetryScheduler(tm.DEFAULT_RATES)
             ch.router.add(CommandHandler(self.commander, sched, lambda: self.origin, self.clocks, cfg.sysid,
                                          COMPONENT, self.build, self.mission_server))
             ch.router.add(offboard)
+            ch.router.add(heartbeat)
             ps = ParamServer(self.params, cfg.sysid, COMPONENT)
             ch.router.add(_WallClocked(ps, PARAM_TYPES, self.clocks))
             ch.router.add(_WallClocked(self.mission_server, MISSION_TYPES, self.clocks,
@@ -199,12 +215,12 @@ class Autopilot:
         p = self.params
         if name in COMMANDER_PARAMS:
             self.commander.configure(commander_config(p))
-        elif name in HOME_PARAMS:
+        if name in HOME_PARAMS:
             self.origin = p.home()
             self.mission_server.home = self.commander.mission_origin = self.origin
         elif name in ("NAV_ACC_RAD", "NAV_MC_ALT_RAD"):
             self.mission.acceptance_radius, self.mission.altitude_acceptance = p["NAV_ACC_RAD"], p["NAV_MC_ALT_RAD"]
-        elif name.startswith("GF_"):
+        if name.startswith("GF_"):
             self.mission_server.fence = p.fence()
         elif not self._injected_controller and (name == "QSP_CTRL" or name in gain_defaults(controller_name(p))):
             self._controller_stale = True

@@ -64,6 +64,11 @@ class CommanderConfig:
     land_speed: float = 0.5  #: m/s final descent (MPC_LAND_SPEED)
     offboard_timeout: float = 1.0  #: s of silence on both clocks (COM_OF_LOSS_T)
     offboard_loss_action: str = "hold"  #: "hold", "land" or "return" (COM_OBL_ACT)
+    gcs_timeout: float = 10.0  #: s without a GCS HEARTBEAT on both clocks (COM_DL_LOSS_T)
+    gcs_loss_action: str = "disabled"  #: "disabled", "hold", "return" or "land" (NAV_DLL_ACT)
+    fence_xy: float = 0.0  #: m from home horizontally, 0: off (GF_MAX_HOR_DIST)
+    fence_z: float = 0.0  #: m above home, 0: off (GF_MAX_VER_DIST)
+    fence_action: str = "hold"  #: "none", "warning", "hold", "return" or "land" (GF_ACTION)
     sim_timeout: float = 0.5  #: s wall, simulator data older than this fails the pre-arm check
     disarm_land_delay: float = 2.0  #: s landed before auto-disarm, < 0: never (COM_DISARM_LAND)
     disarm_preflight: float = 10.0  #: s armed on the ground without taking off (COM_DISARM_PRFLT)
@@ -140,6 +145,9 @@ class Commander:
         self._landed_at: float | None = None
         self._idle_since: float | None = None
         self._hold_pending = False
+        self._gcs_t = self._gcs_wall = None  # last GCS HEARTBEAT, simulated / wall s
+        self._gcs_lost = False
+        self._breached = False
 
     # ---------------------------------------------------------------- inputs
     def on_frame(self, state: VehicleState, wall: float) -> None:
@@ -329,6 +337,43 @@ class Commander:
         """A valid offboard setpoint arrived (wall-clock time wall, s)."""
         self._sp, self._sp_t, self._sp_wall = sp, self.now(), wall
 
+    def gcs_heartbeat(self, wall: float) -> None:
+        """A ground station's HEARTBEAT arrived (wall-clock time wall, s)."""
+        self._gcs_t, self._gcs_wall = self.now(), wall
+        if self._gcs_lost:
+            self._gcs_lost = False
+            self.say(Severity.NOTICE, "GCS link regained")
+
+    def _failsafe(self, action: str, why: str) -> None:
+        """Run a failsafe action ("hold", "return", "land"; others only warn) with a CRITICAL text."""
+        self.say(Severity.CRITICAL, f"Failsafe: {why}, {action}")
+        if not self._airborne() or action not in ("hold", "return", "land"):
+            return
+        if action == "land":
+            self.land()
+        elif action == "return" and self.home is not None:
+            self.rtl()
+        else:
+            self._cancel_auto()
+            self._set_mode(Mode.LOITER)
+            self._hold_here()
+
+    def _check_link_and_fence(self, now: float, wall: float) -> None:
+        c, s = self.config, self.state
+        if (c.gcs_loss_action != "disabled" and self._gcs_t is not None and not self._gcs_lost
+                and now - self._gcs_t > c.gcs_timeout and wall - self._gcs_wall > c.gcs_timeout):
+            self._gcs_lost = True
+            self._failsafe(c.gcs_loss_action, "GCS link lost")
+        if self.home is None or not self._airborne():
+            return
+        out = ((c.fence_xy > 0 and math.hypot(s.pos[0] - self.home[0], s.pos[1] - self.home[1]) > c.fence_xy)
+               or (c.fence_z > 0 and s.pos[2] - self.home[2] > c.fence_z))
+        if out and not self._breached and c.fence_action != "none":
+            self._breached = True
+            self._failsafe(c.fence_action, "geofence breached")
+        elif not out:
+            self._breached = False
+
     def _offboard_fresh(self, now: float, wall: float) -> bool:
         t = self.config.offboard_timeout
         return self._sp is not None and (now - self._sp_t <= t or wall - self._sp_wall <= t)
@@ -391,16 +436,11 @@ class Commander:
         c, s = self.config, self.state
         if self.mode == Mode.OFFBOARD and not self._offboard_fresh(now, wall):
             self._off_pos = None
-            action = c.offboard_loss_action if self._airborne() else "hold"
-            self.say(Severity.CRITICAL, f"Failsafe: offboard setpoints lost, {action}")
-            if action == "land":
-                self.land()
-            elif action == "return" and self.home is not None:
-                self.rtl()
-            else:
+            self._failsafe(c.offboard_loss_action, "offboard setpoints lost")
+            if self.mode == Mode.OFFBOARD:  # on the ground: leave offboard all the same
                 self._set_mode(Mode.LOITER)
-                if self._airborne():
-                    self._hold_here()
+        if s is not None:
+            self._check_link_and_fence(now, wall)
         if not self.armed or s is None:
             return Output(Motors.OFF)
         if self._hold_pending:

@@ -4,17 +4,17 @@ from __future__ import annotations
 from autopilot.commander import CommanderConfig
 from autopilot.control import gain_defaults
 from autopilot.params import CONTROLLERS, ParamStore
-from autopilot.params.definitions import OFFBOARD_LOSS_ACTIONS
+from autopilot.params.definitions import GEOFENCE_ACTIONS, LINK_LOSS_ACTIONS, OFFBOARD_LOSS_ACTIONS
 from autopilot.trajectory import TrajectoryLimits
 
 #: parameters that feed CommanderConfig
 COMMANDER_PARAMS = frozenset({
     "MIS_TAKEOFF_ALT", "MPC_XY_VEL_MAX", "MPC_Z_VEL_MAX_UP", "MPC_Z_VEL_MAX_DN", "MPC_TKO_SPEED",
     "MPC_LAND_SPEED", "MPC_ACC_HOR", "MPC_ACC_UP_MAX", "MPC_ACC_DOWN_MAX", "RTL_RETURN_ALT",
-    "COM_DISARM_LAND", "COM_OF_LOSS_T", "COM_OBL_ACT",
+    "COM_DISARM_LAND", "COM_OF_LOSS_T", "COM_OBL_ACT", "COM_DL_LOSS_T", "NAV_DLL_ACT",
+    "GF_MAX_HOR_DIST", "GF_MAX_VER_DIST", "GF_ACTION",
 })
 HOME_PARAMS = frozenset({"QSP_HOME_LAT", "QSP_HOME_LON", "QSP_HOME_ALT"})
-_RETURN = {"return": "return", "land": "land", "hold": "hold"}
 
 
 def commander_config(store: ParamStore) -> CommanderConfig:
@@ -28,7 +28,10 @@ def commander_config(store: ParamStore) -> CommanderConfig:
     return CommanderConfig(
         takeoff_alt=store["MIS_TAKEOFF_ALT"], rtl_alt=store["RTL_RETURN_ALT"], land_speed=store["MPC_LAND_SPEED"],
         offboard_timeout=store["COM_OF_LOSS_T"],
-        offboard_loss_action=_RETURN[OFFBOARD_LOSS_ACTIONS[int(store["COM_OBL_ACT"])]],
+        offboard_loss_action=OFFBOARD_LOSS_ACTIONS[int(store["COM_OBL_ACT"])],
+        gcs_timeout=float(store["COM_DL_LOSS_T"]), gcs_loss_action=LINK_LOSS_ACTIONS[int(store["NAV_DLL_ACT"])],
+        fence_xy=store["GF_MAX_HOR_DIST"], fence_z=store["GF_MAX_VER_DIST"],
+        fence_action=GEOFENCE_ACTIONS[int(store["GF_ACTION"])],
         disarm_land_delay=store["COM_DISARM_LAND"], limits=limits)
 
 

@@ -210,3 +210,26 @@ def test_set_mode_is_idempotent_and_mission_needs_a_mission():
     assert v.texts() == ["Mission denied: no mission"]
     assert cmd.set_mode(Mode.POSCTL, v.wall)[0] == Result.ACCEPTED
     assert v.texts() == ["Mode: POSCTL"]
+
+
+def test_gcs_link_loss_needs_both_clocks_and_an_action():
+    cmd, v = flying()
+    cmd.configure(CommanderConfig(gcs_timeout=2.0, gcs_loss_action="return"))
+    v.run(5.0)
+    assert cmd.mode == Mode.LOITER  # no GCS heard yet: nothing to lose
+    cmd.gcs_heartbeat(v.wall)
+    v.run(5.0, wall_rate=0.1)  # fast lockstep: 0.5 s of wall time
+    assert cmd.mode == Mode.LOITER
+    v.run(2.0, wall_rate=1.0)
+    assert cmd.mode == Mode.RTL and any("GCS link lost" in t for t in v.texts())
+    cmd.gcs_heartbeat(v.wall)
+    assert v.texts() == ["GCS link regained"]
+
+
+def test_geofence_breach_holds():
+    cmd, v = flying()
+    cmd.configure(CommanderConfig(fence_xy=3.0, fence_action="hold"))
+    cmd.reposition((10.0, 0.0, math.nan))
+    v.run(10.0)
+    assert any("geofence" in t for t in v.texts())
+    assert cmd.mode == Mode.LOITER and 3.0 < v.pos[0] < 6.0  # stopped within its braking distance, not at 10 m
