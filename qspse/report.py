@@ -180,24 +180,30 @@ def worse_than_paper(summaries: dict) -> list[str]:
 
 CLOSING_WHY = """\
 Why we think the remaining gaps exist:
-- **Max swing in Case 1** (ours about 12.5 deg against 11.3 deg): with the paper's Table 2
-  gains the horizontal law commands about 3.7 m/s^2 at the start (k s with s = 2.5 m), and
-  the anti-swing virtual input is scaled by M L / U_z = 0.07, so it tilts the vehicle by only a
-  few degrees; the peak swing is set by that first acceleration. A search over every gain
-  the paper does not give (attitude gains, boundary layers, k_z, observer bandwidth) moved
-  it only between 11.7 and 12.9 deg. The paper's unstated boundary layer, solver details or
-  attitude gains probably account for the last degree.
-- **Overshoot of z in Case 1 and of x, y in Case 2**: our estimate starts at T_z_hat = 0
-  (the law must not know the load), so the climb sags and the adaptation, fast at
-  eta2 = 50 while |v_z| < 0.5 m/s, overshoots before it settles. In Case 2 the released
-  load pulls the vehicle sideways by up to 3.5 N before the swing loop reacts.
+- **Max swing in Case 1** (ours 12.3 / 12.1 deg against 11.27 / 11.3 deg): with the paper's
+  Table 2 gains the horizontal law commands about 3.7 m/s^2 at the start (k s with s = 2.5 m),
+  and the anti-swing virtual input is scaled by M L / U_z = 0.07, so it tilts the vehicle by
+  only a few degrees; the peak swing is set by that first acceleration. A search over every
+  gain the paper does not give (attitude gains, boundary layers, k_z, observer bandwidth,
+  adaptation floor) kept it between 11.7 and 12.9 deg. The paper's unstated boundary layer,
+  attitude gains or solver details probably account for the last degree.
+- **Overshoot of z in Case 1 and of x, y, z in Case 2, beta in Case 2**: our estimate starts at
+  T_z_hat = 0 (the law must not know the load), so at first nothing compensates the cable:
+  the climb sags and the adaptation (fast, eta2 = 50, while |v_z| < 0.5 m/s) overshoots
+  before it settles; in Case 2 the released load pulls the vehicle sideways with about 4 N
+  and down with 2.5 N before the estimate has grown. The paper does not say where its
+  estimate starts.
 - **Adjusting times** depend entirely on the kinetic-energy threshold, which the paper does
-  not state; ours is {threshold:g} J (quadrotor moving at 3.2 cm/s). With the paper's gains the
-  NFTSMC reaching law slows where e_dot is small (the factor |e_dot|^(mu2 - 1)), which
-  leaves a slow final creep; that is the tail the threshold measures.
-- **Case 3 swing**: the spiral's 2 m/s^2 centripetal acceleration needs a steady 11.5 deg
-  swing; the initial 2 m jump onto the spiral (the reference starts at (0, 2, 0) while the
-  vehicle starts at the origin) sets the maximum.
+  not state; ours is {threshold:g} J (quadrotor moving at 3.2 cm/s). Near rest the NFTSMC
+  reaching rate carries the factor |e_dot|^(mu2 - 1), which leaves a slow final creep; that is
+  the tail the threshold measures.
+- **Case 3 estimate at 10 s** (2.5 % against 0.8 %): the spiral climbs at exactly
+  v0 = 0.5 m/s, so the adaptation gain flips between eta1 = 8 and eta2 = 50 on noise in v_z,
+  and the swing loop (alpha_d = 0) fights the steady 11.5 deg swing the circle needs, which
+  leaves the vertical loop a periodic error the estimate follows.
+- **Phase lag**: our energy-based law feeds the reference acceleration forward with its
+  estimated total mass, so it has almost no lag; the paper's energy baseline evidently had
+  one. Against PID-LQR (error-only PID) NFTSMC cuts the lag by about 70 % (paper 90 %).
 """
 
 
