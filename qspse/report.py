@@ -197,10 +197,10 @@ Why we think the remaining gaps exist:
   not state; ours is {threshold:g} J (quadrotor moving at 3.2 cm/s). Near rest the NFTSMC
   reaching rate carries the factor |e_dot|^(mu2 - 1), which leaves a slow final creep; that is
   the tail the threshold measures.
-- **Case 3 estimate at 10 s** (2.5 % against 0.8 %): the spiral climbs at exactly
-  v0 = 0.5 m/s, so the adaptation gain flips between eta1 = 8 and eta2 = 50 on noise in v_z,
-  and the swing loop (alpha_d = 0) fights the steady 11.5 deg swing the circle needs, which
-  leaves the vertical loop a periodic error the estimate follows.
+- **Case 3 estimate at 10 s** (2.5 % against 0.8 %): the spiral climbs at just over
+  v0 = 0.5 m/s (measured 0.5003 to 0.5035 m/s after 5 s), so the adaptation runs at the slow
+  eta1 = 8 throughout, with |e_z_dot| near 0 where the NFTSMC factor |e_dot|^(mu2 - 1)
+  nearly stops it; the estimate is still converging at 10 s (the height error is 0.7 to 1.8 cm).
 - **Phase lag**: our energy-based law feeds the reference acceleration forward with its
   estimated total mass, so it has almost no lag; the paper's energy baseline evidently had
   one. Against PID-LQR (error-only PID) NFTSMC cuts the lag by about 70 % (paper 90 %).
