@@ -12,7 +12,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from autopilot.control.sliding import ChannelGains, linear_channel, nft_channel
-from autopilot.control.sliding_mode import SlidingModeController
+from autopilot.control.sliding_mode import SlidingModeController, steady_swing
 
 
 def sig(x: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -93,9 +93,9 @@ class BatchSlidingMode:
         self.eta1, self.eta2, self.v0 = col("eta1"), col("eta2"), col("v0")
         self.ad_floor, self.tilt_max, self.cpl = col("ad_floor"), col("tilt_max"), col("cpl")
         self.lim = np.sin(self.tilt_max)
-        inf = float("inf")  # controllers without torque limits
-        self.tq_rp = np.array([getattr(c, "tq_rp", inf) for c in controllers], dtype=float)
-        self.tq_yaw = np.array([getattr(c, "tq_yaw", inf) for c in controllers], dtype=float)
+        self.sw_ff = col("sw_ff")
+        self._g_levels, self._g_index = np.unique(self.g, return_inverse=True)
+        self.tq_rp, self.tq_yaw = col("tq_rp"), col("tq_yaw")
         #: stage 1 channels z, x, y, alpha, beta; stage 2 phi, theta, psi
         self.g1 = ChannelArrays([[c.gz for c in controllers], [c.gx for c in controllers], [c.gx for c in controllers],
                                  [c.ga for c in controllers], [c.gb for c in controllers]])
@@ -139,7 +139,8 @@ class BatchSlidingMode:
         # observers first: the stage-1 channels need the swing rates
         da = self._obs[0].update(a, dt, has_swing)
         db = self._obs[1].update(b, dt, has_swing)
-        w1, s1, ds1 = self._law(np.array([zd - z, xd - x, yd - y, -a, -b]),
+        a_d, b_d = self._swing_reference(ref.acc)
+        w1, s1, ds1 = self._law(np.array([zd - z, xd - x, yd - y, a_d - a, b_d - b]),
                                 np.array([vzd - vz, vxd - vx, vyd - vy, -da, -db]), self.g1)
         wz, wx, wy, wa, wb = w1
 
@@ -184,6 +185,14 @@ class BatchSlidingMode:
         rp, yaw = self.tq_rp, self.tq_yaw
         return uz, np.array([np.minimum(np.maximum(tau_x, -rp), rp), np.minimum(np.maximum(tau_y, -rp), rp),
                              np.minimum(np.maximum(tau_z, -yaw), yaw)])
+
+    def _swing_reference(self, acc: tuple) -> tuple[np.ndarray, np.ndarray]:
+        """Swing references (alpha_d, beta_d), rad: 0, or NFT_SW_FF times the steady swing of the reference acceleration."""
+        if not np.any(self.sw_ff):
+            return np.zeros(self.n), np.zeros(self.n)
+        steady = np.array([steady_swing(*acc, g) for g in self._g_levels]).T[:, self._g_index]  # (2, N)
+        return (np.where(self.sw_ff != 0.0, self.sw_ff * steady[0], 0.0),
+                np.where(self.sw_ff != 0.0, self.sw_ff * steady[1], 0.0))
 
     def _tilt(self, vx: np.ndarray, vy: np.ndarray, psi_d: float) -> tuple[np.ndarray, np.ndarray]:
         """Desired (phi_d, theta_d), rad, as attitude.tilt_from_direction with each vehicle's tilt limit."""

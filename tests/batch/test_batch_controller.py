@@ -10,7 +10,7 @@ from sitl.physics import PlantParams
 from sitl.physics.batch import euler_rates_from_body_rates
 
 PARAMS = [PlantParams(), PlantParams(m=0.3, k=10.0), PlantParams(m=0.0), PlantParams(m=0.9, c=8.0)]
-GAINS = {"nftsmc": [None, {"NFT_XY_K": 2.5}, None, {"NFT_TILT_MAX": 0.3, "NFT_OBS_W0": 20.0}],
+GAINS = {"nftsmc": [None, {"NFT_XY_K": 2.5, "NFT_SW_FF": 1.0}, None, {"NFT_TILT_MAX": 0.3, "NFT_OBS_W0": 20.0}],
          "lsmc": [None, {"LSM_Z_K": 3.0}, None, None]}
 
 
