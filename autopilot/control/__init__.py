@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from typing import Callable
 
+from sitl.physics.params import PlantParams
 from autopilot.control.base import Command, Controller, Measurement, Reference
 from autopilot.control.energy import energy_defaults, make_energy
 from autopilot.control.pid_lqr import make_pid_lqr, pid_lqr_defaults
@@ -30,7 +31,7 @@ def _law(name: str) -> tuple[Callable, Callable[[], dict[str, float]]]:
         raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLER_NAMES)}") from None
 
 
-def make_controller(name: str, params, gains: dict[str, float] | None = None) -> Controller:
+def make_controller(name: str, params: PlantParams, gains: dict[str, float] | None = None) -> Controller:
     """Build controller `name` for a vehicle described by `params` (a PlantParams; load mass unused
     except by 'pid-lqr' and 'energy', which the paper gives the mass), gains overriding defaults."""
     return _law(name)[0](params, gains)

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import math
 
+from sitl.physics.params import PlantParams
+
 
 def tilt_from_direction(vx: float, vy: float, psi_d: float, max_tilt: float) -> tuple[float, float]:
     """Desired (phi_d, theta_d), rad, that point thrust along world (vx, vy, .) at yaw psi_d.
@@ -20,7 +22,7 @@ def tilt_from_direction(vx: float, vy: float, psi_d: float, max_tilt: float) -> 
     return phi_d, theta_d
 
 
-def torque_limits(params, frac_rp: float, frac_yaw: float) -> tuple[float, float]:
+def torque_limits(params: PlantParams, frac_rp: float, frac_yaw: float) -> tuple[float, float]:
     """Roll/pitch and yaw torque limits (N m): fractions of what the four rotors can give about
     each axis from half thrust (differential c_T w_max^2 / 2 per rotor), quad X of arm d."""
     f_half = 0.5 * params.c_T * params.w_max ** 2

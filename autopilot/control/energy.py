@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 
+from sitl.physics.params import PlantParams
+
 from autopilot.control.attitude import tilt_from_direction
 from autopilot.control.base import Command, Controller, Measurement, Reference
 from autopilot.control.gains import merged
@@ -45,7 +47,7 @@ class EnergyController(Controller):
 
     name = "energy"
 
-    def __init__(self, params, gains: dict[str, float] | None = None) -> None:
+    def __init__(self, params: PlantParams, gains: dict[str, float] | None = None) -> None:
         g = self.gains = merged(energy_defaults(), gains)
         self.M, self.L0, self.kc, self.grav = params.M, params.L0, params.k, params.g
         self.thrust_max = 4.0 * params.c_T * params.w_max ** 2
@@ -98,6 +100,6 @@ class EnergyController(Controller):
         return Command(uz, self.att.torque(meas.euler, meas.rates, phi_d, theta_d, ref.yaw))
 
 
-def make_energy(params, gains: dict[str, float] | None = None) -> EnergyController:
+def make_energy(params: PlantParams, gains: dict[str, float] | None = None) -> EnergyController:
     """The energy-based baseline."""
     return EnergyController(params, gains)

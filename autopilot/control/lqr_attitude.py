@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import solve_continuous_are
 from sitl.physics.frames import euler_rates_from_body_rates, wrap_pi
+from sitl.physics.params import PlantParams
 
 from autopilot.control.attitude import clip_torque, torque_limits
 from autopilot.control.base import Vec3
@@ -27,7 +28,7 @@ def lqr_axis_gain(inertia: float, q_ang: float, q_rate: float, r: float) -> tupl
 class LqrAttitude:
     """Torques (N m, body FLU) that hold a desired (phi, theta, psi) by per-axis LQR."""
 
-    def __init__(self, params, q_ang: float, q_rate: float, r: float, frac_rp: float, frac_yaw: float) -> None:
+    def __init__(self, params: PlantParams, q_ang: float, q_rate: float, r: float, frac_rp: float, frac_yaw: float) -> None:
         self.I = (params.Ixx, params.Iyy, params.Izz)
         self.rp_max, self.yaw_max = torque_limits(params, frac_rp, frac_yaw)
         self.k = tuple(lqr_axis_gain(i, q_ang, q_rate, r) for i in self.I)

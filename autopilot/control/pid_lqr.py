@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from sitl.physics.params import PlantParams
+
 from autopilot.control.attitude import tilt_from_direction
 from autopilot.control.base import Command, Controller, Measurement, Reference
 from autopilot.control.gains import merged
@@ -41,7 +43,7 @@ class PidLqrController(Controller):
 
     name = "pid-lqr"
 
-    def __init__(self, params, gains: dict[str, float] | None = None) -> None:
+    def __init__(self, params: PlantParams, gains: dict[str, float] | None = None) -> None:
         g = self.gains = merged(pid_lqr_defaults(), gains)
         self.mass, self.grav = params.M + params.m, params.g
         self.thrust_max = 4.0 * params.c_T * params.w_max ** 2
@@ -74,6 +76,6 @@ class PidLqrController(Controller):
         return Command(uz, self.att.torque(meas.euler, meas.rates, phi_d, theta_d, ref.yaw))
 
 
-def make_pid_lqr(params, gains: dict[str, float] | None = None) -> PidLqrController:
+def make_pid_lqr(params: PlantParams, gains: dict[str, float] | None = None) -> PidLqrController:
     """The PID-LQR baseline."""
     return PidLqrController(params, gains)

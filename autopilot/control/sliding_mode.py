@@ -15,6 +15,7 @@ import math
 from typing import Callable
 
 from sitl.physics.frames import euler_rates_from_body_rates, wrap_pi
+from sitl.physics.params import PlantParams
 
 from autopilot.control.attitude import clip_torque, tilt_from_direction, torque_limits
 from autopilot.control.base import Command, Controller, Measurement, Reference
@@ -89,7 +90,7 @@ def steady_swing(ax: float, ay: float, az: float, g: float) -> tuple[float, floa
 class SlidingModeController(Controller):
     """Adaptive sliding-mode controller with anti-swing coupling (NFTSMC or linear surface)."""
 
-    def __init__(self, params, gains: dict[str, float], prefix: str, fields: dict[str, str],
+    def __init__(self, params: PlantParams, gains: dict[str, float], prefix: str, fields: dict[str, str],
                  law: ChannelLaw, name: str) -> None:
         self.name = name
         self._law = law
@@ -185,13 +186,13 @@ class SlidingModeController(Controller):
         return Command(uz, clip_torque(tau_x, tau_y, tau_z, self.tq_rp, self.tq_yaw))
 
 
-def make_nftsmc(params, gains: dict[str, float] | None = None) -> SlidingModeController:
+def make_nftsmc(params: PlantParams, gains: dict[str, float] | None = None) -> SlidingModeController:
     """The paper's nonsingular fast terminal sliding-mode controller."""
     return SlidingModeController(params, merged(nftsmc_defaults(), gains), "NFT", NFT_FIELDS,
                                  nft_channel, "nftsmc")
 
 
-def make_lsmc(params, gains: dict[str, float] | None = None) -> SlidingModeController:
+def make_lsmc(params: PlantParams, gains: dict[str, float] | None = None) -> SlidingModeController:
     """The conventional linear sliding-mode baseline, same structure, s = e_dot + lambda e."""
     return SlidingModeController(params, merged(lsmc_defaults(), gains), "LSM", LINEAR_FIELDS,
                                  linear_channel, "lsmc")
