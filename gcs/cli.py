@@ -7,6 +7,9 @@ import sys
 
 from gcs.commands import CommandTimeout
 from gcs.display import status_report, watch_line
+from gcs.mission_client import MissionClient, MissionError
+from gcs.mission_files import MissionFileError, load_mission, save_mission
+from gcs.param_client import ParamClient, ParamError
 from gcs.trajectories import TRAJECTORIES, Shape
 from gcs.vehicle import DEFAULT_URL, CommandRejected, Vehicle
 
@@ -128,6 +131,67 @@ def cmd_trajectory(vehicle: Vehicle, args) -> int:
     return 0
 
 
+def _missions(vehicle: Vehicle) -> MissionClient:
+    """A mission-protocol client on the vehicle's connection."""
+    return MissionClient(vehicle.conn, vehicle.target_system, vehicle.target_component)
+
+
+def _params(vehicle: Vehicle) -> ParamClient:
+    """A parameter-protocol client on the vehicle's connection."""
+    return ParamClient(vehicle.conn, vehicle.target_system, vehicle.target_component)
+
+
+def cmd_mission_upload(vehicle: Vehicle, args) -> int:
+    """Upload a mission file (.waypoints, .plan or .toml)."""
+    items = load_mission(args.file).items
+    _missions(vehicle).upload(items)
+    print(f"uploaded {len(items)} items", flush=True)
+    return 0
+
+
+def cmd_mission_download(vehicle: Vehicle, args) -> int:
+    """Download the vehicle's mission into a file (format by extension)."""
+    items = _missions(vehicle).download()
+    save_mission(args.file, items, vehicle.home())
+    print(f"downloaded {len(items)} items to {args.file}", flush=True)
+    return 0
+
+
+def cmd_mission_run(vehicle: Vehicle, args) -> int:
+    """Upload a file if given, arm if needed, fly the mission in AUTO.MISSION."""
+    if args.file is not None:
+        cmd_mission_upload(vehicle, args)
+    if not vehicle.telemetry.armed:
+        vehicle.arm()
+    vehicle.set_mode("AUTO.MISSION")
+    print("mission started", flush=True)
+    if args.wait and not vehicle.wait_until(lambda t: t.armed and t.mode == "AUTO.MISSION", 5.0):
+        print("mission: the vehicle's heartbeat never showed it armed in AUTO.MISSION", file=sys.stderr)
+        return 1
+    return _wait(vehicle, args, "mission", lambda t: not t.armed)
+
+
+def cmd_param_list(vehicle: Vehicle, args) -> int:
+    """Print every parameter (NAME value), optionally only names containing --filter."""
+    values = _params(vehicle).fetch_all()
+    for name in sorted(values):
+        if args.filter is None or args.filter.upper() in name:
+            print(f"{name:16} {values[name]}")
+    return 0
+
+
+def cmd_param_get(vehicle: Vehicle, args) -> int:
+    """Print one parameter's value."""
+    print(_params(vehicle).get(args.name), flush=True)
+    return 0
+
+
+def cmd_param_set(vehicle: Vehicle, args) -> int:
+    """Set one parameter and print the value the vehicle stored."""
+    print(_params(vehicle).set(args.name, args.value), flush=True)
+    return 0
+
+
 def _add_wait(p: argparse.ArgumentParser, tolerance: float | None = None) -> None:
     """--wait / --wait-timeout (and --tolerance) for commands whose outcome can be waited for."""
     p.add_argument("--wait", action="store_true", help="wait until it is done")
@@ -189,6 +253,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--yaw", type=float, default=None, help="heading, deg NED (default: keep)")
     p.add_argument("--rate", type=float, default=50.0, help="setpoint rate, Hz (default 50)")
     p.set_defaults(run=cmd_trajectory)
+    mission = sub.add_parser("mission", help="mission files: upload, download, run").add_subparsers(
+        dest="mission_command", required=True)
+    p = mission.add_parser("upload", help="upload a mission file (.waypoints, .plan or .toml)")
+    p.add_argument("file")
+    p.set_defaults(run=cmd_mission_upload)
+    p = mission.add_parser("download", help="save the vehicle's mission to a file (format by extension)")
+    p.add_argument("file")
+    p.set_defaults(run=cmd_mission_download)
+    p = mission.add_parser("run", help="upload FILE if given, arm if needed and fly the mission (AUTO.MISSION)")
+    p.add_argument("file", nargs="?", default=None)
+    _add_wait(p)
+    p.set_defaults(run=cmd_mission_run)
+    param = sub.add_parser("param", help="parameters: list, get, set").add_subparsers(dest="param_command",
+                                                                                    required=True)
+    p = param.add_parser("list", help="print every parameter")
+    p.add_argument("--filter", default=None, help="only names containing this text")
+    p.set_defaults(run=cmd_param_list)
+    p = param.add_parser("get", help="print one parameter")
+    p.add_argument("name")
+    p.set_defaults(run=cmd_param_get)
+    p = param.add_parser("set", help="set one parameter")
+    p.add_argument("name")
+    p.add_argument("value", type=float)
+    p.set_defaults(run=cmd_param_set)
     return parser
 
 
@@ -202,7 +290,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         vehicle.wait_vehicle(args.timeout)
         return args.run(vehicle, args)
-    except (TimeoutError, CommandTimeout, CommandRejected, ConnectionError, ValueError) as exc:
+    except (TimeoutError, CommandTimeout, CommandRejected, ConnectionError, ValueError, MissionError,
+            MissionFileError, ParamError) as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)
         return 1
     finally:
