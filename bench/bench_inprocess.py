@@ -18,6 +18,7 @@ import cProfile
 import io
 import os
 import pstats
+import resource
 import time
 from dataclasses import replace
 
@@ -130,6 +131,9 @@ def main() -> None:
     for d, row in list(zip(draws(c), rows))[: args.check]:
         want = fly_single(base, d)
         worst = max([worst] + [abs(v - row[k]) for k, v in want.items() if isinstance(v, float) and row[k] is not None])
+    worker_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    print(f"   peak resident memory of a campaign worker: {worker_mib:.0f} MiB; this process: "
+          f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
     print(f"   largest difference from the single-run path over {args.check} draws: {worst:.3g} (goal 1e-9)")
 
     if args.profile:

@@ -160,11 +160,7 @@ def flat(summary: dict) -> dict:
         if key in ("case", "controller"):
             continue
         if isinstance(value, dict):
-            for sub, v in value.items():
-                if isinstance(v, dict):
-                    out.update({f"{key}.{sub}.{k}": x for k, x in v.items()})
-                else:
-                    out[f"{key}.{sub}"] = v
+            out.update({f"{key}.{sub}": v for sub, v in value.items()})
         else:
             out[key] = value
     return out
@@ -187,7 +183,7 @@ class OnlineMetrics:
         self.dmin = np.full((3, n), np.inf)
         self.hold = np.full(n, -np.inf)
         self.rise_row = np.full(n, -1)
-        self.rise_level = None
+        self.rise_start = self.rise_level = None  # distance to the target at row 0, and 10 % of it
         self.swing_max = np.zeros((2, n))
         self.crossed = np.zeros((2, n), dtype=bool)
         self.last_above = np.full((3, n), -1)
