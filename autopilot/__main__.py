@@ -81,7 +81,8 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
         idle=args.idle, start_armed=args.armed)
     tlog = TlogWriter(open(args.tlog, "wb")) if args.tlog else None
     sysid = cfg.sysid
-    sim = MavChannel("sim", UdpTransport((args.host, 0), (args.host, SIM_BASE_PORT + i)), sysid, COMPONENT, tlog)
+    sim = MavChannel("sim", UdpTransport((args.host, 0), (args.host, SIM_BASE_PORT + i)), sysid, COMPONENT, tlog,
+                     robust=False)  # our own simulator: whole datagrams, parsed fast
     gcs_remote = args.gcs_remote or ("127.0.0.1", GCS_REMOTE)
     api_remote = args.api_remote or ("127.0.0.1", API_REMOTE_BASE + i)
     gcs = MavChannel("gcs", UdpTransport((args.host, GCS_LOCAL_BASE + i), gcs_remote), sysid, COMPONENT, tlog)

@@ -15,11 +15,13 @@ class MavChannel:
     """Encodes and sends, receives and parses MAVLink 2 on one transport; routes what it parses."""
 
     def __init__(self, name: str, transport: Transport, sysid: int, compid: int,
-                 tlog: TlogWriter | None = None) -> None:
+                 tlog: TlogWriter | None = None, robust: bool = True) -> None:
+        """robust: resynchronise inside a datagram after garbage (pymavlink's robust parsing, ~35%
+        slower); False drops the rest of a datagram at the first bad packet (a trusted link)."""
         self.name = name
         self.transport = transport
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
-        self.mav.robust_parsing = True  # skip garbage instead of raising
+        self.mav.robust_parsing = robust
         self.router = Router()
         self.tlog = tlog
         self.time_us = 0  #: stamp for the tlog, us (the autopilot's clock)
@@ -27,7 +29,13 @@ class MavChannel:
 
     def parse(self, data: bytes) -> list[Message]:
         """Messages in one datagram; undecodable bytes are counted in bad_packets and skipped."""
-        msgs = self.mav.parse_buffer(data) or []
+        mav = self.mav
+        try:
+            msgs = mav.parse_buffer(data) or []
+        except mavlink.MAVError:
+            self.bad_packets += 1
+            mav.buf, mav.buf_index, mav.expected_length = bytearray(), 0, mavlink.HEADER_LEN_V1 + 2
+            return []
         good = []
         for m in msgs:
             kind = m.get_type()

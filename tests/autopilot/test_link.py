@@ -55,3 +55,16 @@ def test_bad_bytes_are_counted_not_raised():
         assert [m.get_type() for m in msgs] == ["HEARTBEAT"] and ch.bad_packets >= 1
     finally:
         ch.transport.close()
+
+
+def test_fast_parsing_drops_a_bad_datagram_and_recovers():
+    ch = MavChannel("sim", UdpTransport(("127.0.0.1", 0)), 1, 1, robust=False)
+    try:
+        mav = M.MAVLink(None, 2, 51)
+        good = M.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(mav)
+        bad = bytearray(M.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(mav))
+        bad[-1] ^= 0xFF  # CRC broken
+        assert ch.parse(bytes(bad)) == [] and ch.bad_packets == 1
+        assert [m.get_type() for m in ch.parse(good + good)] == ["HEARTBEAT", "HEARTBEAT"]
+    finally:
+        ch.transport.close()
