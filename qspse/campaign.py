@@ -38,7 +38,10 @@ from sitl.physics.batch import BatchPlant, euler_rates_from_body_rates
 #: batched runs bit-equal to the single-run path (pure-Python math) and costs no speed here.
 NUMPY_ENV = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR AVX512F AVX512CD AVX512_SKX "
                                          "AVX512_CLX AVX512_CNL AVX512_KNL AVX512_KNM"}
-RISE_FRACTION = 0.9  #: metrics.rise_time_s's default fraction
+RISE_FRACTION = 0.9
+#: vehicles per batch at most: numpy's per-call cost is spread best around here (bench_inprocess)
+#: and the memory stays small (case 3 keeps 10 s of positions per vehicle, 320 kB each)
+MAX_BATCH = 500  #: metrics.rise_time_s's default fraction
 Progress = Callable[[int, int], None]  #: called with (vehicle-steps done, vehicle-steps in all)
 
 
@@ -384,7 +387,7 @@ def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | N
         make_controller(name, base.params, c.gains)  # ValueError for an unknown law or gain, before any work
         group = [d for d in all_draws if d.controller == name]
         if batchable(name):
-            size = math.ceil(len(group) / workers)
+            size = min(math.ceil(len(group) / workers), MAX_BATCH)
             jobs += [("batch", c, group[i:i + size]) for i in range(0, len(group), size)]
         elif any(d.wind() is not None for d in group):
             raise ValueError(f"controller {name!r} has no batched form, and the single-run path flies no wind")
