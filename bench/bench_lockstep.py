@@ -12,6 +12,7 @@ Run: python bench/bench_lockstep.py [--seconds S] [--instance I]
 from __future__ import annotations
 
 import argparse
+import logging
 import multiprocessing
 import os
 import re
@@ -135,7 +136,7 @@ def sitl_speedup(instance: int, seconds: float, autopilot: bool) -> tuple[float 
                             "--scenario", "hover", "--duration", str(seconds)],
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     if autopilot:
-        other = subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", str(instance), "--start-armed"],
+        other = subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", str(instance), "--armed"],
                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     else:
         other = multiprocessing.Process(target=_peer, args=(4560 + instance,), daemon=True)
@@ -158,6 +159,7 @@ def sitl_speedup(instance: int, seconds: float, autopilot: bool) -> tuple[float 
 
 def main() -> None:
     """Print the round trip, the per-piece costs and the measured speed-ups."""
+    logging.getLogger("sitl").setLevel(logging.ERROR)  # the in-process core's motor warnings
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per lockstep run (default 5)")
     ap.add_argument("--instance", type=int, default=199, help="simulator instance to use (default 199)")
