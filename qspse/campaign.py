@@ -24,8 +24,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from autopilot.control import make_controller
-from autopilot.control.batch import BatchSlidingMode
-from autopilot.control.sliding_mode import SlidingModeController
+from autopilot.control.batch import batch_controller
 from qspse import metrics
 from qspse.scenarios import Scenario, scenario
 from qspse.simulate import COLUMNS, Trace
@@ -296,10 +295,10 @@ def _initial(scenarios: Sequence[Scenario]) -> dict:
 
 
 def batchable(name: str) -> bool:
-    """True when controller `name` has a batched form (the sliding-mode laws)."""
+    """True when controller `name` has a batched form (nftsmc, lsmc, pid-lqr)."""
     try:
-        BatchSlidingMode([make_controller(name, scenario("1").params)])
-    except (ValueError, TypeError, AttributeError):
+        batch_controller([make_controller(name, scenario("1").params)])
+    except ValueError:
         return False
     return True
 
@@ -312,7 +311,7 @@ def fly_batch(base: Scenario, batch: Sequence[Draw], gains: dict | None = None,
     """
     scenarios = [d.scenario(base) for d in batch]
     params = [sc.params for sc in scenarios]
-    ctrl = BatchSlidingMode([make_controller(d.controller, p, gains) for d, p in zip(batch, params)])
+    ctrl = batch_controller([make_controller(d.controller, p, gains) for d, p in zip(batch, params)])
     plant = BatchPlant(params, integrator="euler", dt=base.dt, winds=[d.wind() for d in batch], pulses=base.pulses)
     plant.reset(**_initial(scenarios))
     has_load = plant.p.has_load

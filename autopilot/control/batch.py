@@ -1,9 +1,10 @@
-"""Sliding-mode controllers of N vehicles stepped together (numpy over vehicles).
+"""Controllers of N vehicles stepped together (numpy over vehicles).
 
-`BatchSlidingMode` is `sliding_mode.SlidingModeController` (NFTSMC or LSMC) vectorised: built
-from one single-vehicle controller per vehicle, it reads their gains and repeats their
-update in the same floating-point order, so vehicle i gets the command controller i would
-give. Arrays have the vehicle on the last axis; world ENU, body FLU, SI units.
+`BatchSlidingMode` is `sliding_mode.SlidingModeController` (NFTSMC or LSMC) and `BatchPidLqr`
+is `pid_lqr.PidLqrController`, vectorised: built from one single-vehicle controller per
+vehicle, each reads their gains and repeats their update in the same floating-point order,
+so vehicle i gets the command controller i would give. `batch_controller` picks the class.
+Arrays have the vehicle on the last axis; world ENU, body FLU, SI units.
 """
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from autopilot.control.base import Controller
+from autopilot.control.pid_lqr import PidLqrController
 from autopilot.control.sliding import ChannelGains, linear_channel, nft_channel
 from autopilot.control.sliding_mode import SlidingModeController, steady_swing
 
@@ -172,7 +175,7 @@ class BatchSlidingMode:
         u_b = (wb - f_b) * M * L / uzs
         ux = np.where(has_swing, ux + self.cpl * u_a, ux)
         uy = np.where(has_swing, uy + self.cpl * u_b, uy)
-        phi_d, theta_d = self._tilt(ux, uy, ref.yaw)
+        phi_d, theta_d = tilt_from_direction(ux, uy, ref.yaw, self.lim)
 
         # attitude loop
         e_yaw = (ref.yaw - psi + np.pi) % (2.0 * np.pi) - np.pi
@@ -182,9 +185,7 @@ class BatchSlidingMode:
         tau_x = self.Ixx * w_phi - dtheta * dpsi * (self.Iyy - self.Izz)
         tau_y = self.Iyy * w_theta - dphi * dpsi * (self.Izz - self.Ixx)
         tau_z = self.Izz * w_psi - dphi * dtheta * (self.Ixx - self.Iyy)
-        rp, yaw = self.tq_rp, self.tq_yaw
-        return uz, np.array([np.minimum(np.maximum(tau_x, -rp), rp), np.minimum(np.maximum(tau_y, -rp), rp),
-                             np.minimum(np.maximum(tau_z, -yaw), yaw)])
+        return uz, clip_torque(tau_x, tau_y, tau_z, self.tq_rp, self.tq_yaw)
 
     def _swing_reference(self, acc: tuple) -> tuple[np.ndarray, np.ndarray]:
         """Swing references (alpha_d, beta_d), rad: 0, or NFT_SW_FF times the steady swing of the reference acceleration."""
@@ -194,14 +195,88 @@ class BatchSlidingMode:
         return (np.where(self.sw_ff != 0.0, self.sw_ff * steady[0], 0.0),
                 np.where(self.sw_ff != 0.0, self.sw_ff * steady[1], 0.0))
 
-    def _tilt(self, vx: np.ndarray, vy: np.ndarray, psi_d: float) -> tuple[np.ndarray, np.ndarray]:
-        """Desired (phi_d, theta_d), rad, as attitude.tilt_from_direction with each vehicle's tilt limit."""
-        lim = self.lim
-        n = np.hypot(vx, vy)
-        over = n > lim
-        vx = np.where(over, vx * lim / n, vx)
-        vy = np.where(over, vy * lim / n, vy)
-        sps, cps = np.sin(psi_d), np.cos(psi_d)
-        phi_d = np.arcsin(vx * sps - vy * cps)
-        theta_d = np.arcsin(np.clip((vx * cps + vy * sps) / np.cos(phi_d), -1.0, 1.0))
-        return phi_d, theta_d
+
+class BatchPidLqr:
+    """N PidLqrControllers (PID position loop over the LQR attitude loop) updated together."""
+
+    def __init__(self, controllers: Sequence[PidLqrController]) -> None:
+        self.name = controllers[0].name
+
+        def col(get: Callable) -> np.ndarray:
+            return np.array([get(c) for c in controllers], dtype=float)
+
+        self.mass, self.grav, self.thrust_max = col(lambda c: c.mass), col(lambda c: c.grav), col(lambda c: c.thrust_max)
+        self.kxy, self.kz = col(lambda c: c.kxy).T, col(lambda c: c.kz).T  # (P, I, D) rows
+        self.i_max, self.lim = col(lambda c: c.i_max), np.sin(col(lambda c: c.tilt_max))
+        self.inertia = col(lambda c: c.att.I).T
+        self.k_att = col(lambda c: c.att.k).transpose(1, 2, 0)  # (axis, angle/rate, N)
+        self.rp_max, self.yaw_max = col(lambda c: c.att.rp_max), col(lambda c: c.att.yaw_max)
+        self.n = len(controllers)
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero the error integrals."""
+        self.ix = self.iy = self.iz = np.zeros(self.n)
+
+    def estimates(self) -> dict[str, np.ndarray]:
+        """No estimates (NaN), as the single law."""
+        return {"cable_force": np.full(self.n, np.nan), "cable_length": np.full(self.n, np.nan)}
+
+    def update(self, pos: np.ndarray, vel: np.ndarray, euler: np.ndarray, euler_rates: np.ndarray,
+               swing: np.ndarray, has_swing: np.ndarray, ref, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """One step of every controller: thrusts (N,) in N and torques (3, N) in N m (swing unused)."""
+        x, y, z = pos
+        vx, vy, vz = vel
+        ex, ey, ez = ref.pos[0] - x, ref.pos[1] - y, ref.pos[2] - z
+        im = self.i_max
+        self.ix = np.clip(self.ix + ex * dt, -im, im)
+        self.iy = np.clip(self.iy + ey * dt, -im, im)
+        self.iz = np.clip(self.iz + ez * dt, -im, im)
+        p, i, d = self.kxy
+        ax = p * ex + i * self.ix + d * (ref.vel[0] - vx)
+        ay = p * ey + i * self.iy + d * (ref.vel[1] - vy)
+        p, i, d = self.kz
+        az = p * ez + i * self.iz + d * (ref.vel[2] - vz)
+        phi, theta, psi = euler
+        cc = np.maximum(np.cos(phi) * np.cos(theta), 0.5)
+        uz = np.minimum(np.maximum(self.mass * (self.grav + az) / cc, 0.0), self.thrust_max)
+        us = np.maximum(uz, 1e-3)
+        phi_d, theta_d = tilt_from_direction(self.mass * ax / us, self.mass * ay / us, ref.yaw, self.lim)
+        dphi, dtheta, dpsi = euler_rates
+        ixx, iyy, izz = self.inertia
+        (k1, k2), (k3, k4), (k5, k6) = self.k_att
+        e_yaw = (ref.yaw - psi + np.pi) % (2.0 * np.pi) - np.pi
+        return uz, clip_torque(k1 * (phi_d - phi) - k2 * dphi - dtheta * dpsi * (iyy - izz),
+                               k3 * (theta_d - theta) - k4 * dtheta - dphi * dpsi * (izz - ixx),
+                               k5 * e_yaw - k6 * dpsi - dphi * dtheta * (ixx - iyy), self.rp_max, self.yaw_max)
+
+
+BatchController = BatchSlidingMode | BatchPidLqr
+
+
+def batch_controller(controllers: Sequence[Controller]) -> BatchController:
+    """The batched form of N controllers of one law; ValueError when the law has none or they differ."""
+    kinds = {type(c) for c in controllers}
+    if kinds == {PidLqrController}:
+        return BatchPidLqr(controllers)
+    if kinds == {SlidingModeController}:
+        return BatchSlidingMode(controllers)
+    raise ValueError(f"no batched form for {sorted(k.__name__ for k in kinds)}; batched: nftsmc, lsmc, pid-lqr")
+
+
+def tilt_from_direction(vx: np.ndarray, vy: np.ndarray, psi_d: float, lim: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Desired (phi_d, theta_d), rad, as attitude.tilt_from_direction, lim = sin(max_tilt) per vehicle."""
+    n = np.hypot(vx, vy)
+    over = n > lim
+    vx = np.where(over, vx * lim / n, vx)
+    vy = np.where(over, vy * lim / n, vy)
+    sps, cps = np.sin(psi_d), np.cos(psi_d)
+    phi_d = np.arcsin(vx * sps - vy * cps)
+    theta_d = np.arcsin(np.clip((vx * cps + vy * sps) / np.cos(phi_d), -1.0, 1.0))
+    return phi_d, theta_d
+
+
+def clip_torque(tau_x, tau_y, tau_z, rp_max: np.ndarray, yaw_max: np.ndarray) -> np.ndarray:
+    """Torques (3, N), N m, clipped to the roll/pitch and yaw limits, as attitude.clip_torque."""
+    return np.array([np.minimum(np.maximum(tau_x, -rp_max), rp_max), np.minimum(np.maximum(tau_y, -rp_max), rp_max),
+                     np.minimum(np.maximum(tau_z, -yaw_max), yaw_max)])

@@ -5,19 +5,20 @@ import numpy as np
 import pytest
 
 from autopilot.control import Measurement, Reference, make_controller
-from autopilot.control.batch import BatchSlidingMode
+from autopilot.control.batch import BatchSlidingMode, batch_controller
 from sitl.physics import PlantParams
 from sitl.physics.batch import euler_rates_from_body_rates
 
 PARAMS = [PlantParams(), PlantParams(m=0.3, k=10.0), PlantParams(m=0.0), PlantParams(m=0.9, c=8.0)]
 GAINS = {"nftsmc": [None, {"NFT_XY_K": 2.5, "NFT_SW_FF": 1.0}, None, {"NFT_TILT_MAX": 0.3, "NFT_OBS_W0": 20.0}],
-         "lsmc": [None, {"LSM_Z_K": 3.0}, None, None]}
+         "lsmc": [None, {"LSM_Z_K": 3.0}, None, None],
+         "pid-lqr": [None, {"PID_XY_P": 2.0, "PID_I_MAX": 0.05}, None, {"PID_TILT_MAX": 0.3}]}
 
 
-@pytest.mark.parametrize("law", ["nftsmc", "lsmc"])
+@pytest.mark.parametrize("law", ["nftsmc", "lsmc", "pid-lqr"])
 def test_batch_controller_matches_single_controllers(law):
     singles = [make_controller(law, p, g) for p, g in zip(PARAMS, GAINS[law])]
-    batch = BatchSlidingMode([make_controller(law, p, g) for p, g in zip(PARAMS, GAINS[law])])
+    batch = batch_controller([make_controller(law, p, g) for p, g in zip(PARAMS, GAINS[law])])
     has_swing = np.array([p.has_load for p in PARAMS])
     rng = np.random.default_rng(1)
     dt = 0.001
@@ -36,6 +37,9 @@ def test_batch_controller_matches_single_controllers(law):
             cmd = ctrl.update(meas, ref, dt)
             assert thrust[v] == pytest.approx(cmd.thrust, abs=1e-9)
             assert np.allclose(torque[:, v], cmd.torque, atol=1e-9, rtol=0)
+    if law == "pid-lqr":  # no estimates
+        assert singles[0].estimates() == {} and np.all(np.isnan(batch.estimates()["cable_force"]))
+        return
     for v, ctrl in enumerate(singles):
         est = ctrl.estimates()
         assert batch.estimates()["cable_force"][v] == pytest.approx(est["cable_force"], abs=1e-9)
@@ -47,3 +51,7 @@ def test_mixed_laws_in_one_batch_are_refused():
     p = PlantParams()
     with pytest.raises(ValueError, match="one sliding-mode law"):
         BatchSlidingMode([make_controller("nftsmc", p), make_controller("lsmc", p)])
+    with pytest.raises(ValueError, match="no batched form"):
+        batch_controller([make_controller("nftsmc", p), make_controller("pid-lqr", p)])
+    with pytest.raises(ValueError, match="no batched form"):
+        batch_controller([make_controller("energy", p)])
