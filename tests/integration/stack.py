@@ -42,12 +42,13 @@ class Stack:
         self.truth = folder / "truth.csv"
         self.procs: list[subprocess.Popen] = []
         self._logs = []
-        self._spawn("sitl", "-m", "sitl", "--instance", str(self.i), "--truth-log", str(self.truth), *sim_args)
-        self._spawn("autopilot", "-m", "autopilot", "--instance", str(self.i), *ap_args)
+        self.spawn("sitl", "-m", "sitl", "--instance", str(self.i), "--truth-log", str(self.truth), *sim_args)
+        self.spawn("autopilot", "-m", "autopilot", "--instance", str(self.i), *ap_args)
         self.gcs_url = f"udpout:127.0.0.1:{18570 + self.i}"
         self.api_url = f"udpout:127.0.0.1:{14580 + self.i}"
 
-    def _spawn(self, name: str, *argv: str) -> None:
+    def spawn(self, name: str, *argv: str) -> None:
+        """Start `python argv...` with its output in <folder>/<name>.log; stopped by stop()."""
         log = open(self.folder / f"{name}.log", "w")
         self._logs.append(log)
         self.procs.append(subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT))
