@@ -1,0 +1,76 @@
+"""The Autopilot core without sockets: frames in, one HIL_ACTUATOR_CONTROLS out per frame."""
+from pymavlink.dialects.v20 import common as M
+
+from autopilot.app import Autopilot, AutopilotConfig
+from autopilot.link.channel import MavChannel
+from sitl.physics import Plant, PlantParams
+from sitl.frame import FrameEncoder, make_mavlink
+
+
+class Memory:
+    """Transport double: keeps what is sent."""
+
+    def __init__(self):
+        self.sent = []
+
+    def send(self, data):
+        self.sent.append(data)
+
+    def recv(self):
+        return []
+
+    def fileno(self):
+        return -1
+
+    def close(self):
+        pass
+
+
+def actuator_msgs(transport):
+    mav = M.MAVLink(None, 2, 51)
+    out = [m for d in transport.sent for m in mav.parse_buffer(d) or [] if m.get_type() == "HIL_ACTUATOR_CONTROLS"]
+    transport.sent.clear()
+    return out
+
+
+def make(armed=False):
+    sim_t, gcs_t = Memory(), Memory()
+    ap = Autopilot(AutopilotConfig(start_armed=armed), MavChannel("sim", sim_t, 1, 1, robust=False),
+                   [MavChannel("gcs", gcs_t, 1, 1)])
+    plant = Plant(params=PlantParams())
+    plant.reset(pos=(0.0, 0.0, 2.0))
+    return ap, sim_t, gcs_t, plant, FrameEncoder(make_mavlink(0), True, 20000)
+
+
+def test_one_answer_per_frame_echoing_time_and_resend_is_not_stepped_twice():
+    ap, sim_t, gcs_t, plant, enc = make(armed=True)
+    frame = enc.encode(5000, plant)
+    ap.on_sim_datagram(frame, 0.0)
+    first = actuator_msgs(sim_t)
+    assert len(first) == 1 and first[0].time_usec == 5000 and first[0].mode & 128
+    assert all(0.0 < c <= 1.0 for c in first[0].controls[:4]) and first[0].controls[4:] == [0.0] * 12
+    n = ap.frames
+    ap.on_sim_datagram(frame, 0.6)  # the simulator re-sent it
+    again = actuator_msgs(sim_t)
+    assert ap.frames == n and [m.controls for m in again] == [first[0].controls]
+
+
+def test_disarmed_motors_stop_and_telemetry_flows():
+    ap, sim_t, gcs_t, plant, enc = make(armed=False)
+    for k in range(100):
+        ap.on_sim_datagram(enc.encode(k * 1000, plant), k * 0.001)
+    msgs = actuator_msgs(sim_t)
+    assert len(msgs) == 100 and all(m.controls[:4] == [0.0] * 4 and m.mode == 0 for m in msgs)
+    mav = M.MAVLink(None, 255, 190)
+    kinds = {m.get_type() for d in gcs_t.sent for m in mav.parse_buffer(d) or []}
+    assert {"HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED", "NAMED_VALUE_FLOAT", "SYS_STATUS"} <= kinds
+
+
+def test_simulator_time_going_back_is_reported():
+    ap, sim_t, gcs_t, plant, enc = make(armed=True)
+    ap.on_sim_datagram(enc.encode(9000, plant), 0.0)
+    ap.on_sim_datagram(enc.encode(1000, plant), 0.1)
+    assert actuator_msgs(sim_t)[-1].time_usec == 1000
+    mav = M.MAVLink(None, 255, 190)
+    texts = [m.text for d in gcs_t.sent for m in mav.parse_buffer(d) or [] if m.get_type() == "STATUSTEXT"]
+    assert any("went back" in t for t in texts)
