@@ -14,7 +14,7 @@ from enum import IntEnum
 
 from autopilot.control.base import Reference, Vec3
 from autopilot.modes import Mode
-from autopilot.trajectory import TrajectoryGenerator, TrajectoryLimits
+from autopilot.trajectory import TrajectoryGenerator, TrajectoryLimits, wrap_pi
 
 
 class Result(IntEnum):
@@ -542,7 +542,7 @@ class Commander:
         self.gen.set_target(tg.position, yaw=tg.yaw, speed_xy=tg.speed_xy, speed_down=tg.speed_down)
 
     def _offboard_ref(self, now: float, dt: float) -> Reference:
-        """The offboard setpoint, extrapolated with its velocity/acceleration since it arrived."""
+        """The offboard setpoint, extrapolated with its velocity/acceleration since it arrived; yaw slewed."""
         sp, s = self._sp, self.state
         self._gen_live = False
         age = min(max(0.0, now - self._sp_t), self.config.offboard_timeout)
@@ -555,11 +555,12 @@ class Commander:
             base = self._off_pos if self._off_pos is not None else s.pos
             pos = tuple(base[i] + vel[i] * dt for i in range(3))
             self._off_pos = pos
-        if sp.yaw is not None:
-            yaw = sp.yaw
+        base = self._off_yaw if self._off_yaw is not None else s.euler[2]
+        if sp.yaw is not None:  # slewed at the yaw-rate limit: a yaw step would saturate the motors
+            step = self.config.limits.yaw_rate * dt
+            yaw = wrap_pi(base + max(-step, min(step, wrap_pi(sp.yaw - base))))
         else:
-            base = self._off_yaw if self._off_yaw is not None else s.euler[2]
-            yaw = base + (sp.yaw_rate or 0.0) * dt
+            yaw = wrap_pi(base + (sp.yaw_rate or 0.0) * dt)
         self._off_yaw = yaw
         return Reference(pos=pos, vel=vel, acc=acc, yaw=yaw)
 
