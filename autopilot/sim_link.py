@@ -16,10 +16,8 @@ class FrameAssembler:
         self._rates = (0.0, 0.0, 0.0)
         self._swing_a: float | None = None
         self._swing_b: float | None = None
-        self.cable_length: float | None = None  #: last CABLE_L ground truth, m
-        self.cable_tension: float | None = None  #: last CABLE_T ground truth, N
 
-    def add(self, msg) -> Measurement | None:
+    def add(self, msg: mavlink.MAVLink_message) -> Measurement | None:
         """Take one message; return the Measurement when the frame is complete."""
         kind = msg.get_type()
         if kind == "ATTITUDE":
@@ -30,11 +28,7 @@ class FrameAssembler:
             if name == "SWING_A":
                 self._swing_a = msg.value
             elif name == "SWING_B":
-                self._swing_b = msg.value
-            elif name == "CABLE_L":
-                self.cable_length = msg.value
-            elif name == "CABLE_T":
-                self.cable_tension = msg.value
+                self._swing_b = msg.value  # CABLE_L / CABLE_T are ground truth: not for the autopilot
         elif kind == "LOCAL_POSITION_NED":
             a, b = self._swing_a, self._swing_b
             self._swing_a = self._swing_b = None
@@ -55,7 +49,8 @@ class ActuatorEncoder:
     def __init__(self) -> None:
         self.msg = mavlink.MAVLink_hil_actuator_controls_message(0, [0.0] * 16, 0, 0)
 
-    def fill(self, time_usec: int, controls: tuple[float, float, float, float], armed: bool):
+    def fill(self, time_usec: int, controls: tuple[float, float, float, float],
+             armed: bool) -> mavlink.MAVLink_hil_actuator_controls_message:
         """The message for this frame: controls = rotor speeds / w_max in [0, 1], PX4 quad-X order."""
         m = self.msg
         m.time_usec = time_usec

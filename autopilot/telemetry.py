@@ -5,7 +5,7 @@ import math
 
 
 class TelemetryScheduler:
-    """Streams at default rates, changed by SET_MESSAGE_INTERVAL, plus one-shot requests."""
+    """Streams at default rates, changed by SET_MESSAGE_INTERVAL (REQUEST_MESSAGE is answered directly)."""
 
     def __init__(self, default_rates: dict[int, float], streamable: frozenset[int] | None = None) -> None:
         """default_rates: message id -> Hz (0 = off); streamable: ids that may be set (default: the keys)."""
@@ -13,7 +13,6 @@ class TelemetryScheduler:
         self.streamable = frozenset(streamable if streamable is not None else default_rates)
         self._interval: dict[int, float] = {}
         self._next: dict[int, float] = {}
-        self._once: list[int] = []
         self._next_any = math.inf
         for msg_id, hz in self.default_rates.items():
             self._set(msg_id, 1.0 / hz if hz > 0 else 0.0, 0.0)
@@ -43,21 +42,16 @@ class TelemetryScheduler:
         iv = self._interval.get(msg_id)
         return int(round(iv * 1e6)) if iv else -1
 
-    def request_once(self, msg_id: int) -> None:
-        """Send msg_id once, at the next due() call."""
-        self._once.append(msg_id)
-
     def due(self, now: float) -> list[int]:
         """Message ids to send now (s), each stream at most once per call."""
-        if now < self._next_any and not self._once:
+        if now < self._next_any:
             return []
-        out, self._once = self._once, []
-        if now >= self._next_any:
-            for msg_id, t_next in self._next.items():
-                if now >= t_next:
-                    out.append(msg_id)
-                    iv = self._interval[msg_id]
-                    t_next += iv
-                    self._next[msg_id] = t_next if t_next > now else now + iv
-            self._next_any = min(self._next.values(), default=math.inf)
+        out = []
+        for msg_id, t_next in self._next.items():
+            if now >= t_next:
+                out.append(msg_id)
+                iv = self._interval[msg_id]
+                t_next += iv
+                self._next[msg_id] = t_next if t_next > now else now + iv
+        self._next_any = min(self._next.values(), default=math.inf)
         return out

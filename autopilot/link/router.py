@@ -26,10 +26,6 @@ class Router:
         for name in handler.msg_types:
             self._handlers.setdefault(name, []).append(handler)
 
-    def handles(self, msg_type: str) -> bool:
-        """True if some handler takes this message type."""
-        return msg_type in self._handlers
-
     def dispatch(self, msg: Message, now: float) -> list[Message]:
         """Give msg to its handlers; their replies, in order."""
         out: list[Message] = []

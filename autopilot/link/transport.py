@@ -62,18 +62,6 @@ class UdpTransport:
             self.peer = addr
         return out
 
-    def recv_one(self) -> tuple[bytes, Address] | None:
-        """One waiting datagram or None (the fast path for the simulator link)."""
-        while True:
-            try:
-                data, addr = self.sock.recvfrom(65535)
-            except (BlockingIOError, InterruptedError):
-                return None
-            except ConnectionRefusedError:
-                continue
-            self.peer = addr
-            return data, addr
-
     def fileno(self) -> int:
         """The socket's descriptor."""
         return self.sock.fileno()

@@ -28,11 +28,3 @@ def test_set_interval_off_default_and_refusal():
     assert count(s, 11.0, 16.0)[0] == 5
     assert not s.set_interval(999, 1000, 0.0)
     assert not s.set_interval(30, float("nan"), 0.0)
-
-
-def test_request_once():
-    s = TelemetryScheduler({0: 1.0})
-    s.due(0.0)
-    s.request_once(148)
-    assert s.due(0.1) == [148]
-    assert s.due(0.2) == []
