@@ -4,8 +4,9 @@ controller, flown together in batches (numpy over vehicles) on every core.
 - A `Campaign` names the scenario and one `Axis` per varied quantity: a fixed value, a
   range (drawn uniformly per run from the seeded generator) or a list of levels (the lists
   are crossed as a full grid and run i takes grid cell i mod the grid size).
-- `draws(campaign)` turns it into `Draw`s, one per run; `Draw.scenario` and `Draw.wind`
-  give exactly what the single-run path (`qspse.simulate.run`) would fly.
+- `draws(campaign)` turns it into `Draw`s, one per run; `Draw.scenario` is exactly what the
+  single-run path (`qspse.simulate.run`) would fly; `Draw.wind` is flown by the batched path
+  only (`Scenario` has no wind yet).
 - `run_campaign` flies them; every run yields the figures of `qspse.metrics.summary`,
   flattened to one row ("overshoot_m.x", ...), and of `qspse.metrics.extras`, computed on
   the fly instead of from a trace.
@@ -27,7 +28,7 @@ from autopilot.control import make_controller
 from autopilot.control.batch import batch_controller
 from qspse import metrics
 from qspse.scenarios import Scenario, scenario
-from qspse.simulate import COLUMNS, Trace
+from qspse.simulate import COLUMNS, Trace, run
 from sitl.physics import Plant, Wind
 from sitl.physics.batch import BatchPlant, euler_rates_from_body_rates
 
@@ -294,15 +295,6 @@ def _initial(scenarios: Sequence[Scenario]) -> dict:
     return out
 
 
-def batchable(name: str) -> bool:
-    """True when controller `name` has a batched form (nftsmc, lsmc, pid-lqr)."""
-    try:
-        batch_controller([make_controller(name, scenario("1").params)])
-    except ValueError:
-        return False
-    return True
-
-
 def fly_batch(base: Scenario, batch: Sequence[Draw], gains: dict | None = None,
               tick: Callable[[int], None] | None = None) -> list[dict]:
     """Fly draws of one controller together; one row (draw columns + flattened summary) per draw.
@@ -338,10 +330,8 @@ def fly_batch(base: Scenario, batch: Sequence[Draw], gains: dict | None = None,
 
 def fly_single(base: Scenario, d: Draw, gains: dict | None = None) -> dict:
     """One draw through the single-run path (qspse.simulate.run, metrics.summary and metrics.extras)."""
-    from qspse.simulate import run
-
     if d.wind() is not None:
-        raise ValueError(f"controller {d.controller!r} has no batched form, and the single-run path flies no wind")
+        raise ValueError("the single-run path (qspse.simulate.run) flies no wind")
     tr = run(d.scenario(base), d.controller, gains)
     if base.target is None or tr["t"][-1] >= metrics.HOLD_FROM_S:
         extras = metrics.extras(tr)
@@ -367,14 +357,9 @@ def _tick(n: int) -> None:
 
 
 def _job(args: tuple) -> list[dict]:
-    """A pool task: a batch of draws, or one draw on the single path."""
-    kind, c, batch = args  # the Campaign travels, not its Scenario (whose reference is a closure)
-    base = c.base()
-    if kind == "batch":
-        return fly_batch(base, batch, c.gains, _tick)
-    rows = [fly_single(base, d, c.gains) for d in batch]
-    _tick(len(batch) * int(round(base.duration / base.dt)))
-    return rows
+    """A pool task: fly a batch of draws of one controller."""
+    c, batch = args  # the Campaign travels, not its Scenario (whose reference is a closure)
+    return fly_batch(c.base(), batch, c.gains, _tick)
 
 
 def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | None = None) -> list[dict]:
@@ -383,15 +368,11 @@ def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | N
     workers = workers or os.cpu_count() or 1
     jobs = []
     for name in sorted({d.controller for d in all_draws}):
-        make_controller(name, base.params, c.gains)  # ValueError for an unknown law or gain, before any work
+        # ValueError for an unknown law or gain, or a law without a batched form, before any work
+        batch_controller([make_controller(name, base.params, c.gains)])
         group = [d for d in all_draws if d.controller == name]
-        if batchable(name):
-            size = min(math.ceil(len(group) / workers), MAX_BATCH)
-            jobs += [("batch", c, group[i:i + size]) for i in range(0, len(group), size)]
-        elif any(d.wind() is not None for d in group):
-            raise ValueError(f"controller {name!r} has no batched form, and the single-run path flies no wind")
-        else:
-            jobs += [("single", c, [d]) for d in group]
+        size = min(math.ceil(len(group) / workers), MAX_BATCH)
+        jobs += [(c, group[i:i + size]) for i in range(0, len(group), size)]
     total = len(all_draws) * int(round(base.duration / base.dt))
     ctx = mp.get_context("spawn")
     counter = ctx.Value("q", 0)

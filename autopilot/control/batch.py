@@ -1,7 +1,7 @@
 """Controllers of N vehicles stepped together (numpy over vehicles).
 
-`BatchSlidingMode` is `sliding_mode.SlidingModeController` (NFTSMC or LSMC) and `BatchPidLqr`
-is `pid_lqr.PidLqrController`, vectorised: built from one single-vehicle controller per
+`BatchSlidingMode` is `sliding_mode.SlidingModeController` (NFTSMC or LSMC), `BatchPidLqr`
+is `pid_lqr.PidLqrController` and `BatchEnergy` is `energy.EnergyController`, vectorised: built from one single-vehicle controller per
 vehicle, each reads their gains and repeats their update in the same floating-point order,
 so vehicle i gets the command controller i would give. `batch_controller` picks the class.
 Arrays have the vehicle on the last axis; world ENU, body FLU, SI units.
@@ -13,6 +13,8 @@ from typing import Callable, Sequence
 import numpy as np
 
 from autopilot.control.base import Controller
+from autopilot.control.energy import EnergyController
+from autopilot.control.lqr_attitude import LqrAttitude
 from autopilot.control.pid_lqr import PidLqrController
 from autopilot.control.sliding import ChannelGains, linear_channel, nft_channel
 from autopilot.control.sliding_mode import SlidingModeController, steady_swing
@@ -208,9 +210,7 @@ class BatchPidLqr:
         self.mass, self.grav, self.thrust_max = col(lambda c: c.mass), col(lambda c: c.grav), col(lambda c: c.thrust_max)
         self.kxy, self.kz = col(lambda c: c.kxy).T, col(lambda c: c.kz).T  # (P, I, D) rows
         self.i_max, self.lim = col(lambda c: c.i_max), np.sin(col(lambda c: c.tilt_max))
-        self.inertia = col(lambda c: c.att.I).T
-        self.k_att = col(lambda c: c.att.k).transpose(1, 2, 0)  # (axis, angle/rate, N)
-        self.rp_max, self.yaw_max = col(lambda c: c.att.rp_max), col(lambda c: c.att.yaw_max)
+        self.att = BatchLqrAttitude([c.att for c in controllers])
         self.n = len(controllers)
         self.reset()
 
@@ -237,21 +237,99 @@ class BatchPidLqr:
         ay = p * ey + i * self.iy + d * (ref.vel[1] - vy)
         p, i, d = self.kz
         az = p * ez + i * self.iz + d * (ref.vel[2] - vz)
-        phi, theta, psi = euler
+        phi, theta, _ = euler
         cc = np.maximum(np.cos(phi) * np.cos(theta), 0.5)
         uz = np.minimum(np.maximum(self.mass * (self.grav + az) / cc, 0.0), self.thrust_max)
         us = np.maximum(uz, 1e-3)
         phi_d, theta_d = tilt_from_direction(self.mass * ax / us, self.mass * ay / us, ref.yaw, self.lim)
+        return uz, self.att.torque(euler, euler_rates, phi_d, theta_d, ref.yaw)
+
+
+class BatchEnergy:
+    """N EnergyControllers (passivity horizontal law, adaptive-mass altitude, LQR attitude) updated together."""
+
+    def __init__(self, controllers: Sequence[EnergyController]) -> None:
+        self.name = controllers[0].name
+
+        def col(attr: str) -> np.ndarray:
+            return np.array([getattr(c, attr) for c in controllers], dtype=float)
+
+        self.M, self.L0, self.kc, self.grav = col("M"), col("L0"), col("kc"), col("grav")
+        self.thrust_max, self.kp, self.kd, self.lam = col("thrust_max"), col("kp"), col("kd"), col("lam")
+        self.lz, self.kz, self.gamma, self.lim = col("lz"), col("kz"), col("gamma"), np.sin(col("tilt_max"))
+        self.att = BatchLqrAttitude([c.att for c in controllers])
+        self._obs = [BatchObserver(np.array([getattr(c, name).w0 for c in controllers], dtype=float),
+                                   np.array([getattr(c, name).zeta for c in controllers], dtype=float))
+                     for name in ("_obs_a", "_obs_b")]
+        self.n = len(controllers)
+        self.reset()
+
+    def reset(self) -> None:
+        """Total-mass estimates back to the quadrotors' own masses; observers cleared."""
+        self.m_hat = self.M.copy()
+        for obs in self._obs:
+            obs.started = False
+            obs.x = obs.v = np.zeros(self.n)
+
+    def estimates(self) -> dict[str, np.ndarray]:
+        """Static cable force (N) and length (m) implied by the estimated load masses, shape (N,)."""
+        force = np.maximum(self.m_hat - self.M, 0.0) * self.grav
+        return {"cable_force": force, "cable_length": self.L0 + force / self.kc}
+
+    def update(self, pos: np.ndarray, vel: np.ndarray, euler: np.ndarray, euler_rates: np.ndarray,
+               swing: np.ndarray, has_swing: np.ndarray, ref, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """One step of every controller: thrusts (N,) in N and torques (3, N) in N m."""
+        x, y, z = pos
+        vx, vy, vz = vel
+        m_hat, grav = self.m_hat, self.grav
+        ez, ezd = ref.pos[2] - z, ref.vel[2] - vz
+        sigma = ezd + self.lz * ez
+        yz = grav + ref.acc[2] + self.lz * ezd
+        phi, theta, _ = euler
+        cc = np.maximum(np.cos(phi) * np.cos(theta), 0.5)
+        uz = np.minimum(np.maximum((m_hat * yz + self.kz * sigma) / cc, 0.0), self.thrust_max)
+        self.m_hat = np.maximum(m_hat + self.gamma * sigma * yz * dt, 0.5 * self.M)
+
+        a, b = swing
+        da = self._obs[0].update(a, dt, has_swing)
+        db = self._obs[1].update(b, dt, has_swing)
+        L = self.L0 + np.maximum(m_hat - self.M, 0.0) * grav / self.kc
+        ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
+        lam = self.lam * L
+        cx = np.where(has_swing, x + lam * sa * cb, x)
+        cy = np.where(has_swing, y + lam * sb, y)
+        cvx = np.where(has_swing, vx + lam * (ca * cb * da - sa * sb * db), vx)
+        cvy = np.where(has_swing, vy + lam * cb * db, vy)
+        fx = m_hat * ref.acc[0] - self.kp * (cx - ref.pos[0]) - self.kd * (cvx - ref.vel[0])
+        fy = m_hat * ref.acc[1] - self.kp * (cy - ref.pos[1]) - self.kd * (cvy - ref.vel[1])
+        us = np.maximum(uz, 1e-3)
+        phi_d, theta_d = tilt_from_direction(fx / us, fy / us, ref.yaw, self.lim)
+        return uz, self.att.torque(euler, euler_rates, phi_d, theta_d, ref.yaw)
+
+
+class BatchLqrAttitude:
+    """N LqrAttitude loops (lqr_attitude.LqrAttitude) evaluated together."""
+
+    def __init__(self, loops: Sequence[LqrAttitude]) -> None:
+        self.inertia = np.array([a.I for a in loops], dtype=float).T  # (axis, N)
+        self.k = np.array([a.k for a in loops], dtype=float).transpose(1, 2, 0)  # (axis, angle/rate, N)
+        self.rp_max = np.array([a.rp_max for a in loops], dtype=float)
+        self.yaw_max = np.array([a.yaw_max for a in loops], dtype=float)
+
+    def torque(self, euler: np.ndarray, euler_rates: np.ndarray, phi_d: np.ndarray, theta_d: np.ndarray,
+               psi_d: float) -> np.ndarray:
+        """LQR torques (3, N), N m, for the attitude errors plus the Euler cross-coupling, clipped."""
+        phi, theta, psi = euler
         dphi, dtheta, dpsi = euler_rates
         ixx, iyy, izz = self.inertia
-        (k1, k2), (k3, k4), (k5, k6) = self.k_att
-        e_yaw = (ref.yaw - psi + np.pi) % (2.0 * np.pi) - np.pi
-        return uz, clip_torque(k1 * (phi_d - phi) - k2 * dphi - dtheta * dpsi * (iyy - izz),
-                               k3 * (theta_d - theta) - k4 * dtheta - dphi * dpsi * (izz - ixx),
-                               k5 * e_yaw - k6 * dpsi - dphi * dtheta * (ixx - iyy), self.rp_max, self.yaw_max)
+        (k1, k2), (k3, k4), (k5, k6) = self.k
+        e_yaw = (psi_d - psi + np.pi) % (2.0 * np.pi) - np.pi
+        return clip_torque(k1 * (phi_d - phi) - k2 * dphi - dtheta * dpsi * (iyy - izz),
+                           k3 * (theta_d - theta) - k4 * dtheta - dphi * dpsi * (izz - ixx),
+                           k5 * e_yaw - k6 * dpsi - dphi * dtheta * (ixx - iyy), self.rp_max, self.yaw_max)
 
 
-BatchController = BatchSlidingMode | BatchPidLqr
+BatchController = BatchSlidingMode | BatchPidLqr | BatchEnergy
 
 
 def batch_controller(controllers: Sequence[Controller]) -> BatchController:
@@ -259,9 +337,11 @@ def batch_controller(controllers: Sequence[Controller]) -> BatchController:
     kinds = {type(c) for c in controllers}
     if kinds == {PidLqrController}:
         return BatchPidLqr(controllers)
+    if kinds == {EnergyController}:
+        return BatchEnergy(controllers)
     if kinds == {SlidingModeController}:
         return BatchSlidingMode(controllers)
-    raise ValueError(f"no batched form for {sorted(k.__name__ for k in kinds)}; batched: nftsmc, lsmc, pid-lqr")
+    raise ValueError(f"no batched form for {sorted(k.__name__ for k in kinds)}; batched: nftsmc, lsmc, pid-lqr, energy")
 
 
 def tilt_from_direction(vx: np.ndarray, vy: np.ndarray, psi_d: float, lim: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

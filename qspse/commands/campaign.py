@@ -32,7 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, default=None, help="seconds per run (default: the scenario's, 15)")
     parser.add_argument("--seed", type=int, default=d.seed, help="seed of the random draws (default 0)")
     parser.add_argument("--controller", default=str(d.controller),
-                        help="controller name or comma list crossed as a grid (default nftsmc; batched: nftsmc, lsmc, pid-lqr; energy runs one by one)")
+                        help="controller name or comma list crossed as a grid (default nftsmc; nftsmc, lsmc, pid-lqr, energy)")
     for opt, name, text in _AXIS_OPTIONS:
         parser.add_argument(opt, default=str(getattr(d, name)),
                             help=f"{text}: V fixed, LO:HI uniform range, A,B,C grid levels (default {getattr(d, name)})")

@@ -12,10 +12,11 @@ from sitl.physics.batch import euler_rates_from_body_rates
 PARAMS = [PlantParams(), PlantParams(m=0.3, k=10.0), PlantParams(m=0.0), PlantParams(m=0.9, c=8.0)]
 GAINS = {"nftsmc": [None, {"NFT_XY_K": 2.5, "NFT_SW_FF": 1.0}, None, {"NFT_TILT_MAX": 0.3, "NFT_OBS_W0": 20.0}],
          "lsmc": [None, {"LSM_Z_K": 3.0}, None, None],
-         "pid-lqr": [None, {"PID_XY_P": 2.0, "PID_I_MAX": 0.05}, None, {"PID_TILT_MAX": 0.3}]}
+         "pid-lqr": [None, {"PID_XY_P": 2.0, "PID_I_MAX": 0.05}, None, {"PID_TILT_MAX": 0.3}],
+         "energy": [None, {"ENG_LAMBDA": 0.5}, {"ENG_GAMMA": 1.0}, {"ENG_OBS_W0": 20.0, "ENG_LAMBDA": -0.3}]}
 
 
-@pytest.mark.parametrize("law", ["nftsmc", "lsmc", "pid-lqr"])
+@pytest.mark.parametrize("law", ["nftsmc", "lsmc", "pid-lqr", "energy"])
 def test_batch_controller_matches_single_controllers(law):
     singles = [make_controller(law, p, g) for p, g in zip(PARAMS, GAINS[law])]
     batch = batch_controller([make_controller(law, p, g) for p, g in zip(PARAMS, GAINS[law])])
@@ -53,5 +54,3 @@ def test_mixed_laws_in_one_batch_are_refused():
         BatchSlidingMode([make_controller("nftsmc", p), make_controller("lsmc", p)])
     with pytest.raises(ValueError, match="no batched form"):
         batch_controller([make_controller("nftsmc", p), make_controller("pid-lqr", p)])
-    with pytest.raises(ValueError, match="no batched form"):
-        batch_controller([make_controller("energy", p)])

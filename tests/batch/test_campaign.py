@@ -29,7 +29,7 @@ def assert_same_figures(batch_row: dict, single_row: dict) -> None:
     ("2", 4.0, ("nftsmc",)),          # release from 45 deg: swing judged after the first zero crossing
     ("3", 8.0, ("nftsmc",)),          # spiral, the most sensitive flight: phase lag over [5, 8] s
     ("noload", 3.0, ("lsmc",)),
-    ("2p", 7.0, ("pid-lqr",)),        # the swing pulse at 5-6 s; a law without estimates
+    ("2p", 7.0, ("pid-lqr", "energy")),  # the swing pulse at 5-6 s; the baselines
 ])
 def test_batch_figures_equal_single_run_path(case, duration, controllers):
     c = Campaign(case=case, runs=2 * len(controllers), duration=duration, seed=5,
