@@ -15,7 +15,6 @@ from autopilot.commands import Clocks, CommandHandler
 from autopilot.control import Controller, Measurement, gain_defaults, make_controller
 from autopilot.link.channel import MavChannel, mavlink
 from autopilot.mission import MissionExecutor, MissionServer
-from autopilot.mission.protocol import MissionServer as _MS
 from autopilot.offboard import setpoint_from_local_ned
 from autopilot.param_binding import COMMANDER_PARAMS, HOME_PARAMS, commander_config, controller_gains, controller_name
 from autopilot.params import ParamServer, ParamStore
@@ -103,7 +102,7 @@ class _WallClocked:
 
 
 PARAM_TYPES = ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET")
-MISSION_TYPES = tuple(_MS._HANDLERS)
+MISSION_TYPES = tuple(MissionServer._HANDLERS)  # the message types the mission server answers
 
 
 class Autopilot:

@@ -145,7 +145,3 @@ def stack(tmp_path):
         for f in logs:
             f.close()
         sock.close()
-
-
-def nan() -> float:
-    return math.nan
