@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 
 from autopilot.control.base import Reference, Vec3
+from autopilot.mission import Action
 from autopilot.modes import Mode
 from autopilot.trajectory import TrajectoryGenerator, TrajectoryLimits, wrap_pi
 
@@ -513,8 +514,6 @@ class Commander:
 
     def _mission_step(self, now: float) -> None:
         """Ask the mission executor what to fly and steer the generator (or a takeoff) toward it."""
-        from autopilot.mission import Action  # the mission package is optional for the commander
-
         s = self.state
         step = self.mission.update(s.pos, self.mission_origin, now, self.landed == Landed.ON_GROUND)
         self.mission_messages.extend(step.messages)
@@ -537,7 +536,7 @@ class Commander:
                 else:
                     self._start_descent()
             return
-        self._rtl_phase, self._landing = "", False
+        self._cancel_auto()
         self._ensure_gen()
         self.gen.set_target(tg.position, yaw=tg.yaw, speed_xy=tg.speed_xy, speed_down=tg.speed_down)
 
