@@ -236,3 +236,33 @@ def test_geofence_breach_holds():
     v.run(10.0)
     assert any("geofence" in t for t in v.texts())
     assert cmd.mode == Mode.LOITER and 3.0 < v.pos[0] < 6.0  # stopped within its braking distance, not at 10 m
+
+
+def test_mission_from_the_ground_takeoff_waypoint_land():
+    from pymavlink.dialects.v20 import common as M
+
+    from autopilot.mission import DEFAULT_HOME, MissionExecutor, MissionItem, local_to_global
+
+    cmd = Commander()
+    ex = MissionExecutor(acceptance_radius=0.2, altitude_acceptance=0.2)
+    cmd.mission, cmd.mission_origin = ex, DEFAULT_HOME
+    v = IdealVehicle(cmd)
+    assert cmd.set_mode(Mode.MISSION, v.wall)[0] == Result.TEMPORARILY_REJECTED  # nothing uploaded
+    rel = M.MAV_FRAME_GLOBAL_RELATIVE_ALT
+    lat, lon, _ = local_to_global(0.0, 3.0, 0.0, DEFAULT_HOME)  # 3 m north
+    ex.load([MissionItem(0, rel, M.MAV_CMD_NAV_TAKEOFF, z=2.0, x=math.nan, y=math.nan),
+             MissionItem(1, rel, M.MAV_CMD_NAV_WAYPOINT, param4=math.nan, x=lat, y=lon, z=2.0),
+             MissionItem(2, rel, M.MAV_CMD_NAV_LAND, x=math.nan, y=math.nan)])
+    assert cmd.set_mode(Mode.MISSION, v.wall)[0] == Result.ACCEPTED
+    cmd.arm(v.wall)
+    top, north = [0.0], [0.0]
+
+    def watch():
+        top[0], north[0] = max(top[0], v.pos[2]), max(north[0], v.pos[1])
+        return not cmd.armed
+
+    assert v.run(60.0, until=watch)
+    # the waypoint counts as reached inside its 0.2 m radius; LAND (no position) lands right there
+    assert top[0] > 1.9 and abs(north[0] - 3.0) < 0.25 and abs(v.pos[1] - 3.0) < 0.25 and v.pos[2] == GROUND
+    reached = [m.seq for m in cmd.mission_messages if m.get_type() == "MISSION_ITEM_REACHED"]
+    assert reached == [0, 1, 2]
