@@ -371,7 +371,9 @@ def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | N
         # ValueError for an unknown law or gain, or a law without a batched form, before any work
         batch_controller([make_controller(name, base.params, c.gains)])
         group = [d for d in all_draws if d.controller == name]
-        size = min(math.ceil(len(group) / workers), MAX_BATCH)
+        # about `workers` jobs in all: a batch's cost is mostly per step, not per vehicle
+        chunks = max(1, round(workers * len(group) / len(all_draws)))
+        size = min(math.ceil(len(group) / chunks), MAX_BATCH)
         jobs += [(c, group[i:i + size]) for i in range(0, len(group), size)]
     total = len(all_draws) * int(round(base.duration / base.dt))
     ctx = mp.get_context("spawn")
