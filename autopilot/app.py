@@ -147,6 +147,7 @@ class Autopilot:
         self._period = 0.001
         self._last_frame_wall = -math.inf
         self._last_wall_heartbeat = -math.inf
+        self._bad_said: dict[str, float] = {}  # link name -> wall time the last bad-data warning went out
         self.param_servers: list[tuple[MavChannel, ParamServer]] = []
         offboard, heartbeat = OffboardHandler(self), GcsHeartbeatHandler(self)
         for ch in gcs:
@@ -179,7 +180,12 @@ class Autopilot:
         """A datagram from a ground station / API client on channel ch arrived at wall time wall (s)."""
         self.clocks.wall = wall
         now = self.clocks.now
-        for msg in ch.parse(data):
+        bad = ch.bad_packets
+        msgs = ch.parse(data)
+        if ch.bad_packets > bad and wall - self._bad_said.get(ch.name, -math.inf) >= 5.0:
+            self._bad_said[ch.name] = wall
+            self.commander.reject(Result.FAILED, f"Bad MAVLink data on the {ch.name} link ({ch.bad_packets} so far)")
+        for msg in msgs:
             try:
                 replies = ch.router.dispatch(msg, now)
             except Exception as e:  # a bug must not take the vehicle down: say it, keep flying

@@ -33,6 +33,7 @@ def test_identity_telemetry_and_bad_input(stack):
     # unknown command: UNSUPPORTED; garbage: the autopilot stays up and keeps answering
     assert c.command(M.MAV_CMD_DO_FLIGHTTERMINATION, 1.0) == M.MAV_RESULT_UNSUPPORTED
     c.sock.sendto(b"\xfd\x30garbage" * 10, c.dst)
+    assert c.wait(lambda: any("Bad MAVLink data" in t for t in c.texts), 3.0)
     assert c.command(M.MAV_CMD_DO_SET_MODE, 1.0, 4.0, 99.0) == M.MAV_RESULT_DENIED
     assert c.wait(lambda: any("unknown PX4 mode" in t for t in c.texts), 3.0)
     assert c.command(M.MAV_CMD_DO_SET_MODE, 1.0, 4.0, 3.0) == M.MAV_RESULT_ACCEPTED
