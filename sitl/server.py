@@ -150,7 +150,11 @@ class SimServer:
 
 def serve(opts: SimOptions) -> int:
     """Run the simulator until the duration ends or it is interrupted; returns the exit code."""
-    server = SimServer(opts)
+    try:
+        server = SimServer(opts)
+    except OSError as exc:
+        log.error("cannot start: %s (UDP 127.0.0.1:%d taken by another simulator? use --instance)", exc, opts.port)
+        return 1
     try:
         (server.run_free if opts.free_run else server.run_lockstep)()
         log.info("duration reached: %s", server.summary())

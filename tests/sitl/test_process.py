@@ -121,3 +121,16 @@ def test_free_run_advances_without_answers_and_stops_motors_when_commands_stop(t
     z = {round(float(r["t"]), 2): float(r["z"]) for r in rows}
     assert abs(z[1.0] - 2.0) < 0.3  # held up by the commands
     assert z[2.9] < z[1.5] - 1.0  # falling once the motors stopped
+
+
+def test_a_taken_port_is_a_clear_error_not_a_traceback():
+    inst = BASE + 2
+    taken = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    taken.bind(("127.0.0.1", 4560 + inst))
+    try:
+        run = subprocess.run([sys.executable, "-m", "sitl", "--instance", str(inst)], capture_output=True,
+                             text=True, timeout=60)
+    finally:
+        taken.close()
+    assert run.returncode == 1
+    assert "cannot start" in run.stderr and "Traceback" not in run.stderr
