@@ -33,9 +33,9 @@ class BatchParams:
         self.m_safe = np.where(self.has_load, self.m, 1.0)  #: load mass with 1 kg where there is none
 
 
-def drag(v: np.ndarray, K0: np.ndarray, K1: np.ndarray, K2: np.ndarray) -> np.ndarray:
-    """Drag force opposing velocity v per axis, -(K2/2 v^2 + K1 |v| + K0) sgn(v), N (as dynamics.drag)."""
-    return -np.sign(v) * (0.5 * K2 * v * v + K1 * np.abs(v) + K0)
+def drag_loss(v: np.ndarray, K1: np.ndarray, K2: np.ndarray) -> np.ndarray:
+    """Smooth part of the drag per axis, (K2/2 |v| + K1) v, N, to subtract (as Dynamics.translational)."""
+    return (0.5 * K2 * np.abs(v) + K1) * v
 
 
 def thrust_direction(euler: np.ndarray) -> np.ndarray:
@@ -162,9 +162,9 @@ class BatchPlant:
         v, vl = y[3:6], y[9:12]
         rel, rel_l = (v, vl) if self.wind.calm else (v - w, vl - w)
         a = thrust_direction(y[12:15])
-        acc = (thrust * a - T * n + drag(rel, 0.0, p.quad_K1, p.quad_K2)) / p.M
+        acc = (thrust * a - T * n - drag_loss(rel, p.quad_K1, p.quad_K2)) / p.M
         acc[2] -= p.g
-        f = T * n + drag(rel_l, p.K0, p.K1, p.K2)
+        f = T * n - drag_loss(rel_l, p.K1, p.K2) - np.sign(rel_l) * p.K0  # Coulomb part: 0 where K0 = 0
         for pulse in self.pulses:
             extra = _pulse_force(pulse, t, n, length, p.m)
             if extra is not None:
