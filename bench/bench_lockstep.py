@@ -5,7 +5,9 @@ Measured in one run:
   2. in-process costs per control period of the pieces on the path (simulator side and a
      stand-in for the autopilot side: pymavlink parse, controller update, pack);
   3. `python -m sitl --speed max` against a minimal answering peer (the simulator alone);
-  4. `python -m sitl --speed max` against the real `python -m autopilot` (the whole loop).
+  4. `python -m sitl --speed max` against the real `python -m autopilot` (the whole loop);
+  3 and 4 once placed by the scheduler and once with both processes pinned to one core (on
+  this VM a wake-up across cores costs far more than one on the same core).
 
 Run: python bench/bench_lockstep.py [--seconds S] [--instance I]
 """
@@ -29,8 +31,10 @@ from sitl.options import SimOptions
 SUMMARY = re.compile(r"([\d.]+)x real time")
 
 
-def _echo(port: int) -> None:
-    """Child process: send every datagram back until told 'q'."""
+def _echo(port: int, cpu: int | None) -> None:
+    """Child process: send every datagram back until told 'q' (on cpu if given)."""
+    if cpu is not None:
+        os.sched_setaffinity(0, {cpu})
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", port))
     while True:
@@ -40,10 +44,13 @@ def _echo(port: int) -> None:
         s.sendto(data, addr)
 
 
-def udp_round_trip_us(port: int, n: int = 20000) -> float:
-    """Mean wall time of one 60-byte datagram to another process and back, us."""
-    child = multiprocessing.Process(target=_echo, args=(port,), daemon=True)
+def udp_round_trip_us(port: int, cpus: tuple[int, int] | None, n: int = 20000) -> float:
+    """Mean wall time of one 60-byte datagram to another process and back, us (cpus: this one's, the echo's)."""
+    child = multiprocessing.Process(target=_echo, args=(port, cpus[1] if cpus else None), daemon=True)
     child.start()
+    before = os.sched_getaffinity(0)
+    if cpus is not None:
+        os.sched_setaffinity(0, {cpus[0]})
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.settimeout(2.0)
     msg, addr = b"x" * 60, ("127.0.0.1", port)
@@ -61,6 +68,7 @@ def udp_round_trip_us(port: int, n: int = 20000) -> float:
     dt = time.perf_counter() - t0
     s.sendto(b"q", addr)
     child.join(2.0)
+    os.sched_setaffinity(0, before)
     return dt / n * 1e6
 
 
@@ -104,8 +112,10 @@ def piece_costs_us(n: int = 3000) -> dict[str, float]:
     return costs
 
 
-def _peer(port: int) -> None:
-    """Child process: a minimal autopilot stand-in answering every frame with hover commands."""
+def _peer(port: int, cpu: int | None = None) -> None:
+    """Child process: a minimal autopilot stand-in answering every frame with hover commands (on cpu if given)."""
+    if cpu is not None:
+        os.sched_setaffinity(0, {cpu})
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     msg = mavlink.MAVLink_hil_actuator_controls_message(0, [0.62] * 4 + [0.0] * 12, 128, 0)
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -130,16 +140,18 @@ def _peer(port: int) -> None:
         return
 
 
-def sitl_speedup(instance: int, seconds: float, autopilot: bool) -> tuple[float | None, str]:
-    """Speed-up over real time the simulator reports at --speed max, with the real autopilot or the stand-in."""
+def sitl_speedup(instance: int, seconds: float, autopilot: bool, cpu: int | None) -> tuple[float | None, str]:
+    """Speed-up over real time the simulator reports at --speed max, with the real autopilot or the stand-in;
+    cpu pins both processes to that core (None: the scheduler places them)."""
+    pin = (lambda: os.sched_setaffinity(0, {cpu})) if cpu is not None else None
     sim = subprocess.Popen([sys.executable, "-m", "sitl", "--instance", str(instance), "--speed", "max",
                             "--scenario", "hover", "--duration", str(seconds)],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, preexec_fn=pin)
     if autopilot:
         other = subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", str(instance), "--armed"],
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, preexec_fn=pin)
     else:
-        other = multiprocessing.Process(target=_peer, args=(4560 + instance,), daemon=True)
+        other = multiprocessing.Process(target=_peer, args=(4560 + instance, cpu), daemon=True)
         other.start()
     try:
         deadline = time.monotonic() + seconds * 20 + 60
@@ -165,19 +177,21 @@ def main() -> None:
     ap.add_argument("--instance", type=int, default=199, help="simulator instance to use (default 199)")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, python {sys.version.split()[0]}")
-    rtt = udp_round_trip_us(14900 + args.instance % 100)
-    print(f"raw loopback UDP round trip (2 processes, 60 B each way): {rtt:7.1f} us")
+    port = 14900 + args.instance % 100
+    for cpus, where in ((None, "any cores"), ((0, 1), "cores 0 and 1"), ((0, 0), "both on core 0")):
+        rtt = udp_round_trip_us(port, cpus)
+        print(f"raw loopback UDP round trip (2 processes, 60 B each way), {where:15}: {rtt:7.1f} us")
     print("per control period, in process:")
     costs = piece_costs_us()
     for name, us in costs.items():
         print(f"  {name:44} {us:7.1f} us")
     total = sum(costs.values()) + rtt
-    print(f"  {'sum of the pieces + one round trip':44} {total:7.1f} us  -> bound {1000.0 / total:5.1f}x real time")
+    print(f"  {'sum of the pieces + a same-core round trip':44} {total:7.1f} us  -> bound {1000.0 / total:5.1f}x real time")
     for label, real in (("sitl + minimal answering peer", False), ("sitl + python -m autopilot", True)):
-        speed, last = sitl_speedup(args.instance, args.seconds, real)
-        shown = f"{speed:5.2f}x real time" if speed is not None else f"not measured ({last})"
-        print(f"lockstep at 1 kHz, {label:32}: {shown}")
-
+        for cpu, where in ((None, "any cores"), (0, "both on core 0")):
+            speed, last = sitl_speedup(args.instance, args.seconds, real, cpu)
+            shown = f"{speed:5.2f}x real time" if speed is not None else f"not measured ({last})"
+            print(f"lockstep at 1 kHz, {label:30} {where:15}: {shown}")
 
 if __name__ == "__main__":
     main()
