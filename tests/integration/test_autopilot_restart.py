@@ -2,23 +2,31 @@
 import time
 
 
-def _sim_time(stack, seconds: float) -> float:
-    """Latest simulated time in the truth log after letting it run seconds of wall time."""
-    time.sleep(seconds)
+def _sim_time(stack) -> float:
+    """Latest simulated time in the truth log, s."""
     rows = stack.truth_rows()
     return rows[-1]["t"] if rows else 0.0
 
 
+def _until_past(stack, t: float, wall_limit: float = 120.0) -> float:
+    """Wait until the simulator's time passes t (s); returns it (fails after wall_limit s)."""
+    end = time.monotonic() + wall_limit
+    while (now := _sim_time(stack)) <= t:
+        assert time.monotonic() < end, f"simulated time stuck at {now:.3f} s"
+        time.sleep(0.2)
+    return now
+
+
 def test_simulator_pauses_without_autopilot_and_resumes_with_a_new_one(make_stack):
     stack = make_stack(sim_args=("--speed", "max", "--truth-rate", "10"))
-    running = _sim_time(stack, 3.0)
-    assert running > 1.0  # lockstep with the first autopilot
+    _until_past(stack, 1.0)  # lockstep with the first autopilot
     first = stack.procs[1]
     first.terminate()
     first.wait(timeout=10)
-    stalled = _sim_time(stack, 0.5)
-    assert _sim_time(stack, 1.5) == stalled  # no autopilot, no time
+    time.sleep(0.5)
+    stalled = _sim_time(stack)
+    time.sleep(1.5)
+    assert _sim_time(stack) == stalled  # no autopilot, no time
     stack.spawn("autopilot2", "-m", "autopilot", "--instance", str(stack.i))
-    resumed = _sim_time(stack, 4.0)
-    assert resumed > stalled + 1.0
+    _until_past(stack, stalled + 1.0)  # the new autopilot answers the re-sent frame and time goes on
     assert "frame sent again" in stack.log("sitl")
