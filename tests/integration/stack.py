@@ -77,7 +77,9 @@ class Stack:
         return proc.wait(), out.read_text()
 
     def truth_rows(self) -> list[dict[str, float]]:
-        """The simulator's ground-truth log so far, one dict per row (world ENU, SI)."""
+        """The simulator's ground-truth log so far, one dict per row (world ENU, SI); [] before it exists."""
+        if not self.truth.exists():
+            return []
         with open(self.truth) as f:
             return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f) if None not in row.values()]
 
