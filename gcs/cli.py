@@ -33,6 +33,7 @@ def _wait(vehicle: Vehicle, args, what: str, condition) -> int:
 def cmd_status(vehicle: Vehicle, args) -> int:
     """Print a snapshot after listening for a while."""
     vehicle.pump(args.listen)
+    print(f"system id      {vehicle.target_system}")
     print(status_report(vehicle.telemetry), flush=True)
     return 0
 
