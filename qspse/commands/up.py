@@ -1,0 +1,65 @@
+"""`qspse up`: start the simulator and the autopilot and leave them running for your own GCS, until Ctrl-C."""
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+HELP = "start the simulator and the autopilot for your own ground station (QGroundControl, MAVProxy, MAVSDK); Ctrl-C stops"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments: --instance, --speed, --logs."""
+    parser.add_argument("--instance", "-i", type=int, default=0, help="instance i: ports + i (default 0)")
+    parser.add_argument("--speed", default="1", help="simulator speed over real time in lockstep (default 1)")
+    parser.add_argument("--logs", type=Path, default=None,
+                        help="folder for autopilot.tlog, truth.csv and the process logs (default: a new temporary folder)")
+
+
+def ports_text(instance: int) -> str:
+    """How to connect to instance i, one line per client."""
+    from qspse.stack import Ports
+
+    p = Ports(instance)
+    return "\n".join([
+        f"  QGroundControl / MAVProxy: the autopilot streams to udp 127.0.0.1:14550 (mavproxy.py --master=udpin:0.0.0.0:14550),",
+        f"                             or talk first to it: udpout:127.0.0.1:{p.gcs}",
+        f"  MAVSDK / API / offboard:   it streams to udp 127.0.0.1:{p.api_remote} (udpin://0.0.0.0:{p.api_remote}),",
+        f"                             or talk first to it: udpout:127.0.0.1:{p.api}",
+        f"  our GCS:                   python -m gcs --url {p.gcs_url} status",
+        f"  (simulator on 127.0.0.1:{p.sim}, system id {1 + instance})",
+    ])
+
+
+def run(args: argparse.Namespace) -> int:
+    """Start both, print the ports, wait for Ctrl-C / SIGTERM (or a child exiting), stop both; 0, or 1 if a child died."""
+    from qspse.stack import Stack, handle_sigterm, instance_free, port_free, wait_heartbeat
+
+    if not instance_free(args.instance, remote=False):
+        print(f"qspse up: the ports of instance {args.instance} are in use (another stack?); try --instance N")
+        return 1
+    handle_sigterm()
+    logs = args.logs or Path(tempfile.mkdtemp(prefix="qspse-up-"))
+    stack = Stack(logs, args.instance, speed=args.speed)
+    try:
+        with stack:
+            if port_free(stack.ports.api_remote):  # listen where the API link streams (nobody there yet)
+                wait_heartbeat(f"udpin:127.0.0.1:{stack.ports.api_remote}", 30.0, stack).close()
+            else:
+                time.sleep(1.0)
+                stack.check()
+            print(f"qspse up: simulator and autopilot running (instance {args.instance}, speed {args.speed}); "
+                  f"logs in {logs}/", flush=True)
+            print(ports_text(args.instance), flush=True)
+            print("Ctrl-C stops both.", flush=True)
+            while True:
+                stack.check()
+                time.sleep(0.5)
+    except KeyboardInterrupt:
+        print("\nqspse up: stopping ...", flush=True)
+    except (RuntimeError, TimeoutError) as exc:
+        print(f"qspse up: {exc}", flush=True)
+        return 1
+    print(f"qspse up: stopped (tlog {stack.tlog})", flush=True)
+    return 0

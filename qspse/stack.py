@@ -1,0 +1,181 @@
+"""The simulator and the autopilot as child processes of one instance: start, watch, stop cleanly.
+
+`Stack` starts `python -m sitl` and `python -m autopilot` with their logs, the autopilot's tlog
+and the simulator's ground truth in one folder, and stops both (SIGTERM, then SIGKILL after a
+grace period) when it is closed, also on Ctrl-C or SIGTERM of the parent (`handle_sigterm`).
+"""
+from __future__ import annotations
+
+import random
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+SIM_BASE, GCS_LOCAL_BASE, GCS_REMOTE, API_LOCAL_BASE, API_REMOTE_BASE = 4560, 18570, 14550, 14580, 14540
+STOP_GRACE_S = 10.0  #: wall seconds a child gets to exit after SIGTERM before SIGKILL
+
+
+@dataclass(frozen=True, slots=True)
+class Ports:
+    """UDP ports of instance i on 127.0.0.1."""
+
+    instance: int
+
+    @property
+    def sim(self) -> int:
+        """The simulator's port (the autopilot talks to it)."""
+        return SIM_BASE + self.instance
+
+    @property
+    def gcs(self) -> int:
+        """The autopilot's ground-station link (it sends to 14550 until someone talks to it here)."""
+        return GCS_LOCAL_BASE + self.instance
+
+    @property
+    def api(self) -> int:
+        """The autopilot's API / offboard link (it sends to 14540 + i until someone talks to it here)."""
+        return API_LOCAL_BASE + self.instance
+
+    @property
+    def api_remote(self) -> int:
+        """Where the API link sends until someone talks to it (MAVSDK's udpin://0.0.0.0:14540 for instance 0)."""
+        return API_REMOTE_BASE + self.instance
+
+    @property
+    def gcs_url(self) -> str:
+        """pymavlink URL that talks first to the ground-station link."""
+        return f"udpout:127.0.0.1:{self.gcs}"
+
+    @property
+    def api_url(self) -> str:
+        """pymavlink URL that talks first to the API link."""
+        return f"udpout:127.0.0.1:{self.api}"
+
+
+def port_free(port: int) -> bool:
+    """Whether UDP port on 127.0.0.1 can be bound."""
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        s.bind(("127.0.0.1", port))
+        return True
+    except OSError:
+        return False
+    finally:
+        s.close()
+
+
+def instance_free(i: int, remote: bool = True) -> bool:
+    """Whether the simulator, GCS and API ports of instance i are free (and, with remote, the API-remote one,
+    so that no other client hears this instance's API stream)."""
+    p = Ports(i)
+    return all(port_free(port) for port in (p.sim, p.gcs, p.api) + ((p.api_remote,) if remote else ()))
+
+
+def free_instance(candidates: Iterable[int] | None = None) -> int:
+    """The first instance among candidates (default: 100..179 in random order) whose ports are free."""
+    pool = list(candidates) if candidates is not None else random.sample(range(100, 180), 80)
+    for i in pool:
+        if instance_free(i):
+            return i
+    raise RuntimeError(f"no free instance among {pool[:5]}{'...' if len(pool) > 5 else ''}")
+
+
+def handle_sigterm() -> None:
+    """Make SIGTERM (and SIGINT, even if inherited as ignored) raise KeyboardInterrupt in this process."""
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+class Stack:
+    """`python -m sitl` and `python -m autopilot` of one instance; logs, tlog and truth CSV in folder."""
+
+    def __init__(self, folder: Path, instance: int | None = None, speed: str = "1",
+                 sim_args: tuple[str, ...] = (), ap_args: tuple[str, ...] = ()) -> None:
+        self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.instance = free_instance() if instance is None else instance
+        self.ports = Ports(self.instance)
+        self.tlog = self.folder / "autopilot.tlog"
+        self.truth = self.folder / "truth.csv"
+        self.procs: dict[str, subprocess.Popen] = {}
+        self._logs: list = []
+        self._argv = {
+            "sitl": ["-m", "sitl", "--instance", str(self.instance), "--speed", speed,
+                     "--truth-log", str(self.truth), *sim_args],
+            "autopilot": ["-m", "autopilot", "--instance", str(self.instance), "--tlog", str(self.tlog), *ap_args],
+        }
+
+    def start(self) -> Stack:
+        """Spawn the simulator, then the autopilot; each writes its stderr/stdout to <name>.log."""
+        for name, argv in self._argv.items():
+            log = open(self.folder / f"{name}.log", "w")
+            self._logs.append(log)
+            self.procs[name] = subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT,
+                                                stdin=subprocess.DEVNULL)
+        return self
+
+    def check(self) -> None:
+        """Raise RuntimeError naming a child that has exited, with the tail of its log."""
+        for name, proc in self.procs.items():
+            if proc.poll() is not None:
+                raise RuntimeError(f"{name} exited with code {proc.returncode}:\n{self.log_tail(name)}")
+
+    def log_tail(self, name: str, lines: int = 10) -> str:
+        """The last lines a child (sitl, autopilot) wrote."""
+        path = self.folder / f"{name}.log"
+        return "\n".join(path.read_text(errors="replace").splitlines()[-lines:]) if path.exists() else ""
+
+    def stop(self, grace: float = STOP_GRACE_S) -> dict[str, int]:
+        """Stop the autopilot (its tlog closes), then the simulator: SIGTERM, SIGKILL after grace wall s.
+        Returns each child's exit code; safe to call twice, and again after a Ctrl-C inside it."""
+        codes = {}
+        for name in ("autopilot", "sitl"):
+            proc = self.procs.get(name)
+            if proc is None:
+                continue
+            if proc.poll() is None:
+                proc.terminate()
+            try:
+                proc.wait(timeout=grace)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+            codes[name] = proc.returncode
+        for log in self._logs:
+            log.close()
+        return codes
+
+    def __enter__(self) -> Stack:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        try:
+            self.stop()
+        except KeyboardInterrupt:  # a second Ctrl-C while stopping: finish the job anyway
+            for proc in self.procs.values():
+                if proc.poll() is None:
+                    proc.kill()
+                    proc.wait()
+
+
+def wait_heartbeat(url: str, timeout: float, stack: Stack | None = None):
+    """Connect the GCS library to url and wait (wall s) for the autopilot; the connected Vehicle."""
+    from gcs.vehicle import Vehicle
+
+    vehicle = Vehicle.connect(url)
+    end = time.monotonic() + timeout
+    while True:
+        if stack is not None:
+            stack.check()
+        try:
+            vehicle.wait_vehicle(min(1.0, max(end - time.monotonic(), 0.1)))
+            return vehicle
+        except TimeoutError:
+            if time.monotonic() >= end:
+                vehicle.close()
+                raise
