@@ -28,9 +28,9 @@ from autopilot.control import make_controller
 from autopilot.control.batch import batch_controller
 from qspse import metrics
 from qspse.scenarios import Scenario, scenario
-from qspse.simulate import COLUMNS, Trace, run
+from qspse.simulate import COLUMNS, SETUPS, Trace, run
 from sitl.physics import Plant, Wind
-from sitl.physics.batch import BatchPlant, euler_rates_from_body_rates
+from sitl.physics.batch import BatchPlant, euler_rates_from_body_rates, rotors_from_wrench
 
 #: numpy's AVX-512 loops (SVML) give arcsin, arctan2 and power within an ulp of libm but not
 #: equal to it, and closed loops amplify an ulp to 1e-6 in 15 s; the workers start with them off
@@ -89,9 +89,12 @@ class Campaign:
     wind: Axis = Axis(levels=(0.0,))  #: mean horizontal wind speed, m/s (direction drawn uniformly)
     gust: Axis = Axis(levels=(0.0,))  #: gust amplitude per axis, m/s
     gains: dict = field(default_factory=dict)  #: controller gain overrides (MAVLink names)
+    setup: str = "paper"  #: plant setup of qspse.simulate.SETUPS: 'paper' (Euler form) or 'rigid'
 
     def base(self) -> Scenario:
-        """The scenario every run starts from, with the campaign's duration."""
+        """The scenario every run starts from, with the campaign's duration; ValueError for a bad case or setup."""
+        if self.setup not in SETUPS:
+            raise ValueError(f"unknown plant setup {self.setup!r}; known: {', '.join(SETUPS)}")
         sc = scenario(self.case)
         return sc if self.duration is None else replace(sc, duration=self.duration)
 
@@ -296,15 +299,20 @@ def _initial(scenarios: Sequence[Scenario]) -> dict:
 
 
 def fly_batch(base: Scenario, batch: Sequence[Draw], gains: dict | None = None,
-              tick: Callable[[int], None] | None = None) -> list[dict]:
-    """Fly draws of one controller together; one row (draw columns + flattened summary) per draw.
+              tick: Callable[[int], None] | None = None, setup: str = "paper") -> list[dict]:
+    """Fly draws of one controller together on a plant setup of qspse.simulate.SETUPS; one row
+    (draw columns + flattened summary) per draw.
 
     tick(vehicle_steps) is called every 250 steps with the vehicle-steps done since the last call.
     """
+    if setup not in SETUPS:
+        raise ValueError(f"unknown plant setup {setup!r}; known: {', '.join(SETUPS)}")
+    model, integrator = SETUPS[setup]
     scenarios = [d.scenario(base) for d in batch]
     params = [sc.params for sc in scenarios]
     ctrl = batch_controller([make_controller(d.controller, p, gains) for d, p in zip(batch, params)])
-    plant = BatchPlant(params, integrator="euler", dt=base.dt, winds=[d.wind() for d in batch], pulses=base.pulses)
+    plant = BatchPlant(params, model=model, integrator=integrator, dt=base.dt, winds=[d.wind() for d in batch],
+                       pulses=base.pulses)
     plant.reset(**_initial(scenarios))
     has_load = plant.p.has_load
     dt, steps = base.dt, int(round(base.duration / base.dt))
@@ -320,7 +328,10 @@ def fly_batch(base: Scenario, batch: Sequence[Draw], gains: dict | None = None,
         euler = plant.euler
         thrust, torque = ctrl.update(plant.pos, plant.vel, euler, euler_rates_from_body_rates(euler, rates),
                                      swing, has_load, ref, dt)
-        plant.step_wrench(thrust, torque)
+        if setup == "paper":
+            plant.step_wrench(thrust, torque)
+        else:  # as simulate.run: the command through the allocation to four clamped rotor speeds
+            plant.step_rotors(rotors_from_wrench(plant.p, thrust, torque))
         if tick is not None and (i + 1) % 250 == 0:
             tick(250 * len(batch))
     if tick is not None:
@@ -328,11 +339,11 @@ def fly_batch(base: Scenario, batch: Sequence[Draw], gains: dict | None = None,
     return [{**d.row(), **row} for d, row in zip(batch, acc.rows(ctrl.name))]
 
 
-def fly_single(base: Scenario, d: Draw, gains: dict | None = None) -> dict:
+def fly_single(base: Scenario, d: Draw, gains: dict | None = None, setup: str = "paper") -> dict:
     """One draw through the single-run path (qspse.simulate.run, metrics.summary and metrics.extras)."""
     if d.wind() is not None:
         raise ValueError("the single-run path (qspse.simulate.run) flies no wind")
-    tr = run(d.scenario(base), d.controller, gains)
+    tr = run(d.scenario(base), d.controller, gains, setup)
     if base.target is None or tr["t"][-1] >= metrics.HOLD_FROM_S:
         extras = metrics.extras(tr)
     else:  # metrics.hold_error_m has no samples to judge before HOLD_FROM_S (it raises): not applicable
@@ -359,7 +370,7 @@ def _tick(n: int) -> None:
 def _job(args: tuple) -> list[dict]:
     """A pool task: fly a batch of draws of one controller."""
     c, batch = args  # the Campaign travels, not its Scenario (whose reference is a closure)
-    return fly_batch(c.base(), batch, c.gains, _tick)
+    return fly_batch(c.base(), batch, c.gains, _tick, c.setup)
 
 
 def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | None = None) -> list[dict]:
@@ -416,7 +427,7 @@ KEY_FIGURES = ("overshoot_m.x", "overshoot_m.y", "overshoot_m.z", "max_swing_deg
 
 def markdown_summary(rows: Sequence[dict], c: Campaign, wall_s: float | None = None) -> str:
     """Markdown: the campaign's axes, then per controller the mean, median, p95 and max of each key figure."""
-    lines = [f"# Campaign: case {c.case}, {len(rows)} runs, seed {c.seed}", ""]
+    lines = [f"# Campaign: case {c.case}, {len(rows)} runs, seed {c.seed}, plant {c.setup}", ""]
     axes = {"controller": c.controller, **{n: getattr(c, n) for n in NUMERIC_AXES}}
     lines += ["| axis | values |", "|---|---|"] + [f"| {k} | {v} |" for k, v in axes.items()]
     if wall_s is not None:

@@ -36,6 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     for opt, name, text in _AXIS_OPTIONS:
         parser.add_argument(opt, default=str(getattr(d, name)),
                             help=f"{text}: V fixed, LO:HI uniform range, A,B,C grid levels (default {getattr(d, name)})")
+    parser.add_argument("--plant", choices=["paper", "rigid"], default="paper",
+                        help="plant setup: paper (Euler form, forward Euler, torques; default) or rigid "
+                             "(quaternion rigid body, motor lag, semi-implicit, rotor speeds through the allocation)")
     parser.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
                         help="controller gain override by MAVLink name, repeatable (e.g. NFT_XY_K=2)")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
@@ -60,7 +63,7 @@ def _campaign(args: argparse.Namespace) -> Campaign:
     if args.duration is not None and not args.duration > 0.0:
         raise ValueError("--duration must be > 0")
     return Campaign(case=args.case, runs=args.runs, seed=args.seed, duration=args.duration,
-                    controller=Axis.parse(args.controller, str), gains=gains, **axes)
+                    controller=Axis.parse(args.controller, str), gains=gains, setup=args.plant, **axes)
 
 
 class ProgressBar:
@@ -148,7 +151,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"qspse campaign: {exc}", file=sys.stderr)
         return 2
     workers = args.workers or os.cpu_count() or 1
-    print(f"campaign: case {c.case}, {c.runs} runs of {c.base().duration:g} s, {workers} workers", file=sys.stderr)
+    print(f"campaign: case {c.case}, {c.runs} runs of {c.base().duration:g} s, plant {c.setup}, {workers} workers",
+          file=sys.stderr)
     try:
         rows, wall = timed_campaign(c, workers, ProgressBar(c.runs))
     except ValueError as exc:

@@ -1,11 +1,12 @@
 """N plants stepped together: numpy over vehicles, the equations of `dynamics.py` and the step
 of `integrators.py` in the same floating-point order, so each vehicle matches a `Plant`.
 
-Scope: the Euler-form attitude model (paper Eq. 15), torques applied directly
-(`step_wrench`), no ground, integrators "euler" and "semi-implicit". Each vehicle has its
-own `PlantParams` and wind; pulses are shared. State is an array of shape (22, N) in the
+Scope: both attitude models ("euler", the paper's Eq. 15, and "rigid", quaternion with motor
+lag), torques applied directly (`step_wrench`) or rotor speeds (`step_rotors`), no ground,
+integrators "euler" and "semi-implicit". Each vehicle has its
+own `PlantParams` and wind; pulses are shared. State is an array of shape (22 or 23, N) in the
 layout of `dynamics.py` (rows 0-2 position, 3-5 velocity, 6-8 load position, 9-11 load
-velocity, 12-14 phi, theta, psi, 15-17 their rates, 18-21 rotor speeds); world ENU, SI units.
+velocity, then the model's attitude rows, then four rotor speeds); world ENU, SI units.
 """
 from __future__ import annotations
 
@@ -15,10 +16,10 @@ from typing import Sequence
 
 import numpy as np
 
+from sitl.physics.dynamics import ATT, ATT_SIZE
 from sitl.physics.disturbances import _GUST_FREQS, ForcePulse, Pulse, SwingPulse, Wind
 from sitl.physics.params import PlantParams
 
-SIZE = 22
 BATCH_INTEGRATORS = ("euler", "semi-implicit")
 _SCALE_GUST = len(_GUST_FREQS) ** 0.5
 
@@ -92,21 +93,26 @@ class BatchWind:
 
 
 class BatchPlant:
-    """N quadrotor-cable-load plants (Euler attitude model, no ground) stepped at one rate."""
+    """N quadrotor-cable-load plants (one attitude model, no ground) stepped at one rate."""
 
-    def __init__(self, params: Sequence[PlantParams], integrator: str = "euler", dt: float = 0.001,
-                 winds: Sequence[Wind | None] | None = None, pulses: Sequence[Pulse] = ()) -> None:
+    def __init__(self, params: Sequence[PlantParams], model: str = "euler", integrator: str = "euler",
+                 dt: float = 0.001, winds: Sequence[Wind | None] | None = None, pulses: Sequence[Pulse] = ()) -> None:
+        if model not in ATT_SIZE:
+            raise ValueError(f"unknown attitude model {model!r}; choose 'euler' or 'rigid'")
         if integrator not in BATCH_INTEGRATORS:
             raise ValueError(f"batch integrator {integrator!r} not supported; choose {', '.join(BATCH_INTEGRATORS)}")
         self.n = len(params)
         self.p = BatchParams(params)
+        self.model = model
+        self.r = ATT + ATT_SIZE[model]  #: first rotor row
         self.dt = dt
         self.integrator = integrator
         self.wind = BatchWind(winds if winds is not None else [None] * self.n)
         self.pulses = tuple(pulses)
         self.t = 0.0
-        self.y = np.zeros((SIZE, self.n))
+        self.y = np.zeros((self.r + 4, self.n))
         self._geo: tuple | None = None
+        self._thrust = self._torque = self._cmd = None  # held wrench, or rotor commands (rigid lag)
         self.reset()
 
     # --- initial state ------------------------------------------------------------------
@@ -127,14 +133,18 @@ class BatchPlant:
         nv = (sa * cb, sb, ca * cb)
         n_a = (ca * cb, 0.0, -sa * cb)
         n_b = (-sa * sb, cb, -ca * sb)
-        y = np.zeros((SIZE, n))
+        y = np.zeros((self.r + 4, n))
         for i in range(3):
             y[i], y[3 + i] = pos[i], vel[i]
             y[6 + i] = pos[i] - length * nv[i]
             y[9 + i] = vel[i] - ldot * nv[i] - length * (da * n_a[i] + db * n_b[i])
-        y[12:15] = euler
-        y[15:18] = euler_rates_from_body_rates(euler, rates)
-        y[18:22] = np.sqrt((p.M + p.m) * p.g / (4.0 * p.c_T))
+        if self.model == "euler":
+            y[12:15] = euler
+            y[15:18] = euler_rates_from_body_rates(euler, rates)
+        else:
+            y[12:16] = quaternion_from_euler(euler)
+            y[16:19] = rates
+        y[self.r:] = np.sqrt((p.M + p.m) * p.g / (4.0 * p.c_T))
         self.y, self.t, self._geo = y, t, None
 
     # --- equations of motion ------------------------------------------------------------
@@ -151,17 +161,20 @@ class BatchPlant:
         t = p.k * (length - p.L0) + p.c * ldot
         return np.where(p.has_load & (length > p.L0) & (t > 0.0), t, 0.0)
 
-    def _deriv(self, y: np.ndarray, geo: tuple, thrust: np.ndarray, torque: np.ndarray,
-               tension: np.ndarray | float | None) -> np.ndarray:
-        """State derivative (22, N) with the held wrench; tension None: from the state."""
-        p, t = self.p, self.t
+    def _deriv(self, y: np.ndarray, geo: tuple, tension: np.ndarray | float | None) -> np.ndarray:
+        """State derivative with the held wrench or the lagged rotors; tension None: from the state."""
+        p, t, r = self.p, self.t, self.r
         length, n, ldot = geo
         T = self._tension(length, ldot) if tension is None else tension
+        if self._cmd is None:
+            thrust, torque = self._thrust, self._torque
+        else:
+            thrust, torque = wrench_from_rotors(p, y[r:r + 4])
         k = np.empty_like(y)
         w = self.wind.at(t)
         v, vl = y[3:6], y[9:12]
         rel, rel_l = (v, vl) if self.wind.calm else (v - w, vl - w)
-        a = thrust_direction(y[12:15])
+        a = thrust_direction(y[12:15]) if self.model == "euler" else _quaternion_z_axis(y[12:16])
         acc = (thrust * a - T * n - drag_loss(rel, p.quad_K1, p.quad_K2)) / p.M
         acc[2] -= p.g
         f = T * n - drag_loss(rel_l, p.K1, p.K2) - np.sign(rel_l) * p.K0  # Coulomb part: 0 where K0 = 0
@@ -173,34 +186,56 @@ class BatchPlant:
         acc_l[2] -= p.g
         k[0:3], k[3:6], k[6:9] = v, acc, vl
         k[9:12] = np.where(p.has_load, acc_l, acc)
-        dphi, dtheta, dpsi = y[15], y[16], y[17]
-        jo = p.J_rp * (y[18] + y[19] - y[20] - y[21])
-        k[12:15] = y[15:18]
-        k[15] = (torque[0] + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx
-        k[16] = (torque[1] + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy
-        k[17] = (torque[2] + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz
-        k[18:22] = 0.0
+        jo = p.J_rp * (y[r] + y[r + 1] - y[r + 2] - y[r + 3])
+        if self.model == "euler":
+            dphi, dtheta, dpsi = y[15], y[16], y[17]
+            k[12:15] = y[15:18]
+            k[15] = (torque[0] + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx
+            k[16] = (torque[1] + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy
+            k[17] = (torque[2] + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz
+        else:
+            qw, qx, qy, qz, wp, wq, wr = y[12:19]
+            k[12:16] = 0.5 * _omega_q(y[12:16], wp, wq, wr)
+            k[16] = (torque[0] + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx
+            k[17] = (torque[1] + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy
+            k[18] = (torque[2] + (p.Ixx - p.Iyy) * wp * wq) / p.Izz
+        k[r:] = 0.0 if self._cmd is None else (self._cmd - y[r:]) / p.tau_motor
         return k
 
     # --- stepping -----------------------------------------------------------------------
 
     def step_wrench(self, thrust: np.ndarray, torque: np.ndarray) -> None:
         """Advance dt seconds with collective thrusts (N,) in N and body torques (3, N) in N m."""
-        y = self.y
-        y[18:22] = rotors_from_wrench(self.p, thrust, torque)
-        h = self.dt
-        geo = self.geometry()
-        if self.integrator == "euler":
-            self.y = y + h * self._deriv(y, geo, thrust, torque, None)
-        else:
-            self.y = self._semi_implicit(y, geo, thrust, torque, h)
-        self.t = self.t + self.dt
-        self._geo = None
+        self._cmd, self._thrust, self._torque = None, thrust, torque
+        self.y[self.r:] = rotors_from_wrench(self.p, thrust, torque)
+        self._advance()
 
-    def _semi_implicit(self, y: np.ndarray, geo: tuple, thrust, torque, h: float) -> np.ndarray:
+    def step_rotors(self, speeds: np.ndarray) -> None:
+        """Advance dt seconds with rotor speed commands (4, N), rad/s clamped to [0, w_max] (as Plant.step_rotors)."""
+        cmd = np.clip(speeds, 0.0, self.p.w_max)
+        if self.model == "rigid":
+            self._cmd = cmd
+        else:  # the Euler form has no motor dynamics: speeds act at once
+            self._cmd = None
+            self.y[self.r:] = cmd
+            self._thrust, self._torque = wrench_from_rotors(self.p, cmd)
+        self._advance()
+
+    def _advance(self) -> None:
+        """One integrator step of dt, then the quaternion renormalised (rigid), as Plant._advance."""
+        y, h = self.y, self.dt
+        if self.integrator == "euler":
+            y = y + h * self._deriv(y, self.geometry(), None)
+        else:
+            y = self._semi_implicit(y, self.geometry(), h)
+        if self.model == "rigid":
+            y[12:16] = y[12:16] * (1.0 / np.sqrt(y[12] * y[12] + y[13] * y[13] + y[14] * y[14] + y[15] * y[15]))
+        self.y, self.t, self._geo = y, self.t + self.dt, None
+
+    def _semi_implicit(self, y: np.ndarray, geo: tuple, h: float) -> np.ndarray:
         """One symplectic-Euler step with the cable tension implicit along the cable (as integrators.py)."""
         p = self.p
-        k = self._deriv(y, geo, thrust, torque, 0.0)
+        k = self._deriv(y, geo, 0.0)
         length, n, ldot = geo
         inv_mu = 1.0 / p.M + 1.0 / p.m_safe
         arel = n[0] * (k[3] - k[9]) + n[1] * (k[4] - k[10]) + n[2] * (k[5] - k[11])
@@ -212,8 +247,15 @@ class BatchPlant:
         out[0:3] = y[0:3] + h * vq
         out[9:12] = vl = y[9:12] + h * (k[9:12] + np.where(p.has_load, T / p.m_safe, 0.0) * n)
         out[6:9] = y[6:9] + h * vl
-        out[15:18] = w = y[15:18] + h * k[15:18]
-        out[12:15] = y[12:15] + h * w
+        if self.model == "euler":
+            out[15:18] = w = y[15:18] + h * k[15:18]
+            out[12:15] = y[12:15] + h * w
+        else:
+            out[16:19] = w = y[16:19] + h * k[16:19]
+            q = y[12:16] + 0.5 * h * _omega_q(y[12:16], *w)
+            out[12:16] = q * (1.0 / np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]))
+        if self._cmd is not None:
+            out[self.r:] = self._cmd + (y[self.r:] - self._cmd) * np.exp(-h / p.tau_motor)
         return out
 
     # --- outputs ------------------------------------------------------------------------
@@ -231,12 +273,19 @@ class BatchPlant:
     @property
     def euler(self) -> np.ndarray:
         """Z-Y-X Euler angles (phi, theta, psi), rad, shape (3, N)."""
-        return self.y[12:15]
+        return self.y[12:15] if self.model == "euler" else euler_from_quaternion(self.y[12:16])
 
     @property
     def body_rates(self) -> np.ndarray:
         """Body FLU rates (p, q, r), rad/s, shape (3, N)."""
-        return body_rates_from_euler_rates(self.y[12:15], self.y[15:18])
+        if self.model == "euler":
+            return body_rates_from_euler_rates(self.y[12:15], self.y[15:18])
+        return self.y[16:19]
+
+    @property
+    def rotor_speeds(self) -> np.ndarray:
+        """Rotor speeds in PX4 quad-X order, rad/s, shape (4, N)."""
+        return self.y[self.r:]
 
     @property
     def swing(self) -> np.ndarray:
@@ -262,6 +311,44 @@ class BatchPlant:
         quad = 0.5 * p.M * (y[3] ** 2 + y[4] ** 2 + y[5] ** 2) + 0.5 * (p.Ixx * wp * wp + p.Iyy * wq * wq + p.Izz * wr * wr)
         load = 0.5 * p.m * (y[9] ** 2 + y[10] ** 2 + y[11] ** 2)
         return quad, load, quad + load
+
+
+def _omega_q(q: np.ndarray, wp, wq, wr) -> np.ndarray:
+    """Twice the time derivative (4, N) of quaternions (w, x, y, z) turning at body rates (p, q, r), 1/s."""
+    qw, qx, qy, qz = q
+    return np.array([-qx * wp - qy * wq - qz * wr, qw * wp + qy * wr - qz * wq,
+                     qw * wq - qx * wr + qz * wp, qw * wr + qx * wq - qy * wp])
+
+
+def _quaternion_z_axis(q: np.ndarray) -> np.ndarray:
+    """Body z axis in world ENU, shape (3, N), of quaternions (w, x, y, z) body to world."""
+    qw, qx, qy, qz = q
+    return np.array([2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy)])
+
+
+def quaternion_from_euler(euler: np.ndarray) -> np.ndarray:
+    """Unit quaternions (w, x, y, z), shape (4, N), of Z-Y-X Euler angles (3, N) (as frames.quaternion_from_euler)."""
+    cr, sr = np.cos(euler[0] / 2.0), np.sin(euler[0] / 2.0)
+    cp, sp = np.cos(euler[1] / 2.0), np.sin(euler[1] / 2.0)
+    cy, sy = np.cos(euler[2] / 2.0), np.sin(euler[2] / 2.0)
+    return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
+
+
+def euler_from_quaternion(q: np.ndarray) -> np.ndarray:
+    """Z-Y-X Euler angles (3, N), rad, of unit quaternions (4, N) (as frames.euler_from_quaternion)."""
+    qw, qx, qy, qz = q
+    s = np.clip(2.0 * (qw * qy - qz * qx), -1.0, 1.0)
+    return np.array([np.arctan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy)), np.arcsin(s),
+                     np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))])
+
+
+def wrench_from_rotors(p: BatchParams, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Collective thrusts (N,) in N and body torques (3, N) in N m of rotor speeds (4, N) (as allocation)."""
+    f1, f2, f3, f4 = p.c_T * w * w
+    a = p.d * np.sqrt(0.5)
+    km = p.c_M / p.c_T
+    return f1 + f2 + f3 + f4, np.array([a * (-f1 + f2 + f3 - f4), a * (-f1 + f2 - f3 + f4), km * (-f1 - f2 + f3 + f4)])
 
 
 def _cable_geometry(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from sitl.physics import ForcePulse, Plant, PlantParams, SwingPulse, Wind
+from sitl.physics.allocation import rotors_from_wrench
 from sitl.physics.batch import BatchPlant
 
 PARAMS = [PlantParams(), PlantParams(m=0.2, k=9.0, c=3.5), PlantParams(m=0.0), PlantParams(m=1.0, k=24.0, K0=0.05, K1=0.1)]
@@ -27,34 +28,48 @@ def stacked(initial: list[dict]) -> dict:
     return {k: np.array([d.get(k, dflt) for d in initial]).T for k, dflt in keys.items()}
 
 
-@pytest.mark.parametrize("integrator", ["euler", "semi-implicit"])
-def test_batch_plant_matches_single_plants(integrator):
+@pytest.mark.parametrize("model, integrator, inputs", [
+    ("euler", "euler", "wrench"), ("euler", "semi-implicit", "wrench"), ("euler", "euler", "rotors"),
+    ("rigid", "semi-implicit", "rotors"), ("rigid", "euler", "rotors"), ("rigid", "semi-implicit", "wrench"),
+])
+def test_batch_plant_matches_single_plants(model, integrator, inputs):
     steps = 400
     singles = []
     for p, w, init in zip(PARAMS, WINDS, INITIAL):
-        plant = Plant(p, model="euler", integrator=integrator, ground=False, wind=w, pulses=PULSES)
+        plant = Plant(p, model=model, integrator=integrator, ground=False, wind=w, pulses=PULSES)
         plant.reset(**init)
         singles.append(plant)
-    batch = BatchPlant(PARAMS, integrator=integrator, winds=WINDS, pulses=PULSES)
+    batch = BatchPlant(PARAMS, model=model, integrator=integrator, winds=WINDS, pulses=PULSES)
     batch.reset(**stacked(INITIAL))
     for k in range(steps):
         cmds = [wrench(p, k, v) for v, p in enumerate(PARAMS)]
-        for plant, (thrust, torque) in zip(singles, cmds):
-            plant.step_wrench(thrust, torque)
-        batch.step_wrench(np.array([c[0] for c in cmds]), np.array([c[1] for c in cmds]).T)
+        if inputs == "wrench":
+            for plant, (thrust, torque) in zip(singles, cmds):
+                plant.step_wrench(thrust, torque)
+            batch.step_wrench(np.array([c[0] for c in cmds]), np.array([c[1] for c in cmds]).T)
+        else:
+            speeds = [rotors_from_wrench(p, *c) for p, c in zip(PARAMS, cmds)]
+            for plant, w in zip(singles, speeds):
+                plant.step_rotors(w)
+            batch.step_rotors(np.array(speeds).T)
     assert batch.t == pytest.approx(singles[0].t, abs=1e-12)
     for v, plant in enumerate(singles):
         assert np.max(np.abs(batch.y[:, v] - np.array(plant.y))) < 1e-9
         assert batch.tension[v] == pytest.approx(plant.tension, abs=1e-9)
         assert batch.cable_length[v] == pytest.approx(plant.cable_length, abs=1e-12)
+        assert np.allclose(batch.euler[:, v], plant.euler, atol=1e-9, rtol=0)
         assert np.allclose(batch.body_rates[:, v], plant.body_rates, atol=1e-9, rtol=0)
+        assert np.allclose(batch.rotor_speeds[:, v], plant.rotor_speeds, atol=1e-9, rtol=0)
         assert np.allclose([e[v] for e in batch.kinetic_energy()], plant.kinetic_energy, atol=1e-9, rtol=0)
         if plant.params.has_load:
             assert np.allclose(batch.swing[:, v], plant.swing, atol=1e-12, rtol=0)
-    # the run did something: loads swung, winds and pulses acted
+    # the run did something: loads swung, winds and pulses acted, the attitude moved
     assert np.max(np.abs(batch.swing[:, [0, 1, 3]])) > 0.05
+    assert np.max(np.abs(batch.euler[0:2])) > 0.01
 
 
-def test_unsupported_integrator_is_refused_by_name():
+def test_unsupported_integrator_or_model_is_refused_by_name():
     with pytest.raises(ValueError, match="rk4"):
         BatchPlant([PlantParams()], integrator="rk4")
+    with pytest.raises(ValueError, match="attitude model"):
+        BatchPlant([PlantParams()], model="quat")

@@ -4,6 +4,7 @@ draws are seeded and cover the grid; the runner splits work over processes witho
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -39,6 +40,17 @@ def test_batch_figures_equal_single_run_path(case, duration, controllers):
     base = c.base()
     for row, d in zip(run_campaign(c, workers=2), draws(c)):
         assert_same_figures(row, fly_single(base, d))
+
+
+def test_rigid_plant_setup_figures_equal_single_run_path():
+    c = Campaign(case="1", runs=2, duration=3.0, setup="rigid", controller=Axis(levels=("nftsmc", "pid-lqr")),
+                 swing_deg=Axis(levels=(10.0,)))
+    base = c.base()
+    rows = run_campaign(c, workers=2)
+    for row, d in zip(rows, draws(c)):
+        assert_same_figures(row, fly_single(base, d, setup="rigid"))
+    paper = run_campaign(replace(c, setup="paper"), workers=2)
+    assert rows[0]["max_swing_deg.alpha"] != pytest.approx(paper[0]["max_swing_deg.alpha"], abs=1e-6)  # another plant
 
 
 def test_draws_are_seeded_within_ranges_and_cycle_the_grid():
