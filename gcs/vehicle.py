@@ -130,6 +130,7 @@ class Vehicle:
                 self.target_system = msg.get_srcSystem()
                 self.target_component = msg.get_srcComponent()
                 self.conn.target_system, self.conn.target_component = self.target_system, self.target_component
+                self.telemetry = Telemetry()  # forget what other systems said before the choice
                 self.telemetry.update(msg)
                 return self.target_system
         raise TimeoutError(f"no autopilot heartbeat within {timeout:.1f} s")
