@@ -1,6 +1,5 @@
 """The per-period datagram: message order, rates, wire frames and simulated time."""
 import math
-from dataclasses import replace
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink

@@ -5,7 +5,6 @@ import subprocess
 import sys
 import time
 
-import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 BASE = 190  # instances 190.. keep clear of other suites' ports
