@@ -60,7 +60,7 @@ class DemoFlight:
         self.phases: list[Phase] = []
         self._clock = clock or vehicle.clock
         self._next_line = -math.inf
-        self._name = ""
+        self.phase_name = ""  #: the phase being flown
 
     def _status(self, t: Telemetry) -> None:
         now = self._clock()
@@ -78,14 +78,14 @@ class DemoFlight:
             return condition(t)
 
         if not self.v.wait_until(watched, timeout):
-            raise PhaseTimeout(f"{self._name}: {what} not reached within {timeout:g} s of vehicle time")
+            raise PhaseTimeout(f"{self.phase_name}: {what} not reached within {timeout:g} s of vehicle time")
 
     def _hold(self, seconds: float) -> None:
         t0 = self.v.telemetry.time_boot
         self._wait(f"{seconds:g} s hold", lambda t: t.time_boot >= t0 + seconds, seconds + 5.0)
 
     def _begin(self, name: str) -> float:
-        self._name = name
+        self.phase_name = name
         self.progress(f"{name} ...")
         return self.v.telemetry.time_boot
 
@@ -102,10 +102,8 @@ class DemoFlight:
     def fly(self) -> list[Phase]:
         """The whole flight; returns its phases. Raises PhaseTimeout, or the library's errors."""
         v = self.v
-        home_ned = v.telemetry.home_local or (0.0, 0.0, 0.0)
-        v.home()
-        home_ned = v.telemetry.home_local or home_ned
-        home = np.array(frames.ned_to_enu(home_ned))
+        v.home()  # waits for HOME_POSITION
+        home = np.array(frames.ned_to_enu(v.telemetry.home_local or (0.0, 0.0, 0.0)))
 
         start = self._begin("takeoff")
         above_home = tuple(home + (0.0, 0.0, TAKEOFF_ALT))

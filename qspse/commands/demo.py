@@ -61,12 +61,13 @@ def run(args: argparse.Namespace) -> int:
             try:
                 phases = flight.fly()
             except Exception as exc:  # a refused command, a timeout, a dead child: report what there is
-                print(f"qspse demo: flight failed in {flight._name or 'start-up'}: {exc}", flush=True)
+                print(f"qspse demo: flight failed in {flight.phase_name or 'start-up'}: {exc}", flush=True)
                 phases, code = flight.phases, 1
             finally:
                 vehicle.close()
     except KeyboardInterrupt:
-        print(f"\nqspse demo: interrupted; simulator and autopilot stopped; partial logs in {out}/", flush=True)
+        print(f"\nqspse demo: interrupted; simulator and autopilot stopped; partial logs in {out}/ "
+              f"(figures: python -m gcs report {stack.tlog})", flush=True)
         return 130
     except (RuntimeError, TimeoutError) as exc:
         print(f"qspse demo: {exc}", flush=True)
