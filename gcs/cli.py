@@ -10,6 +10,7 @@ from gcs.display import status_report, watch_line
 from gcs.mission_client import MissionClient, MissionError
 from gcs.mission_files import MissionFileError, load_mission, save_mission
 from gcs.param_client import ParamClient, ParamError
+from gcs.report import main as report_main
 from gcs.trajectories import TRAJECTORIES, Shape
 from gcs.vehicle import DEFAULT_URL, CommandRejected, Vehicle
 
@@ -115,7 +116,8 @@ def cmd_trajectory(vehicle: Vehicle, args) -> int:
     else:  # put the vehicle on the curve at t = 0: no step in the reference
         start = fn(0.0, Shape(radius=args.radius, omega=args.omega))
         center = (t.position[1] - start.pos[0], t.position[0] - start.pos[1])
-    shape = Shape(center=center, z0=z0, radius=args.radius, omega=args.omega, climb=args.climb)
+    climb = args.climb if args.climb is not None else (0.5 if args.shape == "spiral" else 0.0)
+    shape = Shape(center=center, z0=z0, radius=args.radius, omega=args.omega, climb=climb)
     yaw = math.radians(args.yaw) if args.yaw is not None else None
     vehicle.stream_rate = args.rate
     last = [-1.0]
@@ -278,14 +280,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name")
     p.add_argument("value", type=float)
     p.set_defaults(run=cmd_param_set)
+    p = sub.add_parser("report", add_help=False, help="figures of a flight from an autopilot tlog "
+                                                       "(no vehicle needed; see python -m gcs report --help)")
+    p.add_argument("rest", nargs=argparse.REMAINDER)
+    p.set_defaults(offline=lambda args: report_main(args.rest))
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Connect, wait for the vehicle and run one subcommand; returns the exit code."""
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["report"]:  # offline, and its own options (argparse's REMAINDER drops a leading --help)
+        return report_main(argv[1:])
     args = build_parser().parse_args(argv)
-    if getattr(args, "climb", 0.0) is None:
-        args.climb = 0.5 if args.shape == "spiral" else 0.0
+    if hasattr(args, "offline"):
+        return args.offline(args)
     vehicle = Vehicle.connect(args.url)
     vehicle.on_statustext = _print_statustext
     try:
