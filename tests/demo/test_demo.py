@@ -3,6 +3,8 @@ report files exist, the tlog reads to its end and both processes exited cleanly.
 import csv
 import math
 
+from pymavlink import mavutil
+
 from gcs.flight_log import read_tlog
 from gcs.report import FIGURES
 
@@ -55,3 +57,13 @@ def test_demo_writes_report_and_a_complete_tlog(demo_run):
     assert [m for _t, m, _a in log.modes][-1] == "AUTO.LAND" and not log.modes[-1][2]  # ends landed, disarmed
     assert math.isfinite(land["duration_s"])
     assert (out / "sitl.log").read_text().count("interrupted: ran") == 1  # the simulator stopped on SIGTERM
+
+
+def test_demo_tlog_reads_to_its_end_with_mavutil(demo_run):
+    _code, _output, out, summary = demo_run
+    reader = mavutil.mavlink_connection(str(out / "autopilot.tlog"), dialect="common")
+    count, last = 0, None
+    while (msg := reader.recv_msg()) is not None:
+        count, last = count + 1, msg
+    assert count == summary["tlog_records"]  # every record, as gcs.flight_log split them
+    assert last is not None and abs(reader.timestamp - read_tlog(out / "autopilot.tlog").end_time) < 1e-6
