@@ -66,9 +66,12 @@ def _params(items: list[str], controller: str | None) -> dict[str, float]:
         out["QSP_CTRL"] = float(next(k for k, v in CONTROLLERS.items() if v == controller))
     for item in items:
         name, sep, value = item.partition("=")
-        if not sep:
-            raise SystemExit(f"--param {item!r}: expected NAME=VALUE")
-        out[name.strip()] = float(value)
+        try:
+            if not sep:
+                raise ValueError(item)
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise SystemExit(f"python -m autopilot: --param {item!r}: expected NAME=NUMBER") from None
     return out
 
 
