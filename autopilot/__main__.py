@@ -124,7 +124,11 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
                         format=f"autopilot[{args.instance}] %(levelname)s %(message)s")
     signal.signal(signal.SIGTERM, signal.default_int_handler)
-    ap, channels = build(args)
+    try:
+        ap, channels = build(args)
+    except OSError as e:
+        raise SystemExit(f"python -m autopilot: cannot open the links ({e}); "
+                         f"is another autopilot running as instance {args.instance}?") from None
     logging.getLogger("autopilot").info(
         "system %d: simulator 127.0.0.1:%d, GCS %d, API %d, controller %s",
         ap.cfg.sysid, SIM_BASE_PORT + args.instance, GCS_LOCAL_BASE + args.instance,
