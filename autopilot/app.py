@@ -123,14 +123,14 @@ class Autopilot:
             if why:
                 boot_texts.append((Severity.WARNING, f"Parameter not set: {why}"))
         self.origin = self.params.home()
+        self.mission = MissionExecutor(self.params["NAV_ACC_RAD"], self.params["NAV_MC_ALT_RAD"])
         self.commander = Commander(commander_config(self.params))
+        self.commander.mission, self.commander.mission_origin = self.mission, self.origin
         self.commander.events.extend(boot_texts)
         self._injected_controller = controller is not None
         self.controller = controller or self._make_controller()
         self._controller_stale = False
-        self.mission = MissionExecutor(self.params["NAV_ACC_RAD"], self.params["NAV_MC_ALT_RAD"])
         self.mission_server = MissionServer(self.mission, cfg.sysid, COMPONENT, self.origin, self.params.fence())
-        self.commander.mission, self.commander.mission_origin = self.mission, self.origin
         self._mission_link: MavChannel | None = None
         self.params.subscribe(self._on_param)
         self.meas: Measurement | None = None
@@ -239,8 +239,11 @@ class Autopilot:
         if last is not None and t == last and self._last_answer is not None:
             self.sim.transport.send(self._last_answer)  # the simulator re-sent an unanswered frame
             return
-        if last is not None and t < last:
-            self.commander.reject(Result.FAILED, f"Simulator time went back to {t:.3f} s: restarted?")
+        if last is not None and t < last:  # a new simulator: a new vehicle, as after a reboot
+            self.commander.reset()
+            self.commander.reject(Result.FAILED, f"Simulator time went back to {t:.3f} s: restarted, state reset")
+            if self.cfg.start_armed:
+                self.commander.arm(wall, force=True)
             self.controller.reset()
             last = None
         if last is not None:

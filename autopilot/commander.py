@@ -150,6 +150,13 @@ class Commander:
         self._gcs_lost = False
         self._breached = False
 
+    def reset(self) -> None:
+        """Forget the vehicle (a restarted simulator): disarmed, on the ground, no home, no setpoint;
+        the configuration, the mission and the queued events are kept."""
+        keep = (self.mission, self.mission_origin, self.events, self.mission_messages)
+        self.__init__(self.config)
+        self.mission, self.mission_origin, self.events, self.mission_messages = keep
+
     # ---------------------------------------------------------------- inputs
     def on_frame(self, state: VehicleState, wall: float) -> None:
         """A complete simulator frame arrived (at wall-clock time wall, s)."""

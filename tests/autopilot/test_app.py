@@ -2,6 +2,7 @@
 from pymavlink.dialects.v20 import common as M
 
 from autopilot.app import Autopilot, AutopilotConfig
+from autopilot.commander import Setpoint
 from autopilot.link.channel import MavChannel
 from sitl.physics import Plant, PlantParams
 from sitl.frame import FrameEncoder, make_mavlink
@@ -69,8 +70,10 @@ def test_disarmed_motors_stop_and_telemetry_flows():
 def test_simulator_time_going_back_is_reported():
     ap, sim_t, gcs_t, plant, enc = make(armed=True)
     ap.on_sim_datagram(enc.encode(9000, plant), 0.0)
+    ap.commander.offboard_setpoint(Setpoint(pos=(1.0, 1.0, 2.0)), 0.0)
     ap.on_sim_datagram(enc.encode(1000, plant), 0.1)
     assert actuator_msgs(sim_t)[-1].time_usec == 1000
+    assert ap.commander.armed and ap.commander._sp is None  # booted armed: armed again, old setpoint forgotten
     mav = M.MAVLink(None, 255, 190)
     texts = [m.text for d in gcs_t.sent for m in mav.parse_buffer(d) or [] if m.get_type() == "STATUSTEXT"]
     assert any("went back" in t for t in texts)
