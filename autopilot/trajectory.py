@@ -107,11 +107,11 @@ class TrajectoryGenerator:
     def step(self, dt: float) -> Reference:
         """Advance the reference by dt seconds and return it."""
         lim = self.limits
-        vc = self._velocity_command()
-        ac = _clamp_norm(tuple(_KV * (vc[i] - self.vel[i]) for i in range(3)), lim.acc)
-        da = _clamp_norm(tuple(ac[i] - self.acc[i] for i in range(3)), lim.jerk * dt)
-        a = (self.acc[0] + da[0], self.acc[1] + da[1], self.acc[2] + da[2])
-        v = (self.vel[0] + a[0] * dt, self.vel[1] + a[1] * dt, self.vel[2] + a[2] * dt)
+        vc, v0, a0 = self._velocity_command(), self.vel, self.acc
+        ac = _clamp_norm((_KV * (vc[0] - v0[0]), _KV * (vc[1] - v0[1]), _KV * (vc[2] - v0[2])), lim.acc)
+        da = _clamp_norm((ac[0] - a0[0], ac[1] - a0[1], ac[2] - a0[2]), lim.jerk * dt)
+        a = (a0[0] + da[0], a0[1] + da[1], a0[2] + da[2])
+        v = (v0[0] + a[0] * dt, v0[1] + a[1] * dt, v0[2] + a[2] * dt)
         self.pos = (self.pos[0] + v[0] * dt, self.pos[1] + v[1] * dt, self.pos[2] + v[2] * dt)
         self.vel, self.acc = v, a
         dyaw = wrap_pi(self.target_yaw - self.yaw)
