@@ -142,6 +142,7 @@ class Autopilot:
         self._w_max = cfg.plant.w_max
         self._idle = (cfg.idle,) * 4
         self._controls = (0.0, 0.0, 0.0, 0.0)
+        self._bad_output = False
         self._last_t: float | None = None
         self._last_answer: bytes | None = None
         self._period = 0.001
@@ -267,7 +268,9 @@ class Autopilot:
                 w_max = self._w_max
                 w = allocation.rotors_from_wrench(self.cfg.plant, c.thrust, c.torque)
                 self._controls = (w[0] / w_max, w[1] / w_max, w[2] / w_max, w[3] / w_max)
-            else:
+                self._bad_output = False
+            elif not self._bad_output:  # said once per episode, not every frame
+                self._bad_output = True
                 cmd.reject(Result.FAILED, "Controller output not finite: last command kept")
         else:
             self._controls = self._idle if out.motors == Motors.IDLE else (0.0, 0.0, 0.0, 0.0)

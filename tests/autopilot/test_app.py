@@ -77,3 +77,18 @@ def test_simulator_time_going_back_is_reported():
     mav = M.MAVLink(None, 255, 190)
     texts = [m.text for d in gcs_t.sent for m in mav.parse_buffer(d) or [] if m.get_type() == "STATUSTEXT"]
     assert any("went back" in t for t in texts)
+
+
+def test_non_finite_controller_output_keeps_the_last_command_and_says_so_once():
+    from autopilot.control import Command
+
+    ap, sim_t, gcs_t, plant, enc = make(armed=True)
+    ap.on_sim_datagram(enc.encode(1000, plant), 0.0)
+    good = actuator_msgs(sim_t)[-1].controls[:4]
+    ap.controller.update = lambda meas, ref, dt: Command(float("nan"), (0.0, 0.0, 0.0))
+    for k in range(2, 50):
+        ap.on_sim_datagram(enc.encode(k * 1000, plant), k * 0.001)
+    assert all(m.controls[:4] == good for m in actuator_msgs(sim_t))
+    mav = M.MAVLink(None, 255, 190)
+    texts = [m.text for d in gcs_t.sent for m in mav.parse_buffer(d) or [] if m.get_type() == "STATUSTEXT"]
+    assert sum("not finite" in t for t in texts) == 1
