@@ -18,6 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from gcs.commands import command_name  # noqa: E402
 from gcs.flight_log import FlightLog, read_tlog  # noqa: E402
 from sitl.physics import PlantParams  # noqa: E402
 
@@ -134,6 +135,8 @@ def _facts(log: FlightLog, path: Path) -> list[tuple[str, str]]:
 
 def _index(log: FlightLog, path: Path, images: list[str]) -> str:
     facts = "\n".join(f"<tr><th>{k}</th><td>{v}</td></tr>" for k, v in _facts(log, path))
+    cmds = "\n".join(f"<li>{t:.2f} s {command_name(cmd)} ({', '.join(f'{x:g}' for x in params)})</li>"
+                     for t, cmd, params in log.commands)
     texts = "\n".join(f"<li>{t:.2f} s [{sev}] {html.escape(text)}</li>" for t, sev, text in log.statustexts)
     imgs = "\n".join(f'<h2>{name}</h2>\n<img src="{name}.png" alt="{name}">' for name in images)
     return f"""<!DOCTYPE html>
@@ -146,6 +149,10 @@ th{{text-align:left;padding-right:1em}}</style></head>
 {facts}
 </table>
 {imgs}
+<h2>Commands received</h2>
+<ul>
+{cmds}
+</ul>
 <h2>Status texts</h2>
 <ul>
 {texts}

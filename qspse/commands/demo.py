@@ -74,9 +74,13 @@ def run(args: argparse.Namespace) -> int:
         return 1
     wall = time.monotonic() - wall0
     print("writing the report ...", flush=True)
-    log = read_tlog(stack.tlog)
-    pp = PlantParams()
-    write_report(log, stack.tlog, out, pp.M, pp.m)
+    try:
+        log = read_tlog(stack.tlog)
+        pp = PlantParams()
+        write_report(log, stack.tlog, out, pp.M, pp.m)
+    except KeyboardInterrupt:
+        print(f"\nqspse demo: interrupted while writing the report; logs in {out}/", flush=True)
+        return 130
     rows = summarize(log, phases)
     (out / "summary.md").write_text("# qspse demo\n\n" + summary_markdown(rows, wall))
     (out / "summary.json").write_text(json.dumps({"phases": summary_dicts(rows), "wall_s": wall,

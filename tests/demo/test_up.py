@@ -1,4 +1,5 @@
-"""`qspse up` starts both processes, the autopilot answers on its API link, SIGINT stops everything."""
+"""`qspse up` starts both processes, the autopilot answers on its API link, Ctrl-C (SIGINT to the process group)
+stops everything."""
 import os
 import signal
 import subprocess
@@ -27,7 +28,7 @@ def _children(pid: int) -> list[int]:
 def test_up_answers_and_stops_on_sigint(tmp_path):
     i = free_instance()
     proc = subprocess.Popen([sys.executable, "-m", "qspse.cli", "up", "--instance", str(i), "--logs", str(tmp_path)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
     try:
         lines = []
         for line in proc.stdout:
@@ -41,7 +42,7 @@ def test_up_answers_and_stops_on_sigint(tmp_path):
         vehicle = Vehicle.connect(f"udpout:127.0.0.1:{14580 + i}")
         assert vehicle.wait_vehicle(10.0) == 1 + i
         vehicle.close()
-        proc.send_signal(signal.SIGINT)
+        os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the whole process group
         rest = proc.communicate(timeout=30)[0]
         assert proc.returncode == 0, text + rest
         assert "stopped" in rest
