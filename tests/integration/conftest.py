@@ -14,7 +14,7 @@ def make_stack(tmp_path):
     stacks = []
 
     def make(sim_args=(), ap_args=()) -> Stack:
-        stack = Stack(tmp_path, tuple(sim_args), tuple(ap_args))
+        stack = Stack(tmp_path, tuple(sim_args), tuple(ap_args)).start()
         stacks.append(stack)
         return stack
 

@@ -1,10 +1,11 @@
-"""The three real processes on loopback: `python -m sitl`, `python -m autopilot`, `python -m gcs`."""
+"""The three real processes on loopback: `python -m sitl`, `python -m autopilot`, `python -m gcs`.
+
+The simulator and the autopilot are qspse.stack's (also behind `qspse up`); they run lockstep
+at --speed max unless a test says otherwise."""
 from __future__ import annotations
 
 import csv
 import math
-import random
-import socket
 import subprocess
 import sys
 import time
@@ -12,63 +13,48 @@ from pathlib import Path
 
 from gcs.telemetry import mode_name
 from gcs.vehicle import Vehicle
+from qspse.stack import Stack as ProcessStack
+from qspse.stack import wait_heartbeat
 
 
-def _free(port: int) -> bool:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    try:
-        s.bind(("127.0.0.1", port))
-        return True
-    except OSError:
-        return False
-    finally:
-        s.close()
+class Stack(ProcessStack):
+    """qspse.stack's simulator + autopilot of one free instance, plus what the tests need: an observer
+    on the API link, GCS CLI processes on the GCS link, the truth log, extra processes."""
 
-
-def free_instance() -> int:
-    """An instance (100..179) whose simulator, GCS and API ports are free."""
-    for i in random.sample(range(100, 180), 80):
-        if all(_free(p) for p in (4560 + i, 18570 + i, 14580 + i, 14540 + i)):
-            return i
-    raise RuntimeError("no free instance")
-
-
-class Stack:
-    """Simulator and autopilot processes of one instance, logs in a folder; GCS commands as processes."""
-
-    def __init__(self, folder: Path, sim_args: tuple[str, ...] = (), ap_args: tuple[str, ...] = ()) -> None:
-        self.i = free_instance()
-        self.folder = folder
-        self.truth = folder / "truth.csv"
-        self.procs: list[subprocess.Popen] = []
-        self._logs = []
-        self.spawn("sitl", "-m", "sitl", "--instance", str(self.i), "--truth-log", str(self.truth), *sim_args)
-        self.spawn("autopilot", "-m", "autopilot", "--instance", str(self.i), *ap_args)
-        self.gcs_url = f"udpout:127.0.0.1:{18570 + self.i}"
-        self.api_url = f"udpout:127.0.0.1:{14580 + self.i}"
+    def __init__(self, folder: Path, sim_args: tuple[str, ...] = (), ap_args: tuple[str, ...] = (),
+                 speed: str = "max") -> None:
+        super().__init__(folder, speed=speed, sim_args=sim_args, ap_args=ap_args)
+        self.i = self.instance  #: the instance number
+        self._extra: list[subprocess.Popen] = []
 
     def spawn(self, name: str, *argv: str) -> None:
-        """Start `python argv...` with its output in <folder>/<name>.log; stopped by stop()."""
+        """Start another `python argv...` with its output in <folder>/<name>.log; stopped by stop()."""
         log = open(self.folder / f"{name}.log", "w")
         self._logs.append(log)
-        self.procs.append(subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT))
+        self._extra.append(subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT))
+
+    def stop(self, grace: float = 10.0) -> dict[str, int]:
+        """Stop the extra processes, then the simulator and the autopilot."""
+        for proc in self._extra:
+            if proc.poll() is None:
+                proc.terminate()
+            proc.wait(timeout=grace)
+        return super().stop(grace)
 
     def log(self, name: str) -> str:
-        """What a process (sitl, autopilot) has written so far."""
+        """What a process (sitl, autopilot, ...) has written so far."""
         return (self.folder / f"{name}.log").read_text()
 
     def observer(self) -> Vehicle:
         """A GCS library client on the autopilot's API link (the CLI uses the GCS link)."""
-        vehicle = Vehicle.connect(self.api_url)
-        vehicle.wait_vehicle(30.0)
-        return vehicle
+        return wait_heartbeat(self.ports.api_url, 30.0, self)
 
     def gcs(self, observer: Vehicle, *args: str, timeout: float = 240.0) -> tuple[int, str]:
         """Run `python -m gcs --url <GCS link> args...`, reading the observer meanwhile; (exit code, output)."""
         out = self.folder / f"gcs-{args[0]}.log"
         with open(out, "w") as f:
-            proc = subprocess.Popen([sys.executable, "-m", "gcs", "--url", self.gcs_url, "--timeout", "30", *args],
-                                    stdout=f, stderr=subprocess.STDOUT)
+            proc = subprocess.Popen([sys.executable, "-m", "gcs", "--url", self.ports.gcs_url, "--timeout", "30",
+                                     *args], stdout=f, stderr=subprocess.STDOUT)
             end = time.monotonic() + timeout
             while proc.poll() is None and time.monotonic() < end:
                 observer.read(0.02)
@@ -82,19 +68,6 @@ class Stack:
             return []
         with open(self.truth) as f:
             return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f) if None not in row.values()]
-
-    def stop(self) -> None:
-        """Stop both processes and close the logs."""
-        for proc in self.procs:
-            if proc.poll() is None:
-                proc.terminate()
-        for proc in self.procs:
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-        for log in self._logs:
-            log.close()
 
 
 class ModeRecorder:

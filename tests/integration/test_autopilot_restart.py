@@ -18,9 +18,9 @@ def _until_past(stack, t: float, wall_limit: float = 120.0) -> float:
 
 
 def test_simulator_pauses_without_autopilot_and_resumes_with_a_new_one(make_stack):
-    stack = make_stack(sim_args=("--speed", "max", "--truth-rate", "10"))
+    stack = make_stack(sim_args=("--truth-rate", "10"))
     _until_past(stack, 1.0)  # lockstep with the first autopilot
-    first = stack.procs[1]
+    first = stack.procs["autopilot"]
     first.terminate()
     first.wait(timeout=10)
     time.sleep(0.5)

@@ -54,7 +54,7 @@ def _first_tilt(tr: Trace) -> float:
 
 def test_case1_three_processes_match_in_process(make_stack):
     sc = scenario("1")
-    stack = make_stack(sim_args=("--scenario", "case1", "--speed", "max", "--truth-rate", "1000"),
+    stack = make_stack(sim_args=("--scenario", "case1", "--truth-rate", "1000"),
                        ap_args=("--armed",))
     obs = stack.observer()
     seen = ModeRecorder(obs)

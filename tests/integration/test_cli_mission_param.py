@@ -20,7 +20,7 @@ type = "land"
 
 
 def test_param_set_get_mission_round_trip_and_run(make_stack, tmp_path):
-    stack = make_stack(sim_args=("--speed", "max"))
+    stack = make_stack()
     obs = stack.observer()
     seen = ModeRecorder(obs)
 
@@ -49,7 +49,7 @@ def test_param_set_get_mission_round_trip_and_run(make_stack, tmp_path):
 
 
 def test_bad_requests_get_a_clear_answer_and_a_failing_exit_code(make_stack):
-    stack = make_stack(sim_args=("--speed", "max"))
+    stack = make_stack()
     obs = stack.observer()
     code, out = stack.gcs(obs, "mode", "SPORT")
     assert code == 1 and "unknown mode 'SPORT'" in out, out

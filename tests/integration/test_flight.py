@@ -10,7 +10,7 @@ from stack import ModeRecorder, rows_between, swing_deg
 
 
 def test_takeoff_hover_goto_spiral_land(make_stack):
-    stack = make_stack(sim_args=("--speed", "max"))
+    stack = make_stack()
     obs = stack.observer()
     seen = ModeRecorder(obs)
     p_load_weight = 0.5 * 9.81

@@ -8,8 +8,8 @@ CLIENT = Path(__file__).with_name("plain_pymavlink_client.py")
 
 
 def test_plain_pymavlink_client_takes_off_goes_and_lands(make_stack):
-    stack = make_stack(sim_args=("--speed", "max"))
-    run = subprocess.run([sys.executable, str(CLIENT), str(18570 + stack.i), "1.5", "-1.0"],
+    stack = make_stack()
+    run = subprocess.run([sys.executable, str(CLIENT), str(stack.ports.gcs), "1.5", "-1.0"],
                          capture_output=True, text=True, timeout=300, cwd="/")
     assert run.returncode == 0, run.stdout + run.stderr + stack.log("autopilot")[-2000:]
     assert run.stdout.splitlines()[-1] == "OK"
