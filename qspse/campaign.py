@@ -35,7 +35,8 @@ from sitl.physics.batch import BatchPlant, euler_rates_from_body_rates, rotors_f
 #: numpy's AVX-512 loops (SVML) give arcsin, arctan2 and power within an ulp of libm but not
 #: equal to it, and closed loops amplify an ulp to 1e-6 in 15 s; the workers start with them off
 #: (names of numpy 1.x and 2.x; numpy ignores the ones it does not dispatch), which makes the
-#: batched runs bit-equal to the single-run path (pure-Python math) and costs no speed here.
+#: batched runs bit-equal to the single-run path (pure-Python math); it costs about a third of
+#: the batched speed (libm's scalar pow instead of the vector one), and the goal still holds.
 NUMPY_ENV = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR AVX512F AVX512CD AVX512_SKX "
                                          "AVX512_CLX AVX512_CNL AVX512_KNL AVX512_KNM"}
 RISE_FRACTION = 0.9
