@@ -103,6 +103,7 @@ class Stack:
         self.tlog = self.folder / "autopilot.tlog"
         self.truth = self.folder / "truth.csv"
         self.procs: dict[str, subprocess.Popen] = {}
+        self.exit_codes: dict[str, int] = {}  #: the children's exit codes, once stopped
         self._logs: list = []
         self._argv = {
             "sitl": ["-m", "sitl", "--instance", str(self.instance), "--speed", speed,
@@ -148,6 +149,7 @@ class Stack:
             codes[name] = proc.returncode
         for log in self._logs:
             log.close()
+        self.exit_codes = codes
         return codes
 
     def __enter__(self) -> Stack:

@@ -73,7 +73,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"qspse demo: {exc}", flush=True)
         return 1
     wall = time.monotonic() - wall0
-    print("writing the report ...", flush=True)
+    print("simulator and autopilot stopped (exit codes "
+          + ", ".join(f"{k} {v}" for k, v in stack.exit_codes.items()) + "); writing the report ...", flush=True)
     try:
         log = read_tlog(stack.tlog)
         pp = PlantParams()
@@ -84,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     rows = summarize(log, phases)
     (out / "summary.md").write_text("# qspse demo\n\n" + summary_markdown(rows, wall))
     (out / "summary.json").write_text(json.dumps({"phases": summary_dicts(rows), "wall_s": wall,
-                                                  "tlog_records": log.records, "tlog_truncated": log.truncated,
+                                                  "exit_codes": stack.exit_codes, "tlog_records": log.records, "tlog_truncated": log.truncated,
                                                   "tlog_bad_bytes": log.bad_bytes}, indent=1))
     print()
     print(summary_markdown(rows, wall))

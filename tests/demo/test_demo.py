@@ -20,7 +20,7 @@ def test_demo_flies_every_phase(demo_run):
     phases = {p["name"]: p for p in summary["phases"]}
     assert list(phases) == PHASES
     for name, tol in REACHED_M.items():
-        assert phases[name]["final_error_m"] < tol, (name, phases[name])
+        assert phases[name]["final_error_m"] < tol, (name, phases[name], output)
     assert phases["case 1 point"]["target"] == [2.0, 2.0, 2.0]  # the paper's case 1 point, world ENU
     assert phases["spiral"]["tracking_rms_m"] < SPIRAL_RMS_M
     assert phases["spiral"]["max_swing_deg"] < 30.0  # paper's case 3: 25.8 deg
@@ -56,7 +56,8 @@ def test_demo_writes_report_and_a_complete_tlog(demo_run):
     assert log.end_time >= log.truth_pos.t[-1] - 0.01
     assert [m for _t, m, _a in log.modes][-1] == "AUTO.LAND" and not log.modes[-1][2]  # ends landed, disarmed
     assert math.isfinite(land["duration_s"])
-    assert (out / "sitl.log").read_text().count("interrupted: ran") == 1  # the simulator stopped on SIGTERM
+    assert summary["exit_codes"] == {"autopilot": 0, "sitl": 0}  # both stopped cleanly on SIGTERM
+    assert (out / "sitl.log").read_text().count("interrupted: ran") == 1  # with its run summary
 
 
 def test_demo_tlog_reads_to_its_end_with_mavutil(demo_run):
