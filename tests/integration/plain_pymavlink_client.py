@@ -51,21 +51,24 @@ def until(what, condition, timeout=90.0):
 
 
 def command(cmd, *params):
-    """COMMAND_LONG until ACCEPTED (retries with confirmation + 1)."""
+    """COMMAND_LONG until ACCEPTED: re-sent (confirmation + 1) without an ACK, retried after TEMPORARILY_REJECTED."""
     p = list(params) + [0.0] * (7 - len(params))
-    for attempt in range(5):
+    for attempt in range(10):
         state["acks"] = []
         link.mav.command_long_send(state["sys"], 1, cmd, attempt, *p)
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             pump(0.05)
-            for c, result in state["acks"]:
-                if c == cmd:
-                    if result != mav.MAV_RESULT_ACCEPTED:
-                        print(f"FAILED: command {cmd} result {result}")
-                        sys.exit(1)
-                    return
-    print(f"FAILED: no ACK for command {cmd}")
+            results = [result for c, result in state["acks"] if c == cmd]
+            if results and results[0] == mav.MAV_RESULT_ACCEPTED:
+                return
+            if results and results[0] != mav.MAV_RESULT_TEMPORARILY_REJECTED:
+                print(f"FAILED: command {cmd} result {results[0]}")
+                sys.exit(1)
+            if results:
+                pump(1.0)
+                break
+    print(f"FAILED: command {cmd} not accepted")
     sys.exit(1)
 
 

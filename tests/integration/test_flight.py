@@ -17,8 +17,8 @@ def test_takeoff_hover_goto_spiral_land(make_stack):
 
     code, out = stack.gcs(obs, "takeoff", "2", "--wait")
     assert code == 0, out
-    obs.pump(0.5)
-    t_hover = obs.telemetry.time_boot
+    assert obs.wait_until(lambda t: t.mode == "AUTO.LOITER", 30.0)  # the takeoff is complete
+    t_hover = obs.telemetry.time_boot + 1.0
     obs.wait_until(lambda t: t.time_boot > t_hover + 3.0, 30.0)  # hover 3 s
     hover = rows_between(stack.truth_rows(), t_hover, t_hover + 3.0)
     assert hover, "no truth rows while hovering"
