@@ -144,7 +144,8 @@ def _index(log: FlightLog, path: Path, images: list[str]) -> str:
 <style>body{{font-family:sans-serif;max-width:1050px;margin:auto}} img{{max-width:100%}}
 th{{text-align:left;padding-right:1em}}</style></head>
 <body><h1>Flight report: {html.escape(path.name)}</h1>
-<p>World ENU (x east, y north, z up), SI units, angles in degrees, vehicle time in seconds.</p>
+<p>World ENU (x east, y north, z up), SI units, angles in degrees, vehicle time in seconds. Dotted lines:
+the first autopilot HEARTBEAT in a new mode (heartbeats are 1 Hz, so a mark can trail the change by up to 1 s).</p>
 <table>
 {facts}
 </table>

@@ -85,6 +85,13 @@ def free_instance(candidates: Iterable[int] | None = None) -> int:
     raise RuntimeError(f"no free instance among {pool[:5]}{'...' if len(pool) > 5 else ''}")
 
 
+def speed(text: str) -> str:
+    """A simulator --speed value: a positive number or 'max' (argparse type; ValueError otherwise)."""
+    if text != "max" and not float(text) > 0.0:
+        raise ValueError(text)
+    return text
+
+
 def handle_sigterm() -> None:
     """Make SIGTERM (and SIGINT, even if inherited as ignored) raise KeyboardInterrupt in this process."""
     signal.signal(signal.SIGTERM, signal.default_int_handler)

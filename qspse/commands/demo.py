@@ -13,9 +13,11 @@ HELP = ("fly the demo (takeoff lifting the load, the paper's case 1 point, the c
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments: --out, --speed, --instance."""
+    from qspse.stack import speed
+
     parser.add_argument("--out", type=Path, default=None,
                         help="folder for the logs, figures and summary (default: ./qspse-demo-<UTC time>)")
-    parser.add_argument("--speed", default="max",
+    parser.add_argument("--speed", default="max", type=speed,
                         help="simulator speed over real time in lockstep: a number or max (default max)")
     parser.add_argument("--instance", type=int, default=None,
                         help="instance (ports + i); default: 0 if its ports are free, else a free one in 100..179")
@@ -39,13 +41,6 @@ def run(args: argparse.Namespace) -> int:
     from qspse.stack import Stack, handle_sigterm, wait_heartbeat
     from sitl.physics import PlantParams
 
-    if args.speed != "max":
-        try:
-            if float(args.speed) <= 0:
-                raise ValueError
-        except ValueError:
-            print(f"qspse demo: --speed must be a positive number or max, not {args.speed!r}")
-            return 2
     out = args.out or Path(f"qspse-demo-{datetime.now(timezone.utc):%Y%m%d-%H%M%S}")
     handle_sigterm()
     stack = Stack(out, _instance(args.instance), speed=args.speed)

@@ -11,8 +11,10 @@ HELP = "start the simulator and the autopilot for your own ground station (QGrou
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments: --instance, --speed, --logs."""
+    from qspse.stack import speed
+
     parser.add_argument("--instance", "-i", type=int, default=0, help="instance i: ports + i (default 0)")
-    parser.add_argument("--speed", default="1", help="simulator speed over real time in lockstep (default 1)")
+    parser.add_argument("--speed", default="1", type=speed, help="simulator speed over real time in lockstep (default 1)")
     parser.add_argument("--logs", type=Path, default=None,
                         help="folder for autopilot.tlog, truth.csv and the process logs (default: a new temporary folder)")
 
