@@ -16,7 +16,8 @@ from autopilot.control import Controller, Measurement, gain_defaults, make_contr
 from autopilot.link.channel import MavChannel, mavlink
 from autopilot.mission import MissionExecutor, MissionServer
 from autopilot.offboard import setpoint_from_local_ned
-from autopilot.param_binding import COMMANDER_PARAMS, HOME_PARAMS, commander_config, controller_gains, controller_name
+from autopilot.param_binding import (COMMANDER_PARAMS, HOME_PARAMS, commander_config, controller_gains,
+                                     controller_name, register_gains)
 from autopilot.params import ParamServer, ParamStore
 from autopilot.modes import Mode
 from autopilot.sim_link import ActuatorEncoder, FrameAssembler
@@ -115,9 +116,7 @@ class Autopilot:
         self.clocks = Clocks()
         self.params = ParamStore(path=cfg.param_file)
         boot_texts = [(Severity.WARNING, w) for w in self.params.load()]
-        if "QSP_CTRL" in cfg.params:
-            self.params.set("QSP_CTRL", cfg.params["QSP_CTRL"])
-        controller_gains(self.params, controller_name(self.params))  # registers the law's gains
+        register_gains(self.params)
         for name, value in cfg.params.items():
             why = self.params.set(name, value)
             if why:
@@ -143,6 +142,7 @@ class Autopilot:
         self._idle = (cfg.idle,) * 4
         self._controls = (0.0, 0.0, 0.0, 0.0)
         self._bad_output = False
+        self._flying = False  #: whether the last frame ran the controller
         self._last_t: float | None = None
         self._last_answer: bytes | None = None
         self._period = 0.001
@@ -273,7 +273,10 @@ class Autopilot:
                 self._bad_output = True
                 cmd.reject(Result.FAILED, "Controller output not finite: last command kept")
         else:
+            if self._flying:  # landed or disarmed: no adaptation on the ground, estimates start afresh
+                self.controller.reset()
             self._controls = self._idle if out.motors == Motors.IDLE else (0.0, 0.0, 0.0, 0.0)
+        self._flying = out.motors == Motors.FLY
         sim = self.sim
         sim.time_us = t_us
         answer = sim.pack([self.encoder.fill(t_us, self._controls, cmd.armed)])

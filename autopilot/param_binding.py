@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from autopilot.commander import CommanderConfig
-from autopilot.control import gain_defaults
+from autopilot.control import CONTROLLER_NAMES, gain_defaults
 from autopilot.params import CONTROLLERS, ParamStore
 from autopilot.params.definitions import GEOFENCE_ACTIONS, LINK_LOSS_ACTIONS, OFFBOARD_LOSS_ACTIONS
 from autopilot.trajectory import TrajectoryLimits
@@ -40,11 +40,16 @@ def controller_name(store: ParamStore) -> str:
     return CONTROLLERS[int(store["QSP_CTRL"])]
 
 
+def register_gains(store: ParamStore) -> None:
+    """Register the gains of every control law (defaults from the law), so the parameter list a GCS
+    fetched never changes when QSP_CTRL does."""
+    for name in CONTROLLER_NAMES:
+        for gain, default in gain_defaults(name).items():
+            if gain not in store:
+                lo, hi = (0.0, max(1e4, 10.0 * default)) if default >= 0 else (10.0 * default, 0.0)
+                store.register_float(gain, default, lo, hi, f"{name} gain")
+
+
 def controller_gains(store: ParamStore, name: str) -> dict[str, float]:
-    """Gains of law `name` from the store, registering them (defaults from the law) on first use."""
-    defaults = gain_defaults(name)
-    for gain, default in defaults.items():
-        if gain not in store:
-            lo, hi = (0.0, max(1e4, 10.0 * default)) if default >= 0 else (10.0 * default, 0.0)
-            store.register_float(gain, default, lo, hi, f"{name} gain")
-    return {gain: float(store[gain]) for gain in defaults}
+    """Gains of law `name` from the store (registered by register_gains)."""
+    return {gain: float(store[gain]) for gain in gain_defaults(name)}

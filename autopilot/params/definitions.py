@@ -87,7 +87,7 @@ DEFINITIONS: tuple[ParamDef, ...] = (
     _real("RTL_RETURN_ALT", 5.0, 1.0, 120.0, "m", "Return altitude above home"),
     _real("COM_DISARM_LAND", 2.0, -1.0, 20.0, "s", "Disarm this long after landing (-1: never)"),
     _real("COM_OF_LOSS_T", 1.0, 0.1, 60.0, "s", "Offboard setpoint loss timeout"),
-    _enum("COM_OBL_ACT", 0, OFFBOARD_LOSS_ACTIONS, "Offboard loss action: 0 land, 1 hold, 2 return"),
+    _enum("COM_OBL_ACT", 1, OFFBOARD_LOSS_ACTIONS, "Offboard loss action: 0 land, 1 hold, 2 return"),
     ParamDef("COM_DL_LOSS_T", INT32, 10, 5, 300, "GCS link (heartbeat) loss timeout", "s"),
     _enum("NAV_DLL_ACT", 0, LINK_LOSS_ACTIONS, "GCS link loss action: 0 disabled, 1 hold, 2 return, 3 land"),
     _real("GF_MAX_HOR_DIST", 500.0, 0.0, 10000.0, "m", "Geofence: horizontal distance from home (0: off)"),

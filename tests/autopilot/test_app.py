@@ -92,3 +92,32 @@ def test_non_finite_controller_output_keeps_the_last_command_and_says_so_once():
     mav = M.MAVLink(None, 255, 190)
     texts = [m.text for d in gcs_t.sent for m in mav.parse_buffer(d) or [] if m.get_type() == "STATUSTEXT"]
     assert sum("not finite" in t for t in texts) == 1
+
+
+def test_every_law_s_gains_are_parameters_at_boot_and_switching_law_keeps_the_count():
+    from autopilot.control import CONTROLLER_NAMES, gain_defaults
+
+    ap, *_ = make()
+    count = len(ap.params)
+    assert all(g in ap.params for law in CONTROLLER_NAMES for g in gain_defaults(law))
+    for code in range(len(CONTROLLER_NAMES)):
+        assert ap.params.set("QSP_CTRL", code) is None
+        assert len(ap.params) == count
+
+
+def test_offboard_loss_holds_by_default():
+    ap, *_ = make()
+    assert ap.params["COM_OBL_ACT"] == 1 and ap.commander.config.offboard_loss_action == "hold"
+
+
+def test_cable_force_estimate_starts_afresh_once_the_motors_stop_flying():
+    ap, sim_t, gcs_t, plant, enc = make(armed=True)
+    ap.on_sim_datagram(enc.encode(1000, plant), 0.001)  # holds this point
+    plant.reset(pos=(0.0, 0.0, 1.5))  # then sits 0.5 m below it, not stepped: the adaptive force winds up
+    for k in range(2, 400):
+        ap.on_sim_datagram(enc.encode(k * 1000, plant), k * 0.001)
+    wound = ap.controller.estimates()["cable_force"]
+    assert abs(wound) > 0.1
+    assert ap.commander.disarm(force=True)[0] == 0  # MAV_RESULT_ACCEPTED
+    ap.on_sim_datagram(enc.encode(400 * 1000, plant), 0.4)
+    assert ap.controller.estimates()["cable_force"] == 0.0
