@@ -21,9 +21,8 @@ from autopilot.control.sliding_mode import SlidingModeController, steady_swing
 
 
 def sig(x: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """Sign-preserving power |x|^a sgn(x), elementwise (as sliding.sig)."""
-    p = np.abs(x) ** a
-    return np.where(x >= 0.0, p, -p)
+    """Sign-preserving power |x|^a sgn(x), elementwise (as sliding.sig, but -0.0 for x = -0.0)."""
+    return np.copysign(np.abs(x) ** a, x)
 
 
 class ChannelArrays:
