@@ -119,12 +119,17 @@ class Stack:
         }
 
     def start(self) -> Stack:
-        """Spawn the simulator, then the autopilot; each writes its stderr/stdout to <name>.log."""
-        for name, argv in self._argv.items():
-            log = open(self.folder / f"{name}.log", "w")
-            self._logs.append(log)
-            self.procs[name] = subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT,
-                                                stdin=subprocess.DEVNULL)
+        """Spawn the simulator, then the autopilot; each writes its stderr/stdout to <name>.log. If one cannot
+        be started, the one already running is stopped before the error goes on."""
+        try:
+            for name, argv in self._argv.items():
+                log = open(self.folder / f"{name}.log", "w")
+                self._logs.append(log)
+                self.procs[name] = subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT,
+                                                    stdin=subprocess.DEVNULL)
+        except BaseException:
+            self.stop()
+            raise
         return self
 
     def check(self) -> None:
