@@ -52,3 +52,27 @@ def test_advance_steps_one_period_and_armed_hover_thrust_lifts_off():
         core.advance()
     assert core.t_us == 1_000_000
     assert core.plant.pos[2] > core.plant.params.gear_height + 0.05
+
+
+def _hover(core: SimCore, seconds: float) -> None:
+    """Step with constant hover rotor commands, answered like an autopilot would."""
+    level = core.plant.params.hover_speed / core.plant.params.w_max
+    for _ in range(round(seconds * 1000)):
+        core.receive(_actuators(core.t_us, level))
+        core.advance()
+
+
+def test_force_pulse_option_pushes_the_load():
+    core = SimCore(SimOptions(scenario="hover", force_pulses=((0.0, 0.2, 3.0, 0.0, 0.0),)))
+    _hover(core, 0.3)
+    assert core.plant.load_pos[0] - core.plant.pos[0] > 0.02  # pushed east (+x)
+    calm = SimCore(SimOptions(scenario="hover"))
+    _hover(calm, 0.3)
+    assert abs(calm.plant.load_pos[0] - calm.plant.pos[0]) < 1e-6
+
+
+def test_wind_option_drifts_the_vehicle_downwind():
+    core = SimCore(SimOptions(scenario="hover", wind=(0.0, 5.0, 0.0)))
+    _hover(core, 1.0)
+    assert core.plant.vel[1] > 0.05  # north wind component carries it north
+    assert abs(core.plant.vel[0]) < 1e-6
