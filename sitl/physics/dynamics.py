@@ -142,7 +142,7 @@ class Dynamics:
     def _deriv_euler(self, t: float, y: Sequence[float], tension: float | None = None) -> list[float]:
         """Full state derivative, Euler-angle attitude model (paper Eq. 15)."""
         p = self.p
-        u1, (tx, ty, tz) = self.wrench(y)
+        u1, (tx, ty, tz) = (self.thrust, self.torque) if self.rotor_cmd is None else self.wrench(y)
         phi, theta, psi, dphi, dtheta, dpsi = y[12], y[13], y[14], y[15], y[16], y[17]
         cph, sph, cth, sth, cps, sps = cos(phi), sin(phi), cos(theta), sin(theta), cos(psi), sin(psi)
         a = (cph * sth * cps + sph * sps, cph * sth * sps - sph * cps, cph * cth)
@@ -160,7 +160,7 @@ class Dynamics:
     def _deriv_rigid(self, t: float, y: Sequence[float], tension: float | None = None) -> list[float]:
         """Full state derivative, rigid-body (quaternion) attitude model with rotor gyroscopic torque."""
         p = self.p
-        u1, (tx, ty, tz) = self.wrench(y)
+        u1, (tx, ty, tz) = (self.thrust, self.torque) if self.rotor_cmd is None else self.wrench(y)
         qw, qx, qy, qz, wp, wq, wr = y[12], y[13], y[14], y[15], y[16], y[17], y[18]
         a = (2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
         out = self.translational(t, y, u1, a, tension)
