@@ -6,8 +6,12 @@ import math
 from sitl.physics.params import PlantParams
 
 
-def tilt_from_direction(vx: float, vy: float, psi_d: float, max_tilt: float) -> tuple[float, float]:
-    """Desired (phi_d, theta_d), rad, that point thrust along world (vx, vy, .) at yaw psi_d.
+def tilt_from_direction(vx: float, vy: float, psi: float, max_tilt: float) -> tuple[float, float]:
+    """Desired (phi_d, theta_d), rad, that point thrust along world (vx, vy, .) at the current yaw psi.
+
+    psi must be the measured yaw, not the yaw reference: with the reference, a yaw error
+    rotates the thrust about z by that error, and beyond 90 deg the position loop pushes
+    away from the target (the vehicle diverged on a yaw step of 3 rad with a position step).
 
     (vx, vy) are the wanted horizontal components of R e3 (world ENU); their norm is first
     limited to sin(max_tilt) so that the commanded tilt never exceeds max_tilt.
@@ -16,7 +20,7 @@ def tilt_from_direction(vx: float, vy: float, psi_d: float, max_tilt: float) -> 
     n = math.hypot(vx, vy)
     if n > lim:
         vx, vy = vx * lim / n, vy * lim / n
-    sps, cps = math.sin(psi_d), math.cos(psi_d)
+    sps, cps = math.sin(psi), math.cos(psi)
     phi_d = math.asin(vx * sps - vy * cps)
     theta_d = math.asin(max(-1.0, min(1.0, (vx * cps + vy * sps) / math.cos(phi_d))))
     return phi_d, theta_d

@@ -176,7 +176,7 @@ class BatchSlidingMode:
         u_b = (wb - f_b) * M * L / uzs
         ux = np.where(has_swing, ux + self.cpl * u_a, ux)
         uy = np.where(has_swing, uy + self.cpl * u_b, uy)
-        phi_d, theta_d = tilt_from_direction(ux, uy, ref.yaw, self.lim)
+        phi_d, theta_d = tilt_from_direction(ux, uy, psi, self.lim)
 
         # attitude loop
         e_yaw = (ref.yaw - psi + np.pi) % (2.0 * np.pi) - np.pi
@@ -240,7 +240,7 @@ class BatchPidLqr:
         cc = np.maximum(np.cos(phi) * np.cos(theta), 0.5)
         uz = np.minimum(np.maximum(self.mass * (self.grav + az) / cc, 0.0), self.thrust_max)
         us = np.maximum(uz, 1e-3)
-        phi_d, theta_d = tilt_from_direction(self.mass * ax / us, self.mass * ay / us, ref.yaw, self.lim)
+        phi_d, theta_d = tilt_from_direction(self.mass * ax / us, self.mass * ay / us, euler[2], self.lim)
         return uz, self.att.torque(euler, euler_rates, phi_d, theta_d, ref.yaw)
 
 
@@ -302,7 +302,7 @@ class BatchEnergy:
         fx = m_hat * ref.acc[0] - self.kp * (cx - ref.pos[0]) - self.kd * (cvx - ref.vel[0])
         fy = m_hat * ref.acc[1] - self.kp * (cy - ref.pos[1]) - self.kd * (cvy - ref.vel[1])
         us = np.maximum(uz, 1e-3)
-        phi_d, theta_d = tilt_from_direction(fx / us, fy / us, ref.yaw, self.lim)
+        phi_d, theta_d = tilt_from_direction(fx / us, fy / us, euler[2], self.lim)
         return uz, self.att.torque(euler, euler_rates, phi_d, theta_d, ref.yaw)
 
 
@@ -343,13 +343,13 @@ def batch_controller(controllers: Sequence[Controller]) -> BatchController:
     raise ValueError(f"no batched form for {sorted(k.__name__ for k in kinds)}; batched: nftsmc, lsmc, pid-lqr, energy")
 
 
-def tilt_from_direction(vx: np.ndarray, vy: np.ndarray, psi_d: float, lim: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Desired (phi_d, theta_d), rad, as attitude.tilt_from_direction, lim = sin(max_tilt) per vehicle."""
+def tilt_from_direction(vx: np.ndarray, vy: np.ndarray, psi: np.ndarray, lim: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Desired (phi_d, theta_d), rad, as attitude.tilt_from_direction (psi the measured yaw), lim = sin(max_tilt) per vehicle."""
     n = np.hypot(vx, vy)
     over = n > lim
     vx = np.where(over, vx * lim / n, vx)
     vy = np.where(over, vy * lim / n, vy)
-    sps, cps = np.sin(psi_d), np.cos(psi_d)
+    sps, cps = np.sin(psi), np.cos(psi)
     phi_d = np.arcsin(vx * sps - vy * cps)
     theta_d = np.arcsin(np.clip((vx * cps + vy * sps) / np.cos(phi_d), -1.0, 1.0))
     return phi_d, theta_d

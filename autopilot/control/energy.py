@@ -96,7 +96,7 @@ class EnergyController(Controller):
         fx = m_hat * ref.acc[0] - self.kp * (cx - ref.pos[0]) - self.kd * (cvx - ref.vel[0])
         fy = m_hat * ref.acc[1] - self.kp * (cy - ref.pos[1]) - self.kd * (cvy - ref.vel[1])
         us = max(uz, 1e-3)
-        phi_d, theta_d = tilt_from_direction(fx / us, fy / us, ref.yaw, self.tilt_max)
+        phi_d, theta_d = tilt_from_direction(fx / us, fy / us, meas.euler[2], self.tilt_max)
         return Command(uz, self.att.torque(meas.euler, meas.rates, phi_d, theta_d, ref.yaw))
 
 

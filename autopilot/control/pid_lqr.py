@@ -72,7 +72,7 @@ class PidLqrController(Controller):
         cc = max(math.cos(phi) * math.cos(theta), 0.5)
         uz = min(max(self.mass * (self.grav + az) / cc, 0.0), self.thrust_max)
         us = max(uz, 1e-3)
-        phi_d, theta_d = tilt_from_direction(self.mass * ax / us, self.mass * ay / us, ref.yaw, self.tilt_max)
+        phi_d, theta_d = tilt_from_direction(self.mass * ax / us, self.mass * ay / us, meas.euler[2], self.tilt_max)
         return Command(uz, self.att.torque(meas.euler, meas.rates, phi_d, theta_d, ref.yaw))
 
 

@@ -51,7 +51,7 @@ def nftsmc_defaults() -> dict[str, float]:
         "XY": (0.2, 1.5, 1.5, 0.1, 0.2),
         "Z": (0.5, 0.85, 4.0, 0.1, 0.02),
         "ATT": (10.0, 0.2, 400.0, 10.0, 0.05),
-        "YAW": (10.0, 0.2, 400.0, 10.0, 0.05),
+        "YAW": (5.0, 2.0, 20.0, 2.0, 0.05),
         "SWA": (0.5, 1.5, 2.0, 0.1, 0.05),
         "SWB": (0.5, 1.5, 2.1, 0.1, 0.05),
     }
@@ -174,7 +174,7 @@ class SlidingModeController(Controller):
             u_b = (wb - f_b) * M * L / uzs
             ux += self.cpl * u_a
             uy += self.cpl * u_b
-        phi_d, theta_d = tilt_from_direction(ux, uy, ref.yaw, self.tilt_max)
+        phi_d, theta_d = tilt_from_direction(ux, uy, psi, self.tilt_max)
 
         # attitude loop (paper Eq. 15 without the unknown rotor-gyro term)
         w_phi, _, _ = law(phi_d - phi, -dphi, self.gatt)

@@ -1,0 +1,59 @@
+"""NFTSMC on step references in yaw and position at several headings, in-process, on both plants.
+
+Found in the autopilot: a yaw step 0 -> 1.2 rad at hover never settled (a slow limit cycle
+against the yaw torque limit), and a 3 rad yaw step with a position step sent the vehicle
+away (the tilt was computed for the reference yaw, so a yaw error beyond 90 deg reversed
+the position loop). A flight controller must stay up and settle on any step.
+"""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from autopilot.control import Measurement, Reference, make_controller
+from sitl.physics import Plant, PlantParams, allocation
+from sitl.physics.frames import wrap_pi
+
+PARAMS = PlantParams()
+START = (0.0, 0.0, 2.0)
+STEPS = [  # (yaw reference rad, position reference m ENU)
+    (1.2, START),
+    (math.pi / 2, (1.5, 1.0, 2.5)),
+    (3.0, (1.0, -1.0, 2.0)),
+    (-2.5, (-1.5, 1.0, 3.0)),
+]
+SETTLE_S = 4.0  #: every step is within tolerance from then on (it takes about 2.3 s)
+FLIGHT_S = 6.0
+YAW_TOL, POS_TOL = 0.05, 0.1  #: rad, m
+
+
+def _fly(model: str, yaw_ref: float, target: tuple[float, float, float]) -> tuple[float, float, float]:
+    """Largest yaw error (rad), position error (m) after SETTLE_S, and lowest height (m) of one step flight."""
+    rigid = model == "rigid"
+    plant = Plant(params=PARAMS, model=model, integrator="semi-implicit" if rigid else "euler", ground=False)
+    plant.reset(pos=START)
+    ctrl = make_controller("nftsmc", PARAMS)
+    ref, dt = Reference(target, yaw=yaw_ref), 0.001
+    worst_yaw = worst_pos = 0.0
+    lowest = START[2]
+    for i in range(int(FLIGHT_S / dt)):
+        cmd = ctrl.update(Measurement(plant.t, plant.pos, plant.vel, plant.euler, plant.body_rates, plant.swing), ref, dt)
+        if rigid:
+            plant.step_rotors(allocation.rotors_from_wrench(PARAMS, cmd.thrust, cmd.torque))
+        else:
+            plant.step_wrench(cmd.thrust, cmd.torque)
+        lowest = min(lowest, plant.pos[2])
+        if plant.t >= SETTLE_S:
+            worst_yaw = max(worst_yaw, abs(wrap_pi(yaw_ref - plant.euler[2])))
+            worst_pos = max(worst_pos, math.dist(plant.pos, target))
+    return worst_yaw, worst_pos, lowest
+
+
+@pytest.mark.parametrize("model", ["euler", "rigid"])
+@pytest.mark.parametrize("yaw_ref, target", STEPS)
+def test_nftsmc_settles_on_yaw_and_position_steps(model, yaw_ref, target):
+    worst_yaw, worst_pos, lowest = _fly(model, yaw_ref, target)
+    assert lowest > START[2] - 0.5, f"lost {START[2] - lowest:.2f} m of height"
+    assert worst_yaw < YAW_TOL, f"yaw error {worst_yaw:.3f} rad after {SETTLE_S} s"
+    assert worst_pos < POS_TOL, f"position error {worst_pos:.3f} m after {SETTLE_S} s"
