@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 from autopilot.commander import Commander, Motors, Result, Severity, VehicleState
 from autopilot.commands import Clocks, CommandHandler
+from autopilot.ftp import FtpHandler
 from autopilot.control import Controller, Measurement, gain_defaults, make_controller
 from autopilot.link.channel import MavChannel, mavlink
 from autopilot.mission import MissionExecutor, MissionServer
@@ -150,13 +151,14 @@ class Autopilot:
         self._last_wall_heartbeat = -math.inf
         self._bad_said: dict[str, float] = {}  # link name -> wall time the last bad-data warning went out
         self.param_servers: list[tuple[MavChannel, ParamServer]] = []
-        offboard, heartbeat = OffboardHandler(self), GcsHeartbeatHandler(self)
+        offboard, heartbeat, ftp = OffboardHandler(self), GcsHeartbeatHandler(self), FtpHandler(cfg.sysid)
         for ch in gcs:
             sched = TelemetryScheduler(tm.DEFAULT_RATES)
             ch.router.add(CommandHandler(self.commander, sched, lambda: self.origin, self.clocks, cfg.sysid,
                                          COMPONENT, self.build, self.mission_server))
             ch.router.add(offboard)
             ch.router.add(heartbeat)
+            ch.router.add(ftp)
             ps = ParamServer(self.params, cfg.sysid, COMPONENT)
             ch.router.add(_WallClocked(ps, PARAM_TYPES, self.clocks))
             ch.router.add(_WallClocked(self.mission_server, MISSION_TYPES, self.clocks,
@@ -304,7 +306,8 @@ class Autopilot:
             return [tm.heartbeat(cmd)]
         if msg_id == tm.SYS_STATUS:
             fresh = self.clocks.wall - self._last_frame_wall <= cmd.config.sim_timeout
-            return [tm.sys_status(fresh, cmd.prearm_failure(self.clocks.wall) is None)]
+            fence = cmd.config.fence_action != "none" and (cmd.config.fence_xy > 0 or cmd.config.fence_z > 0)
+            return [tm.sys_status(fresh, cmd.prearm_failure(self.clocks.wall) is None, fence, not cmd.fence_breached)]
         if msg_id == tm.EXTENDED_SYS_STATE:
             return [tm.extended_sys_state(cmd.landed)]
         if msg_id == tm.MISSION_CURRENT:

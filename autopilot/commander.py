@@ -366,6 +366,11 @@ class Commander:
             self._set_mode(Mode.LOITER)
             self._hold_here()
 
+    @property
+    def fence_breached(self) -> bool:
+        """Whether the vehicle is outside the geofence (and the breach action ran)."""
+        return self._breached
+
     def _check_link_and_fence(self, now: float, wall: float) -> None:
         c, s = self.config, self.state
         if (c.gcs_loss_action != "disabled" and self._gcs_t is not None and not self._gcs_lost

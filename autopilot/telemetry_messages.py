@@ -32,6 +32,7 @@ _CONTROL = (M.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | M.MAV_SYS_STATUS_SENS
             | M.MAV_SYS_STATUS_SENSOR_YAW_POSITION | M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
             | M.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 _PREARM = M.MAV_SYS_STATUS_PREARM_CHECK
+_FENCE = M.MAV_SYS_STATUS_GEOFENCE
 
 
 def base_mode(mode: Mode, armed: bool) -> int:
@@ -54,11 +55,14 @@ def heartbeat(cmd: Commander) -> M.MAVLink_message:
                                        base_mode(cmd.mode, cmd.armed), cmd.mode.custom_mode, status, 3)
 
 
-def sys_status(sensors_healthy: bool, prearm_ok: bool) -> M.MAVLink_message:
-    """SYS_STATUS: sensors present/enabled, their health, and the pre-arm check bit."""
-    present = _SENSORS | _CONTROL | _PREARM
-    health = (_SENSORS if sensors_healthy else 0) | _CONTROL | (_PREARM if prearm_ok else 0)
-    return M.MAVLink_sys_status_message(present, present, health, 0, 16800, -1, -1, 0, 0, 0, 0, 0, 0)
+def sys_status(sensors_healthy: bool, prearm_ok: bool, fence_enabled: bool, fence_ok: bool) -> M.MAVLink_message:
+    """SYS_STATUS: sensors present/enabled, their health, the pre-arm check bit and the geofence
+    (present; enabled when a limit is set; healthy while not breached)."""
+    present = _SENSORS | _CONTROL | _PREARM | _FENCE
+    enabled = present & ~(0 if fence_enabled else _FENCE)
+    health = ((_SENSORS if sensors_healthy else 0) | _CONTROL | (_PREARM if prearm_ok else 0)
+              | (_FENCE if fence_ok else 0))
+    return M.MAVLink_sys_status_message(present, enabled, health, 0, 16800, -1, -1, 0, 0, 0, 0, 0, 0)
 
 
 def attitude(meas: Measurement) -> M.MAVLink_message:

@@ -28,3 +28,16 @@ def test_set_interval_off_default_and_refusal():
     assert count(s, 11.0, 16.0)[0] == 5
     assert not s.set_interval(999, 1000, 0.0)
     assert not s.set_interval(30, float("nan"), 0.0)
+
+
+def test_sys_status_reports_the_geofence_enabled_and_healthy_until_breached():
+    from pymavlink.dialects.v20 import common as M
+
+    from autopilot.telemetry_messages import sys_status
+
+    fence = M.MAV_SYS_STATUS_GEOFENCE
+    ok = sys_status(True, True, True, True)
+    assert ok.onboard_control_sensors_present & fence and ok.onboard_control_sensors_enabled & fence
+    assert ok.onboard_control_sensors_health & fence
+    assert not sys_status(True, True, True, False).onboard_control_sensors_health & fence
+    assert not sys_status(True, True, False, True).onboard_control_sensors_enabled & fence
