@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import select
 import signal
 import sys
 import time
+from pathlib import Path
 
 from autopilot.app import COMPONENT, Autopilot, AutopilotConfig
 from autopilot.control import CONTROLLER_NAMES
@@ -25,6 +27,11 @@ SIM_BASE_PORT = 4560
 GCS_LOCAL_BASE, GCS_REMOTE = 18570, 14550
 API_LOCAL_BASE, API_REMOTE_BASE = 14580, 14540
 TICK_S = 0.02  #: wall seconds between Autopilot.tick calls (heartbeats when idle, parameter/mission streams)
+
+
+def data_dir() -> Path:
+    """Where logs and saved parameters go by default: $QSPSE_DATA_DIR, else ~/.local/share/qspse."""
+    return Path(os.environ.get("QSPSE_DATA_DIR") or Path.home() / ".local" / "share" / "qspse")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -41,7 +48,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter at boot (repeatable), e.g. MIS_TAKEOFF_ALT=2 or a controller gain")
     p.add_argument("--param-file", default=None, metavar="JSON",
-                   help="load parameters from and save changes to this file (default: not saved)")
+                   help="load parameters from and save changes to this file "
+                        "(default: <data dir>/params/instance-<i>.json)")
     v = p.add_argument_group("vehicle as the user configures it (the load mass is unknown to nftsmc)")
     v.add_argument("--mass", type=float, default=pp.M, help=f"quadrotor mass M, kg (default {pp.M})")
     v.add_argument("--cable-l0", type=float, default=pp.L0, help=f"nominal cable length L0, m (default {pp.L0})")
@@ -51,7 +59,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--idle", type=float, default=d.idle, help=f"armed idle rotor speed, fraction of w_max (default {d.idle})")
     p.add_argument("--armed", action="store_true",
                    help="boot armed, holding the first frame's position (for airborne scenarios such as case1)")
-    p.add_argument("--tlog", default=None, metavar="FILE", help="write every MAVLink packet of every link to FILE (.tlog)")
+    p.add_argument("--tlog", default=None, metavar="FILE",
+                   help="write every MAVLink packet of every link to FILE (default: <data dir>/logs/"
+                        "autopilot-<i>-<UTC time>.tlog; the data dir is $QSPSE_DATA_DIR or ~/.local/share/qspse)")
     p.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
 
 
@@ -78,11 +88,17 @@ def _params(items: list[str], controller: str | None) -> dict[str, float]:
 def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, bool]]]:
     """The Autopilot and its channels (channel, is_simulator) from parsed options."""
     i = args.instance
+    param_file = Path(args.param_file) if args.param_file else data_dir() / "params" / f"instance-{i}.json"
+    stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    tlog_path = Path(args.tlog) if args.tlog else data_dir() / "logs" / f"autopilot-{i}-{stamp}.tlog"
+    for path in (param_file, tlog_path):
+        path.parent.mkdir(parents=True, exist_ok=True)
     cfg = AutopilotConfig(
         instance=i, plant=PlantParams(M=args.mass, m=args.load_mass, L0=args.cable_l0, k=args.cable_k),
-        params=_params(args.param, args.controller), param_file=args.param_file,
+        params=_params(args.param, args.controller), param_file=str(param_file),
         idle=args.idle, start_armed=args.armed)
-    tlog = TlogWriter(open(args.tlog, "wb")) if args.tlog else None
+    tlog = TlogWriter(open(tlog_path, "wb"))
+    logging.getLogger("autopilot").info("tlog %s, parameters saved to %s", tlog_path, param_file)
     sysid = cfg.sysid
     sim = MavChannel("sim", UdpTransport((args.host, 0), (args.host, SIM_BASE_PORT + i)), sysid, COMPONENT, tlog,
                      robust=False)  # our own simulator: whole datagrams, parsed fast
@@ -140,8 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         for ch, _ in channels:
             ch.transport.close()
-        if channels[0][0].tlog is not None:
-            channels[0][0].tlog.close()
+        channels[0][0].tlog.close()
     return 0
 
 

@@ -99,7 +99,7 @@ def handle_sigterm() -> None:
 
 
 class Stack:
-    """`python -m sitl` and `python -m autopilot` of one instance; logs, tlog and truth CSV in folder."""
+    """`python -m sitl` and `python -m autopilot` of one instance; logs, tlog, saved parameters and truth CSV in folder."""
 
     def __init__(self, folder: Path, instance: int | None = None, speed: str = "1",
                  sim_args: tuple[str, ...] = (), ap_args: tuple[str, ...] = ()) -> None:
@@ -115,7 +115,8 @@ class Stack:
         self._argv = {
             "sitl": ["-m", "sitl", "--instance", str(self.instance), "--speed", speed,
                      "--truth-log", str(self.truth), *sim_args],
-            "autopilot": ["-m", "autopilot", "--instance", str(self.instance), "--tlog", str(self.tlog), *ap_args],
+            "autopilot": ["-m", "autopilot", "--instance", str(self.instance), "--tlog", str(self.tlog),
+                          "--param-file", str(self.folder / "params.json"), *ap_args],
         }
 
     def start(self) -> Stack:

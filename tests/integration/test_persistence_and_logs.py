@@ -1,0 +1,62 @@
+"""Parameters set over MAVLink are saved per instance and reloaded when the autopilot restarts."""
+from stack import Stack
+
+
+def _value(out: str) -> float:
+    """The value `python -m gcs param get|set` printed last."""
+    return float(out.strip().splitlines()[-1])
+
+
+def test_a_saved_parameter_survives_an_autopilot_restart(tmp_path):
+    first = Stack(tmp_path / "run").start()
+    try:
+        obs = first.observer()
+        code, out = first.gcs(obs, "param", "set", "MPC_XY_VEL_MAX", "4.5")
+        assert code == 0 and _value(out) == 4.5, out
+    finally:
+        first.stop()
+    second = Stack(tmp_path / "run").start()  # same folder: same parameter file
+    try:
+        obs = second.observer()
+        code, out = second.gcs(obs, "param", "get", "MPC_XY_VEL_MAX")
+        assert code == 0 and _value(out) == 4.5, out
+        code, out = second.gcs(obs, "param", "get", "MPC_ACC_HOR")  # untouched ones keep their defaults
+        assert code == 0 and _value(out) == 2, out
+    finally:
+        second.stop()
+    fresh = Stack(tmp_path / "other").start()  # another folder starts from the defaults
+    try:
+        obs = fresh.observer()
+        code, out = fresh.gcs(obs, "param", "get", "MPC_XY_VEL_MAX")
+        assert code == 0 and _value(out) == 3, out
+    finally:
+        fresh.stop()
+
+
+def test_a_plain_autopilot_run_writes_its_tlog_to_the_data_dir(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from pymavlink import mavutil
+
+    from qspse.stack import free_instance
+
+    i = free_instance()
+    env = dict(os.environ, QSPSE_DATA_DIR=str(tmp_path))
+    proc = subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", str(i)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    time.sleep(3.0)  # no simulator: it sends a HEARTBEAT on every link each wall second
+    proc.send_signal(signal.SIGINT)
+    out = proc.communicate(timeout=10)[0]
+    assert proc.returncode == 0, out
+    logs = list((tmp_path / "logs").glob(f"autopilot-{i}-*.tlog"))
+    assert len(logs) == 1, out
+    assert str(tmp_path / "params" / f"instance-{i}.json") in out  # where its parameters are saved
+    log = mavutil.mavlink_connection(str(logs[0]))
+    kinds = []
+    while (msg := log.recv_match()) is not None:
+        kinds.append(msg.get_type())
+    assert kinds.count("HEARTBEAT") >= 3, kinds
