@@ -126,7 +126,7 @@ def stack(tmp_path):
         subprocess.Popen([sys.executable, "-m", "sitl", "--instance", str(i), "--speed", "max"],
                          stderr=logs[0], stdout=logs[0], env=env),
         subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", str(i), "--gcs-remote", f"127.0.0.1:{port}",
-                          "--tlog", str(tmp_path / "ap.tlog"), "--param", "COM_OBL_ACT=1"],  # offboard loss: hold
+                          "--tlog", str(tmp_path / "ap.tlog")],
                          stderr=logs[1], stdout=logs[1], env=env),
     ]
     client = Client(i, sock)
