@@ -5,8 +5,7 @@ controller, flown together in batches (numpy over vehicles) on every core.
   range (drawn uniformly per run from the seeded generator) or a list of levels (the lists
   are crossed as a full grid and run i takes grid cell i mod the grid size).
 - `draws(campaign)` turns it into `Draw`s, one per run; `Draw.scenario` is exactly what the
-  single-run path (`qspse.simulate.run`) would fly; `Draw.wind` is flown by the batched path
-  only (`Scenario` has no wind yet).
+  single-run path (`qspse.simulate.run`) would fly, wind included.
 - `run_campaign` flies them; every run yields the figures of `qspse.metrics.summary`,
   flattened to one row ("overshoot_m.x", ...), and of `qspse.metrics.extras`, computed on
   the fly instead of from a trace.
@@ -118,9 +117,9 @@ class Draw:
     gust: float  #: m/s
 
     def scenario(self, base: Scenario) -> Scenario:
-        """The base scenario with this draw's load, cable and initial swing."""
+        """The base scenario with this draw's load, cable, initial swing and wind."""
         params = replace(base.params, m=self.mass, k=self.stiffness, c=self.damping)
-        return replace(base, params=params, initial={**base.initial, "swing": self.swing})
+        return replace(base, params=params, initial={**base.initial, "swing": self.swing}, wind=self.wind())
 
     def wind(self) -> Wind | None:
         """This draw's wind (gust phases seeded by the run index), or None for still air."""
@@ -342,15 +341,8 @@ def fly_batch(base: Scenario, batch: Sequence[Draw], gains: dict | None = None,
 
 def fly_single(base: Scenario, d: Draw, gains: dict | None = None, setup: str = "paper") -> dict:
     """One draw through the single-run path (qspse.simulate.run, metrics.summary and metrics.extras)."""
-    if d.wind() is not None:
-        raise ValueError("the single-run path (qspse.simulate.run) flies no wind")
     tr = run(d.scenario(base), d.controller, gains, setup)
-    if base.target is None or tr["t"][-1] >= metrics.HOLD_FROM_S:
-        extras = metrics.extras(tr)
-    else:  # metrics.hold_error_m has no samples to judge before HOLD_FROM_S (it raises): not applicable
-        extras = {"hold_error_m": None, "rise_time_s": metrics.rise_time_s(tr),
-                  "energy_threshold_J": metrics.ENERGY_THRESHOLD_J}
-    return {**d.row(), **flat(metrics.summary(tr)), **extras}
+    return {**d.row(), **flat(metrics.summary(tr)), **metrics.extras(tr)}
 
 
 _counter = None

@@ -86,9 +86,11 @@ def phase_lag_s(tr: Trace, axis: str, omega: float = 1.0) -> float | None:
     return float(((d + math.pi) % (2.0 * math.pi) - math.pi) / omega)
 
 
-def hold_error_m(tr: Trace, since: float = HOLD_FROM_S) -> float:
-    """Largest distance (m) from the reference after `since` seconds."""
+def hold_error_m(tr: Trace, since: float = HOLD_FROM_S) -> float | None:
+    """Largest distance (m) from the reference after `since` seconds; None when no sample is that late."""
     sel = tr["t"] >= since
+    if not np.any(sel):
+        return None
     d = np.stack([tr[a][sel] - tr[f"{a}_ref"][sel] for a in "xyz"])
     return float(np.max(np.sqrt(np.sum(d * d, axis=0))))
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 from typing import Callable
 
 from autopilot.control.base import Reference
-from sitl.physics import PlantParams, SwingPulse
+from sitl.physics import PlantParams, SwingPulse, Wind
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,7 @@ class Scenario:
     params: PlantParams = PlantParams()
     initial: dict = field(default_factory=dict)  #: keyword arguments of Plant.reset
     pulses: tuple = ()
+    wind: Wind | None = None  #: steady wind and gusts acting on both bodies; None: still air
     duration: float = 15.0
     dt: float = 0.001
     target: tuple[float, float, float] | None = None  #: set point of a regulation task; None when tracking

@@ -18,6 +18,7 @@ from autopilot.control import Controller, Measurement, make_controller
 from qspse.scenarios import Scenario
 from sitl.physics import Plant
 from sitl.physics.allocation import rotors_from_wrench
+from sitl.physics.dynamics import Dynamics, cable_geometry, cable_tension
 
 SETUPS = {"paper": ("euler", "euler"), "rigid": ("rigid", "semi-implicit")}  #: setup -> (model, integrator)
 
@@ -46,7 +47,7 @@ def make_plant(sc: Scenario, setup: str = "paper") -> Plant:
         raise ValueError(f"unknown plant setup {setup!r}; known: {', '.join(SETUPS)}")
     model, integrator = SETUPS[setup]
     plant = Plant(params=sc.params, model=model, integrator=integrator, dt=sc.dt, ground=False,
-                  pulses=sc.pulses)
+                  wind=sc.wind, pulses=sc.pulses)
     plant.reset(**sc.initial)
     return plant
 
@@ -57,10 +58,11 @@ def run(sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, 
     ctrl = make_controller(controller, sc.params, gains) if isinstance(controller, str) else controller
     ctrl.reset()
     plant = make_plant(sc, setup)
+    params, has_load, swing, swing_of = sc.params, sc.params.has_load, None, Dynamics.swing_of
     if setup == "paper":
         step = plant.step_wrench
     else:
-        params, step_rotors = sc.params, plant.step_rotors
+        step_rotors = plant.step_rotors
 
         def step(thrust: float, torque: tuple[float, float, float]) -> None:
             step_rotors(rotors_from_wrench(params, thrust, torque))
@@ -71,17 +73,21 @@ def run(sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, 
     for i in range(steps + 1):
         t = i * dt
         ref = ref_at(t)
-        pos, euler, swing = plant.pos, plant.euler, plant.swing
+        # the cable geometry once a step: swing, length and tension all come from it
+        length, nx, ny, nz, ldot = cable_geometry(plant.y)
+        if has_load:
+            swing = swing_of(nx, ny, nz)
+        pos, euler = plant.pos, plant.euler
         est = ctrl.estimates()
         ke = plant.kinetic_energy
         sw = swing or (0.0, 0.0)
+        cable = (length, cable_tension(params, length, ldot), est.get("cable_force", np.nan),
+                 est.get("cable_length", np.nan))
         if i == steps:
-            append((t, *pos, *ref.pos, *euler, *sw, plant.cable_length, plant.tension,
-                    est.get("cable_force", np.nan), est.get("cable_length", np.nan), *ke, np.nan))
+            append((t, *pos, *ref.pos, *euler, *sw, *cable, *ke, np.nan))
             break
         cmd = update(Measurement(t, pos, plant.vel, euler, plant.body_rates, swing), ref, dt)
-        append((t, *pos, *ref.pos, *euler, *sw, plant.cable_length, plant.tension,
-                est.get("cable_force", np.nan), est.get("cable_length", np.nan), *ke, cmd.thrust))
+        append((t, *pos, *ref.pos, *euler, *sw, *cable, *ke, cmd.thrust))
         step(cmd.thrust, cmd.torque)
     name = controller if isinstance(controller, str) else ctrl.name
     return Trace(sc, name, np.array(rows, dtype=float))

@@ -105,9 +105,10 @@ class BatchSlidingMode:
                                  [c.ga for c in controllers], [c.gb for c in controllers]])
         self.g2 = ChannelArrays([[c.gatt for c in controllers], [c.gatt for c in controllers],
                                  [c.gyaw for c in controllers]])
-        self._obs = [BatchObserver(np.array([getattr(c, name).w0 for c in controllers], dtype=float),
-                                   np.array([getattr(c, name).zeta for c in controllers], dtype=float))
-                     for name in ("_obs_a", "_obs_b", "_obs_l")]
+        w0 = np.array([c._obs_a.w0 for c in controllers], dtype=float)
+        zeta = np.array([c._obs_a.zeta for c in controllers], dtype=float)
+        #: swing alpha, beta, cable length; then the swing reference's alpha_d, beta_d and their rates
+        self._obs = [BatchObserver(w0, zeta) for _ in range(7)]
         self.n = len(controllers)
         self.reset()
 
@@ -144,8 +145,13 @@ class BatchSlidingMode:
         da = self._obs[0].update(a, dt, has_swing)
         db = self._obs[1].update(b, dt, has_swing)
         a_d, b_d = self._swing_reference(ref.acc)
+        ff = has_swing & (self.sw_ff != 0.0)
+        da_d = self._obs[3].update(a_d, dt, ff)
+        db_d = self._obs[4].update(b_d, dt, ff)
+        dda_d = self._obs[5].update(da_d, dt, ff)
+        ddb_d = self._obs[6].update(db_d, dt, ff)
         w1, s1, ds1 = self._law(np.array([zd - z, xd - x, yd - y, a_d - a, b_d - b]),
-                                np.array([vzd - vz, vxd - vx, vyd - vy, -da, -db]), self.g1)
+                                np.array([vzd - vz, vxd - vx, vyd - vy, da_d - da, db_d - db]), self.g1)
         wz, wx, wy, wa, wb = w1
 
         # altitude with the adaptive vertical cable force
@@ -172,8 +178,8 @@ class BatchSlidingMode:
         L = np.maximum(self.L_hat, 0.1)
         f_a = -2.0 * dL * da / L + 2.0 * da * db * sb / cb
         f_b = -2.0 * dL * db / L - da * da * sb * cb
-        u_a = (wa - f_a) * M * L * cb / uzs
-        u_b = (wb - f_b) * M * L / uzs
+        u_a = (dda_d + wa - f_a) * M * L * cb / uzs
+        u_b = (ddb_d + wb - f_b) * M * L / uzs
         ux = np.where(has_swing, ux + self.cpl * u_a, ux)
         uy = np.where(has_swing, uy + self.cpl * u_b, uy)
         phi_d, theta_d = tilt_from_direction(ux, uy, psi, self.lim)

@@ -6,6 +6,7 @@ the sliding variable `s`, and `ds/de_dot` (the factor the adaptive laws need).
 """
 from __future__ import annotations
 
+from math import copysign
 from typing import NamedTuple
 
 
@@ -47,13 +48,18 @@ class ChannelGains(NamedTuple):
 
 
 def nft_channel(e: float, e_dot: float, g: ChannelGains) -> tuple[float, float, float]:
-    """Nonsingular fast terminal law: (w, s, ds/de_dot) for s = e + c1 sig(e)^mu1 + c2 sig(e_dot)^mu2."""
+    """Nonsingular fast terminal law: (w, s, ds/de_dot) for s = e + c1 sig(e)^mu1 + c2 sig(e_dot)^mu2.
+
+    The powers are written out with math.copysign (the hot path: about half the cost of sig
+    calls; equal to sig but for the sign of a zero result).
+    """
     c1, c2, k, eps, mu1, mu2, delta = g
     ae = abs(e)
     ad = abs(e_dot)
-    s = e + c1 * sig(e, mu1) + c2 * sig(e_dot, mu2)
-    w = (sig(e_dot, 2.0 - mu2) * (1.0 + c1 * mu1 * ae ** (mu1 - 1.0)) / (c2 * mu2)
-         + k * s + eps * sat(s / delta))
+    s = e + c1 * copysign(ae ** mu1, e) + c2 * copysign(ad ** mu2, e_dot)
+    r = s / delta
+    w = (copysign(ad ** (2.0 - mu2), e_dot) * (1.0 + c1 * mu1 * ae ** (mu1 - 1.0)) / (c2 * mu2)
+         + k * s + eps * (1.0 if r > 1.0 else -1.0 if r < -1.0 else r))
     return w, s, c2 * mu2 * ad ** (mu2 - 1.0)
 
 

@@ -39,7 +39,7 @@ def _common(prefix: str, ad_floor: float) -> dict[str, float]:
         f"{prefix}_TQ_YAW": 0.3,  # yaw torque limit, fraction of the rotors' authority
         f"{prefix}_OBS_W0": 40.0,  # rad/s, bandwidth of the swing-rate observer
         f"{prefix}_SW_CPL": 1.0,  # coupling v = u_xy + CPL u_swing (MODEL.md: +1 damps)
-        f"{prefix}_SW_FF": 0.0,  # swing reference: 0 the paper's alpha_d = beta_d = 0, 1 the steady swing of ref.acc
+        f"{prefix}_SW_FF": 1.0,  # swing reference: 0 the paper's alpha_d = beta_d = 0, 1 the steady swing of ref.acc
     }
 
 
@@ -107,6 +107,8 @@ class SlidingModeController(Controller):
         self.tq_rp, self.tq_yaw = torque_limits(params, gains[f"{prefix}_TQ_RP"], gains[f"{prefix}_TQ_YAW"])
         w0 = gains[f"{prefix}_OBS_W0"]
         self._obs_a, self._obs_b, self._obs_l = RateObserver(w0), RateObserver(w0), RateObserver(w0)
+        #: rates and accelerations of the swing reference (used when NFT_SW_FF != 0)
+        self._obs_ref = tuple(RateObserver(w0) for _ in range(4))
         self.reset()
 
     def reset(self) -> None:
@@ -117,6 +119,8 @@ class SlidingModeController(Controller):
         self._obs_a.reset()
         self._obs_b.reset()
         self._obs_l.reset()
+        for obs in self._obs_ref:
+            obs.reset()
 
     def estimates(self) -> dict[str, float]:
         """Cable force (N) and length (m) estimated from the adaptive vertical force."""
@@ -162,16 +166,21 @@ class SlidingModeController(Controller):
         # anti-swing loop coupled into the horizontal command
         if meas.swing is not None:
             L = max(self.L_hat, 0.1)
-            a_d = b_d = 0.0
+            a_d = b_d = da_d = db_d = dda_d = ddb_d = 0.0
             if self.sw_ff:
                 a_d, b_d = steady_swing(axd, ayd, azd, g)
                 a_d, b_d = self.sw_ff * a_d, self.sw_ff * b_d
-            wa, _, _ = law(a_d - a, -da, self.ga)
-            wb, _, _ = law(b_d - b, -db, self.gb)
+                oa, ob, oda, odb = self._obs_ref
+                _, da_d = oa.update(a_d, dt)
+                _, db_d = ob.update(b_d, dt)
+                _, dda_d = oda.update(da_d, dt)
+                _, ddb_d = odb.update(db_d, dt)
+            wa, _, _ = law(a_d - a, da_d - da, self.ga)
+            wb, _, _ = law(b_d - b, db_d - db, self.gb)
             f_a = -2.0 * dL * da / L + 2.0 * da * db * sb / cb
             f_b = -2.0 * dL * db / L - da * da * sb * cb
-            u_a = (wa - f_a) * M * L * cb / uzs
-            u_b = (wb - f_b) * M * L / uzs
+            u_a = (dda_d + wa - f_a) * M * L * cb / uzs
+            u_b = (ddb_d + wb - f_b) * M * L / uzs
             ux += self.cpl * u_a
             uy += self.cpl * u_b
         phi_d, theta_d = tilt_from_direction(ux, uy, psi, self.tilt_max)

@@ -10,8 +10,8 @@ from sitl.physics import PlantParams
 from sitl.physics.batch import euler_rates_from_body_rates
 
 PARAMS = [PlantParams(), PlantParams(m=0.3, k=10.0), PlantParams(m=0.0), PlantParams(m=0.9, c=8.0)]
-GAINS = {"nftsmc": [None, {"NFT_XY_K": 2.5, "NFT_SW_FF": 1.0}, None, {"NFT_TILT_MAX": 0.3, "NFT_OBS_W0": 20.0}],
-         "lsmc": [None, {"LSM_Z_K": 3.0}, None, None],
+GAINS = {"nftsmc": [None, {"NFT_XY_K": 2.5, "NFT_SW_FF": 0.0}, None, {"NFT_TILT_MAX": 0.3, "NFT_OBS_W0": 20.0}],
+         "lsmc": [None, {"LSM_Z_K": 3.0}, None, {"LSM_SW_FF": 0.5}],
          "pid-lqr": [None, {"PID_XY_P": 2.0, "PID_I_MAX": 0.05}, None, {"PID_TILT_MAX": 0.3}],
          "energy": [None, {"ENG_LAMBDA": 0.5}, {"ENG_GAMMA": 1.0}, {"ENG_OBS_W0": 20.0, "ENG_LAMBDA": -0.3}]}
 
@@ -29,7 +29,8 @@ def test_batch_controller_matches_single_controllers(law):
         euler = rng.normal(0.0, 0.2, (3, 4))
         rates = rng.normal(0.0, 0.5, (3, 4))
         swing = 0.3 * np.sin(0.01 * k + np.arange(8).reshape(2, 4))
-        ref = Reference(pos=(1.0, 2.0, 3.0 + 0.001 * k), vel=(0.1, 0.0, 0.2), acc=(0.0, 0.05, 0.0), yaw=0.3)
+        ref = Reference(pos=(1.0, 2.0, 3.0 + 0.001 * k), vel=(0.1, 0.0, 0.2),
+                        acc=(2.0 * np.sin(0.02 * k), 0.05 + np.cos(0.02 * k), 0.1), yaw=0.3)  # moving swing reference
         thrust, torque = batch.update(pos, vel, euler, euler_rates_from_body_rates(euler, rates), swing,
                                       has_swing, ref, dt)
         for v, ctrl in enumerate(singles):

@@ -98,8 +98,9 @@ def test_unknown_controller_or_gain_is_refused_before_flying():
 
 def test_wind_pushes_the_vehicle_downwind():
     c = Campaign(runs=2, duration=3.0, mass=Axis(levels=(0.5,)), stiffness=Axis(levels=(16.0,)),
-                 damping=Axis(levels=(6.0,)), wind=Axis(levels=(0.0, 8.0)))
+                 damping=Axis(levels=(6.0,)), wind=Axis(levels=(0.0, 8.0)), gust=Axis(levels=(1.0,)))
     calm, windy = fly_batch(c.base(), draws(c))
     assert windy["wind_e_m_s"] ** 2 + windy["wind_n_m_s"] ** 2 == pytest.approx(64.0)
     assert calm["overshoot_m.x"] != pytest.approx(windy["overshoot_m.x"], abs=1e-3)
     assert np.isfinite(windy["max_swing_deg.alpha"])
+    assert_same_figures(windy, fly_single(c.base(), draws(c)[1]))  # Scenario.wind: the single path flies it too

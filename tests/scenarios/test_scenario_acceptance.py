@@ -43,7 +43,7 @@ def test_every_controller_is_stable_and_settles_on_set_points(fly, case, control
 
 @pytest.mark.parametrize("controller", CONTROLLER_NAMES)
 def test_every_controller_stays_on_the_spiral(fly, controller):
-    """Bounded tracking error that does not grow (the swing loops' alpha_d = 0 costs some radius)."""
+    """Bounded tracking error that does not grow."""
     tr = fly("3", controller)
     assert np.all(np.isfinite(tr.data[:, STATE]))
     t = tr["t"]
@@ -52,6 +52,16 @@ def test_every_controller_stays_on_the_spiral(fly, controller):
     assert late < 1.0
     assert late <= 1.1 * early + 0.02
     assert np.degrees(np.max(np.abs(tr["alpha"][t >= 10.0]))) < 30.0
+
+
+@pytest.mark.parametrize("controller", ["nftsmc", "lsmc"])
+def test_sliding_mode_laws_fly_the_spirals_circle_at_its_radius(fly, controller):
+    """With the swing referenced to the steady swing of the reference acceleration (NFT_SW_FF = 1)
+    the circle is flown within 0.15 m of its 2 m radius; with alpha_d = 0 it came out 0.37 m wide."""
+    tr = fly("3", controller)
+    sel = tr["t"] >= 5.0
+    radius = np.hypot(tr["x"][sel], tr["y"][sel])
+    assert np.max(np.abs(radius - 2.0)) < 0.15
 
 
 def test_nftsmc_case2_damps_the_released_swing_below_1_deg_by_12_s(fly):

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from qspse.metrics import adjusting_time, max_swing_deg, overshoot, phase_lag_s
+from qspse.metrics import adjusting_time, hold_error_m, max_swing_deg, overshoot, phase_lag_s
 from qspse.scenarios import SCENARIOS, scenario, spiral
 from qspse.simulate import COLUMNS, Trace
 
@@ -24,6 +24,13 @@ def synthetic(key: str, **cols) -> Trace:
 def test_overshoot_is_the_excursion_beyond_a_moved_to_target():
     tr = synthetic("1", x=lambda t: 2.0 + 0.1 * np.exp(-(t - 3.0) ** 2) * (t > 1.0) - 2.0 * np.exp(-3 * t))
     assert overshoot(tr, "x") == pytest.approx(0.1, abs=2e-3)
+
+
+def test_hold_error_is_the_largest_distance_late_and_none_without_late_samples():
+    tr = synthetic("1", x=lambda t: 0.3 * (t > 12.0), x_ref=lambda t: 0.0 * t)
+    assert hold_error_m(tr, since=10.0) == pytest.approx(0.3)
+    short = Trace(tr.scenario, "test", tr.data[tr["t"] < 9.0])
+    assert hold_error_m(short, since=10.0) is None
 
 
 def test_overshoot_when_holding_is_the_largest_deviation():
