@@ -301,6 +301,21 @@ class Commander:
         self._set_mode(Mode.TAKEOFF)
         return Result.ACCEPTED, "takeoff"
 
+    def change_speed(self, kind: int, speed: float) -> tuple[Result, str]:
+        """DO_CHANGE_SPEED for the leg being flown: kind 0/1 horizontal, 3 descent; speed m/s (capped at the
+        limit), -1 no change, -2 back to the limit. The next target sets its own speed again."""
+        if kind not in (0, 1, 3):
+            return self.reject(Result.DENIED, f"Change speed: speed type {kind} not supported (0, 1 horizontal, 3 descent)")
+        if not (speed == -1.0 or speed == -2.0 or (math.isfinite(speed) and speed > 0)):
+            return self.reject(Result.DENIED, f"Change speed: {speed} m/s is not > 0, -1 or -2")
+        if speed != -1.0:
+            lim = self.gen.limits
+            if kind == 3:
+                self.gen.speed_down = lim.speed_down if speed == -2.0 else min(speed, lim.speed_down)
+            else:
+                self.gen.speed_xy = lim.speed_xy if speed == -2.0 else min(speed, lim.speed_xy)
+        return Result.ACCEPTED, "change speed"
+
     def land(self) -> tuple[Result, str]:
         """NAV_LAND at the current horizontal position."""
         if self.mode == Mode.LAND:

@@ -76,6 +76,7 @@ class CommandHandler:
             M.MAV_CMD_NAV_RETURN_TO_LAUNCH: lambda c: (self.cmd.rtl()[0], []),
             M.MAV_CMD_DO_SET_MODE: self._set_mode,
             M.MAV_CMD_DO_REPOSITION: self._reposition,
+            M.MAV_CMD_DO_CHANGE_SPEED: self._change_speed,
             M.MAV_CMD_SET_MESSAGE_INTERVAL: self._set_interval,
             M.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_interval,
             M.MAV_CMD_REQUEST_MESSAGE: self._request,
@@ -146,6 +147,10 @@ class CommandHandler:
         yaw = math.pi / 2.0 - c.p4 if math.isfinite(c.p4) else None  # param4: NED yaw in rad, as PX4 reads it
         speed = c.p1 if math.isfinite(c.p1) and c.p1 > 0 else None
         return self.cmd.reposition((east, north, z), yaw, speed)[0], []
+
+    def _change_speed(self, c: Cmd) -> tuple[Result, list]:
+        kind = int(c.p1) if math.isfinite(c.p1) else -1
+        return self.cmd.change_speed(kind, c.p2)[0], []
 
     def _mission_start(self, c: Cmd) -> tuple[Result, list]:
         extra = []

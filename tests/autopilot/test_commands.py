@@ -87,3 +87,19 @@ def test_message_interval_and_request():
     r = h.handle(long(M.MAV_CMD_REQUEST_MESSAGE, 148.0), 1.0)
     assert ack(r) == M.MAV_RESULT_ACCEPTED and r[1].get_type() == "AUTOPILOT_VERSION"
     assert ack(h.handle(long(M.MAV_CMD_REQUEST_MESSAGE, 9999.0), 1.0)) == M.MAV_RESULT_DENIED
+
+
+def test_change_speed_sets_the_current_leg_speed_capped_and_refuses_bad_values():
+    cmd, sched, h = setup()
+    limit = cmd.gen.limits.speed_xy
+    assert ack(h.handle(long(M.MAV_CMD_DO_CHANGE_SPEED, 1.0, 0.7), 1.0)) == M.MAV_RESULT_ACCEPTED
+    assert cmd.gen.speed_xy == 0.7
+    assert ack(h.handle(long(M.MAV_CMD_DO_CHANGE_SPEED, 1.0, -1.0), 1.0)) == M.MAV_RESULT_ACCEPTED
+    assert cmd.gen.speed_xy == 0.7  # -1: no change
+    assert ack(h.handle(long(M.MAV_CMD_DO_CHANGE_SPEED, 0.0, 99.0), 1.0)) == M.MAV_RESULT_ACCEPTED
+    assert cmd.gen.speed_xy == limit  # capped at MPC_XY_VEL_MAX
+    assert ack(h.handle(long(M.MAV_CMD_DO_CHANGE_SPEED, 3.0, 0.3), 1.0)) == M.MAV_RESULT_ACCEPTED
+    assert cmd.gen.speed_down == 0.3
+    for p1, p2 in ((1.0, 0.0), (1.0, math.nan), (2.0, 1.0), (math.nan, 1.0)):
+        assert ack(h.handle(long(M.MAV_CMD_DO_CHANGE_SPEED, p1, p2), 1.0)) == M.MAV_RESULT_DENIED
+    assert cmd.gen.speed_xy == limit and "Change speed" in cmd.events[-1][1]

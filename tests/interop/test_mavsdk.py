@@ -1,5 +1,5 @@
 """MAVSDK-Python 4.x (the ctypes binding of the C++ library, asyncio API) flies the real processes unchanged:
-telemetry, takeoff altitude, arm, takeoff, a 3-waypoint mission, offboard position setpoints, land, disarm."""
+telemetry and health, takeoff altitude, arm, takeoff, a 3-waypoint mission, offboard position setpoints, land, disarm."""
 from __future__ import annotations
 
 import asyncio
@@ -66,6 +66,7 @@ async def fly(stack) -> dict:
         arm_watch = asyncio.ensure_future(_collect(telemetry.subscribe_armed(), armed))
         await until(lambda: track.pos is not None, 30, "a position", stack)
         out["home"] = await telemetry.home()
+        out["health_all_ok"] = await telemetry.health_all_ok()
         out["ground_pos"] = track.pos
 
         await action.set_takeoff_altitude(TAKEOFF_ALT)
@@ -133,7 +134,7 @@ def test_mavsdk_flies_takeoff_mission_offboard_and_land(make_stack):
     out = asyncio.run(asyncio.wait_for(fly(stack), 240))
     home = out["home"]
     assert abs(home.latitude_deg - DEFAULT_HOME.lat_deg) < 1e-6 and abs(home.longitude_deg - DEFAULT_HOME.lon_deg) < 1e-6
-    assert abs(out["ground_pos"][2]) < 0.5
+    assert abs(out["ground_pos"][2]) < 0.5 and out["health_all_ok"]
     assert out["takeoff_alt"] == pytest.approx(TAKEOFF_ALT)
     assert out["mission_finished"]
     assert max(out["closest"]) < ACCEPT, out["closest"]
