@@ -192,18 +192,22 @@ Why we think the remaining gaps exist:
   the climb sags and the adaptation (fast, eta2 = 50, while |v_z| < 0.5 m/s) overshoots
   before it settles; in Case 2 the released load pulls the vehicle sideways with about 4 N
   and down with 2.5 N before the estimate has grown. The paper does not say where its
-  estimate starts.
+  estimate starts. One gain at a time (k_z 8, observer 20 or 80 rad/s, tilt limit 0.4 rad,
+  adaptation floor 1, boundary layers, coupling weight 0.7 or 1.5) moved the Case 2
+  overshoots by at most 0.16 m and always worsened another figure (k_z 8: z 0.19 m but x, y
+  0.45, 0.73 m and Case 1 swing 13.4 deg; coupling 0.7: x, y 0.32, 0.51 m but Case 1 swing
+  13.5 deg), so the defaults stay.
 - **Adjusting times** depend entirely on the kinetic-energy threshold, which the paper does
   not state; ours is {threshold:g} J (quadrotor moving at 3.2 cm/s). Near rest the NFTSMC
   reaching rate carries the factor |e_dot|^(mu2 - 1), which leaves a slow final creep; that is
   the tail the threshold measures.
-- **Case 3 estimate at 10 s** (2.5 % against 0.8 %): the spiral climbs at just over
+- **Case 3 estimate at 10 s** (2.6 % against 0.8 %; 2.5 % with the paper's alpha_d = 0): the spiral climbs at just over
   v0 = 0.5 m/s (measured 0.5003 to 0.5035 m/s after 5 s), so the adaptation runs at the slow
   eta1 = 8 throughout, with |e_z_dot| near 0 where the NFTSMC factor |e_dot|^(mu2 - 1)
   nearly stops it; the estimate is still converging at 10 s (the height error is 0.7 to 1.8 cm).
 - **Phase lag**: our energy-based law feeds the reference acceleration forward with its
   estimated total mass, so it has almost no lag; the paper's energy baseline evidently had
-  one. Against PID-LQR (error-only PID) NFTSMC cuts the lag by about 70 % (paper 90 %).
+  one. Against PID-LQR (error-only PID) NFTSMC cuts the lag by about 80 % (paper 90 %).
 """
 
 
