@@ -117,7 +117,8 @@ def test_mavproxy_fetches_params_loads_wpl_and_flies_the_mission(make_stack, tmp
         mp.expect(r"Detected vehicle", 30, stack)
         fetched = mp.expect(r"Received (\d+) parameters", 30, stack)
         assert int(fetched.group(1)) == len(store)  # the whole list, without a MAVFTP wait (answered NAK at once)
-        mp.send(f"wp load {wpl_file(tmp_path / 'square.waypoints')}")
+        uploaded = wpl_file(tmp_path / "square.waypoints")
+        mp.send(f"wp load {uploaded}")
         mp.expect(r"MISSION_ACK: TYPE_MISSION: ACCEPTED", 30, stack)
         # `mode MISSION` fails inside MAVProxy 1.8.75 for PX4 vehicles (pymavlink's px4_map gives a tuple to
         # command_long_send); its `long` command sends the same DO_SET_MODE PX4 expects: custom, AUTO, MISSION
@@ -131,10 +132,18 @@ def test_mavproxy_fetches_params_loads_wpl_and_flies_the_mission(make_stack, tmp
             time.sleep(0.5)
         track = truth(stack)
         mp.send("wp list")
-        mp.expect(r"Saved 5 waypoints", 30, stack)
+        downloaded = Path(mp.expect(r"Saved 5 waypoints to (\S+)", 30, stack).group(1))
     finally:
         mp.close()
     misses = [closest(track, t) for t in targets]
     assert max(misses) < ACCEPT, f"closest approach to each waypoint, m: {misses}"
     assert max(z for _, _, z in track) > ALT - 0.5  # it took off
     assert any("AP: Mission of 5 items accepted" in line for line in mp.seen)
+    down, up = wpl_rows(downloaded), wpl_rows(uploaded)
+    assert len(down) == len(up) == 5 and all(d == pytest.approx(u, abs=1e-6) for d, u in zip(down, up))  # home too
+
+
+def wpl_rows(path: Path) -> list[list[float]]:
+    """(frame, command, p1..p4, lat, lon, alt) of each item of a QGC WPL 110 file."""
+    rows = [line.split() for line in path.read_text().splitlines()[1:] if line.strip()]
+    return [[float(v) for v in row[2:11]] for row in rows]
