@@ -192,11 +192,12 @@ Why we think the remaining gaps exist:
   the climb sags and the adaptation (fast, eta2 = 50, while |v_z| < 0.5 m/s) overshoots
   before it settles; in Case 2 the released load pulls the vehicle sideways with about 4 N
   and down with 2.5 N before the estimate has grown. The paper does not say where its
-  estimate starts. One gain at a time (k_z 8, observer 20 or 80 rad/s, tilt limit 0.4 rad,
-  adaptation floor 1, boundary layers, coupling weight 0.7 or 1.5) moved the Case 2
-  overshoots by at most 0.16 m and always worsened another figure (k_z 8: z 0.19 m but x, y
-  0.45, 0.73 m and Case 1 swing 13.4 deg; coupling 0.7: x, y 0.32, 0.51 m but Case 1 swing
-  13.5 deg), so the defaults stay.
+  estimate starts. The tilt limit NFT_TILT_MAX = 0.25 rad (0.6 before) keeps the swing loop
+  from throwing the vehicle sideways: Case 2 x, y overshoot 0.41, 0.67 -> 0.30, 0.46 m, beta
+  20.8 -> 19.5 deg, Case 1 unchanged, z 0.26 -> 0.28 m. Other gains one at a time (k_z 8,
+  observer 20 or 80 rad/s, adaptation floor 1, boundary layers, coupling weight 0.7 or 1.5)
+  always worsened another figure (k_z 8: z 0.19 m but x, y 0.45, 0.73 m and Case 1 swing
+  13.4 deg; coupling 0.7: x, y 0.32, 0.51 m but Case 1 swing 13.5 deg).
 - **Adjusting times** depend entirely on the kinetic-energy threshold, which the paper does
   not state; ours is {threshold:g} J (quadrotor moving at 3.2 cm/s). Near rest the NFTSMC
   reaching rate carries the factor |e_dot|^(mu2 - 1), which leaves a slow final creep; that is

@@ -27,14 +27,14 @@ ChannelLaw = Callable[[float, float, ChannelGains], tuple[float, float, float]]
 CHANNELS = ("XY", "Z", "ATT", "YAW", "SWA", "SWB")
 
 
-def _common(prefix: str, ad_floor: float) -> dict[str, float]:
+def _common(prefix: str, ad_floor: float, tilt_max: float) -> dict[str, float]:
     """Gains shared by both surfaces: adaptation (paper Table 3), limits, observer, coupling."""
     return {
         f"{prefix}_ETA1": 8.0,  # adaptation gain while |v_z| > v0
         f"{prefix}_ETA2": 50.0,  # adaptation gain while |v_z| <= v0
         f"{prefix}_V0": 0.5,  # m/s, switching speed
         f"{prefix}_AD_FLOOR": ad_floor,  # lower bound on the adaptation factor ds/de_dot (0: the paper's law)
-        f"{prefix}_TILT_MAX": 0.6,  # rad, limit on the commanded tilt
+        f"{prefix}_TILT_MAX": tilt_max,  # rad, limit on the commanded tilt
         f"{prefix}_TQ_RP": 0.4,  # roll/pitch torque limit, fraction of the rotors' authority
         f"{prefix}_TQ_YAW": 0.3,  # yaw torque limit, fraction of the rotors' authority
         f"{prefix}_OBS_W0": 40.0,  # rad/s, bandwidth of the swing-rate observer
@@ -59,7 +59,7 @@ def nftsmc_defaults() -> dict[str, float]:
     for ch, (c1, c2, k, eps, delta) in rows.items():
         out.update(channel_table(f"NFT_{ch}", NFT_FIELDS, c1=c1, c2=c2, k=k, eps=eps,
                                  mu1=mu1, mu2=mu2, delta=delta))
-    out.update(_common("NFT", 0.3))
+    out.update(_common("NFT", 0.3, 0.25))
     return out
 
 
@@ -76,7 +76,7 @@ def lsmc_defaults() -> dict[str, float]:
     out: dict[str, float] = {}
     for ch, (lam, k, eps, delta) in rows.items():
         out.update(channel_table(f"LSM_{ch}", LINEAR_FIELDS, c1=lam, k=k, eps=eps, delta=delta))
-    out.update(_common("LSM", 0.0))
+    out.update(_common("LSM", 0.0, 0.6))
     return out
 
 
