@@ -64,7 +64,7 @@ class BatchObserver:
         self.w0, self.zeta = w0, zeta
         self.w0w0, self.zw2 = w0 * w0, 2.0 * zeta * w0
         self.started = False
-        self.x = self.v = np.zeros_like(w0)
+        self.x = self.v = self.acc = np.zeros_like(w0)
 
     def update(self, y: np.ndarray, dt: float, mask: np.ndarray) -> np.ndarray:
         """Feed samples y (N,) taken dt seconds apart where mask holds; returns the rates (N,)."""
@@ -72,9 +72,10 @@ class BatchObserver:
             self.x, self.v, self.started = np.where(mask, y, self.x), np.zeros_like(y), True
             return self.v
         r = y - self.x
-        v = self.v + self.w0w0 * r * dt
+        acc = self.w0w0 * r
+        v = self.v + acc * dt
         x = self.x + (v + self.zw2 * r) * dt
-        self.v, self.x = np.where(mask, v, self.v), np.where(mask, x, self.x)
+        self.v, self.x, self.acc = np.where(mask, v, self.v), np.where(mask, x, self.x), np.where(mask, acc, self.acc)
         return self.v
 
 
@@ -107,8 +108,8 @@ class BatchSlidingMode:
                                  [c.gyaw for c in controllers]])
         w0 = np.array([c._obs_a.w0 for c in controllers], dtype=float)
         zeta = np.array([c._obs_a.zeta for c in controllers], dtype=float)
-        #: swing alpha, beta, cable length; then the swing reference's alpha_d, beta_d and their rates
-        self._obs = [BatchObserver(w0, zeta) for _ in range(7)]
+        #: swing alpha, beta, cable length; then the swing reference's alpha_d, beta_d
+        self._obs = [BatchObserver(w0, zeta) for _ in range(5)]
         self.n = len(controllers)
         self.reset()
 
@@ -119,7 +120,7 @@ class BatchSlidingMode:
         self.L_hat = self.L0.copy()
         for obs in self._obs:
             obs.started = False
-            obs.x = obs.v = np.zeros(self.n)
+            obs.x = obs.v = obs.acc = np.zeros(self.n)
 
     def estimates(self) -> dict[str, np.ndarray]:
         """Cable force (N) and length (m) estimates of every vehicle, shape (N,)."""
@@ -148,8 +149,7 @@ class BatchSlidingMode:
         ff = has_swing & (self.sw_ff != 0.0)
         da_d = self._obs[3].update(a_d, dt, ff)
         db_d = self._obs[4].update(b_d, dt, ff)
-        dda_d = self._obs[5].update(da_d, dt, ff)
-        ddb_d = self._obs[6].update(db_d, dt, ff)
+        dda_d, ddb_d = self._obs[3].acc, self._obs[4].acc
         w1, s1, ds1 = self._law(np.array([zd - z, xd - x, yd - y, a_d - a, b_d - b]),
                                 np.array([vzd - vz, vxd - vx, vyd - vy, da_d - da, db_d - db]), self.g1)
         wz, wx, wy, wa, wb = w1
@@ -274,7 +274,7 @@ class BatchEnergy:
         self.m_hat = self.M.copy()
         for obs in self._obs:
             obs.started = False
-            obs.x = obs.v = np.zeros(self.n)
+            obs.x = obs.v = obs.acc = np.zeros(self.n)
 
     def estimates(self) -> dict[str, np.ndarray]:
         """Static cable force (N) and length (m) implied by the estimated load masses, shape (N,)."""

@@ -9,7 +9,9 @@ takes the measurement y only and gives the filtered value x_hat and rate v_hat. 
 transfer function from y to v_hat is s w0^2 / (s^2 + 2 zeta w0 s + w0^2): a derivative
 below w0 with a second-order roll-off above it. The default w0 = 40 rad/s is ten times the
 pendulum frequency of the load (about 3.6 rad/s), so the rate lags by about 2 zeta / w0 = 50 ms
-at most, while sensor noise above 40 rad/s is rejected at 40 dB/decade.
+at most, while sensor noise above 40 rad/s is rejected at 40 dB/decade. `acc` after an update
+is v_hat_dot = w0^2 (y - x_hat), the second derivative through the same filter (used on the
+smooth swing reference, not on measurements).
 """
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ from __future__ import annotations
 class RateObserver:
     """Estimates a signal's rate from its samples; time enters only through dt."""
 
-    __slots__ = ("w0", "zeta", "x", "v", "_started")
+    __slots__ = ("w0", "zeta", "x", "v", "acc", "_started")
 
     def __init__(self, w0: float = 40.0, zeta: float = 1.0) -> None:
         self.w0 = w0
@@ -28,6 +30,7 @@ class RateObserver:
         """Forget the state; the next sample initialises it with zero rate."""
         self.x = 0.0
         self.v = 0.0
+        self.acc = 0.0  #: v_hat_dot = w0^2 (y - x_hat): the second derivative, filtered alike
         self._started = False
 
     def update(self, y: float, dt: float) -> tuple[float, float]:
@@ -37,7 +40,8 @@ class RateObserver:
             return self.x, self.v
         w0 = self.w0
         r = y - self.x
+        self.acc = w0 * w0 * r
         # semi-implicit Euler: stable for w0 dt < 1 (w0 = 40 rad/s at dt = 1 ms gives 0.04)
-        self.v += w0 * w0 * r * dt
+        self.v += self.acc * dt
         self.x += (self.v + 2.0 * self.zeta * w0 * r) * dt
         return self.x, self.v

@@ -108,7 +108,7 @@ class SlidingModeController(Controller):
         w0 = gains[f"{prefix}_OBS_W0"]
         self._obs_a, self._obs_b, self._obs_l = RateObserver(w0), RateObserver(w0), RateObserver(w0)
         #: rates and accelerations of the swing reference (used when NFT_SW_FF != 0)
-        self._obs_ref = tuple(RateObserver(w0) for _ in range(4))
+        self._obs_ref = (RateObserver(w0), RateObserver(w0))
         self.reset()
 
     def reset(self) -> None:
@@ -170,11 +170,10 @@ class SlidingModeController(Controller):
             if self.sw_ff:
                 a_d, b_d = steady_swing(axd, ayd, azd, g)
                 a_d, b_d = self.sw_ff * a_d, self.sw_ff * b_d
-                oa, ob, oda, odb = self._obs_ref
+                oa, ob = self._obs_ref
                 _, da_d = oa.update(a_d, dt)
                 _, db_d = ob.update(b_d, dt)
-                _, dda_d = oda.update(da_d, dt)
-                _, ddb_d = odb.update(db_d, dt)
+                dda_d, ddb_d = oa.acc, ob.acc
             wa, _, _ = law(a_d - a, da_d - da, self.ga)
             wb, _, _ = law(b_d - b, db_d - db, self.gb)
             f_a = -2.0 * dL * da / L + 2.0 * da * db * sb / cb
