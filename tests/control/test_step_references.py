@@ -1,4 +1,4 @@
-"""NFTSMC on step references in yaw and position at several headings, in-process, on both plants.
+"""The sliding-mode laws on step references in yaw and position at several headings, in-process, on both plants.
 
 Found in the autopilot: a yaw step 0 -> 1.2 rad at hover never settled (a slow limit cycle
 against the yaw torque limit), and a 3 rad yaw step with a position step sent the vehicle
@@ -23,17 +23,19 @@ STEPS = [  # (yaw reference rad, position reference m ENU)
     (3.0, (1.0, -1.0, 2.0)),
     (-2.5, (-1.5, 1.0, 3.0)),
 ]
-SETTLE_S = 4.0  #: every step is within tolerance from then on (it takes about 2.3 s)
-FLIGHT_S = 6.0
+#: every step is within tolerance from then on (NFTSMC takes about 2.3 s; linear SMC's
+#: position loop, lambda = 1/s, about 4.5 s on the longest move)
+SETTLE_S = {"nftsmc": 4.0, "lsmc": 5.0}
+FLIGHT_S = 6.5
 YAW_TOL, POS_TOL = 0.05, 0.1  #: rad, m
 
 
-def _fly(model: str, yaw_ref: float, target: tuple[float, float, float]) -> tuple[float, float, float]:
+def _fly(law: str, model: str, yaw_ref: float, target: tuple[float, float, float]) -> tuple[float, float, float]:
     """Largest yaw error (rad), position error (m) after SETTLE_S, and lowest height (m) of one step flight."""
     rigid = model == "rigid"
     plant = Plant(params=PARAMS, model=model, integrator="semi-implicit" if rigid else "euler", ground=False)
     plant.reset(pos=START)
-    ctrl = make_controller("nftsmc", PARAMS)
+    ctrl = make_controller(law, PARAMS)
     ref, dt = Reference(target, yaw=yaw_ref), 0.001
     worst_yaw = worst_pos = 0.0
     lowest = START[2]
@@ -44,16 +46,17 @@ def _fly(model: str, yaw_ref: float, target: tuple[float, float, float]) -> tupl
         else:
             plant.step_wrench(cmd.thrust, cmd.torque)
         lowest = min(lowest, plant.pos[2])
-        if plant.t >= SETTLE_S:
+        if plant.t >= SETTLE_S[law]:
             worst_yaw = max(worst_yaw, abs(wrap_pi(yaw_ref - plant.euler[2])))
             worst_pos = max(worst_pos, math.dist(plant.pos, target))
     return worst_yaw, worst_pos, lowest
 
 
+@pytest.mark.parametrize("law", ["nftsmc", "lsmc"])
 @pytest.mark.parametrize("model", ["euler", "rigid"])
 @pytest.mark.parametrize("yaw_ref, target", STEPS)
-def test_nftsmc_settles_on_yaw_and_position_steps(model, yaw_ref, target):
-    worst_yaw, worst_pos, lowest = _fly(model, yaw_ref, target)
+def test_sliding_mode_laws_settle_on_yaw_and_position_steps(law, model, yaw_ref, target):
+    worst_yaw, worst_pos, lowest = _fly(law, model, yaw_ref, target)
     assert lowest > START[2] - 0.5, f"lost {START[2] - lowest:.2f} m of height"
-    assert worst_yaw < YAW_TOL, f"yaw error {worst_yaw:.3f} rad after {SETTLE_S} s"
-    assert worst_pos < POS_TOL, f"position error {worst_pos:.3f} m after {SETTLE_S} s"
+    assert worst_yaw < YAW_TOL, f"yaw error {worst_yaw:.3f} rad after {SETTLE_S[law]} s"
+    assert worst_pos < POS_TOL, f"position error {worst_pos:.3f} m after {SETTLE_S[law]} s"
