@@ -202,7 +202,7 @@ Why we think the remaining gaps exist:
   not state; ours is {threshold:g} J (quadrotor moving at 3.2 cm/s). Near rest the NFTSMC
   reaching rate carries the factor |e_dot|^(mu2 - 1), which leaves a slow final creep; that is
   the tail the threshold measures.
-- **Case 3 estimate at 10 s** (2.6 % against 0.8 %; 2.5 % with the paper's alpha_d = 0): the spiral climbs at just over
+- **Case 3 estimate at 10 s** (2.5 % against 0.8 %): the spiral climbs at just over
   v0 = 0.5 m/s (measured 0.5003 to 0.5035 m/s after 5 s), so the adaptation runs at the slow
   eta1 = 8 throughout, with |e_z_dot| near 0 where the NFTSMC factor |e_dot|^(mu2 - 1)
   nearly stops it; the estimate is still converging at 10 s (the height error is 0.7 to 1.8 cm).
