@@ -219,7 +219,7 @@ class Autopilot:
         return make_controller(name, self.cfg.plant, controller_gains(self.params, name))
 
     def _on_param(self, name: str, value: float) -> None:
-        """A parameter changed: apply it (the control law only while not flying)."""
+        """A parameter changed: apply it (a new control law or gain from the next frame, in flight too)."""
         p = self.params
         if name in COMMANDER_PARAMS:
             self.commander.configure(commander_config(p))
@@ -232,8 +232,6 @@ class Autopilot:
             self.mission_server.fence = p.fence()
         elif not self._injected_controller and (name == "QSP_CTRL" or name in gain_defaults(controller_name(p))):
             self._controller_stale = True
-            if self.commander.armed:
-                self.commander.say(Severity.NOTICE, f"{name} takes effect after disarming")
 
     # ---------------------------------------------------------------- the per-frame path
     def _frame(self, meas: Measurement, wall: float) -> None:
@@ -259,9 +257,10 @@ class Autopilot:
         cmd = self.commander
         cmd.on_frame(VehicleState(t, meas.pos, meas.vel, meas.euler), wall)
         out = cmd.update(t, wall)
-        if self._controller_stale and not cmd.armed:
+        if self._controller_stale:  # a fresh law takes over; its estimates start again from zero
             self._controller_stale = False
             self.controller = self._make_controller()
+            cmd.say(Severity.INFO, f"Flying with {self.controller.name}")
         if out.motors == Motors.FLY:
             if out.reset_controller:
                 self.controller.reset()
