@@ -10,6 +10,7 @@ import re
 import shutil
 import socket
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -20,8 +21,9 @@ from autopilot.mission.geo import DEFAULT_HOME, local_to_global
 from autopilot.param_binding import register_gains
 from autopilot.params import ParamStore
 
-MAVPROXY = shutil.which("mavproxy.py")
-pytestmark = pytest.mark.skipif(MAVPROXY is None, reason="mavproxy.py (pip install MAVProxy) is not on PATH")
+#: the script pip installed beside this interpreter (a venv's or pyenv's bin), else on PATH
+MAVPROXY = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent)) or shutil.which("mavproxy.py")
+pytestmark = pytest.mark.skipif(MAVPROXY is None, reason="mavproxy.py (pip install MAVProxy) is not installed")
 
 SPEED = "4"  #: lockstep speed: MAVProxy's FTP, parameter and mission retries are wall time
 ALT = 3.0  #: m above home, every item
