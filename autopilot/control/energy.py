@@ -19,7 +19,7 @@ from sitl.physics.params import PlantParams
 from autopilot.control.attitude import tilt_from_direction
 from autopilot.control.base import Command, Controller, Measurement, Reference
 from autopilot.control.gains import merged
-from autopilot.control.lqr_attitude import LqrAttitude
+from autopilot.control.lqr_attitude import LqrAttitude, lqr_defaults
 from autopilot.control.observer import RateObserver
 
 
@@ -36,9 +36,7 @@ def energy_defaults() -> dict[str, float]:
         "ENG_OBS_W0": 40.0,  # rad/s, swing-rate observer bandwidth
         "ENG_TQ_RP": 0.4,  # roll/pitch torque limit, fraction of the rotors' authority
         "ENG_TQ_YAW": 0.3,  # yaw torque limit, fraction of the rotors' authority
-        "LQR_Q_ANG": 400.0,
-        "LQR_Q_RATE": 1.0,
-        "LQR_R": 1.0,
+        **lqr_defaults(),
     }
 
 
@@ -54,7 +52,7 @@ class EnergyController(Controller):
         self.kp, self.kd, self.lam = g["ENG_KP"], g["ENG_KD"], g["ENG_LAMBDA"]
         self.lz, self.kz, self.gamma = g["ENG_Z_LAM"], g["ENG_Z_K"], g["ENG_GAMMA"]
         self.tilt_max = g["ENG_TILT_MAX"]
-        self.att = LqrAttitude(params, g["LQR_Q_ANG"], g["LQR_Q_RATE"], g["LQR_R"], g["ENG_TQ_RP"], g["ENG_TQ_YAW"])
+        self.att = LqrAttitude(params, g, g["ENG_TQ_RP"], g["ENG_TQ_YAW"])
         self._obs_a, self._obs_b = RateObserver(g["ENG_OBS_W0"]), RateObserver(g["ENG_OBS_W0"])
         self.reset()
 

@@ -16,6 +16,19 @@ from autopilot.control.attitude import clip_torque, torque_limits
 from autopilot.control.base import Vec3
 
 
+def lqr_defaults() -> dict[str, float]:
+    """LQR weights: roll and pitch (LQR_Q_ANG, LQR_Q_RATE), yaw (LQR_YAW_Q_*, softer: the yaw
+    torque limit allows only 2.65 rad/s^2, and the roll/pitch weights make a 3 rad yaw step a
+    limit cycle against it), and the torque weight LQR_R."""
+    return {
+        "LQR_Q_ANG": 400.0,  # 1/rad^2
+        "LQR_Q_RATE": 1.0,  # s^2/rad^2
+        "LQR_YAW_Q_ANG": 0.1,  # 1/rad^2
+        "LQR_YAW_Q_RATE": 0.03,  # s^2/rad^2
+        "LQR_R": 1.0,  # 1/(N m)^2
+    }
+
+
 def lqr_axis_gain(inertia: float, q_ang: float, q_rate: float, r: float) -> tuple[float, float]:
     """LQR gains (k_angle N m/rad, k_rate N m s/rad) of one double-integrator axis of inertia kg m^2."""
     a = np.array([[0.0, 1.0], [0.0, 0.0]])
@@ -28,10 +41,12 @@ def lqr_axis_gain(inertia: float, q_ang: float, q_rate: float, r: float) -> tupl
 class LqrAttitude:
     """Torques (N m, body FLU) that hold a desired (phi, theta, psi) by per-axis LQR."""
 
-    def __init__(self, params: PlantParams, q_ang: float, q_rate: float, r: float, frac_rp: float, frac_yaw: float) -> None:
+    def __init__(self, params: PlantParams, gains: dict[str, float], frac_rp: float, frac_yaw: float) -> None:
+        """gains: the LQR_* weights of lqr_defaults(); torque limits as fractions of the rotors' authority."""
         self.I = (params.Ixx, params.Iyy, params.Izz)
         self.rp_max, self.yaw_max = torque_limits(params, frac_rp, frac_yaw)
-        self.k = tuple(lqr_axis_gain(i, q_ang, q_rate, r) for i in self.I)
+        q, qy, r = (gains["LQR_Q_ANG"], gains["LQR_Q_RATE"]), (gains["LQR_YAW_Q_ANG"], gains["LQR_YAW_Q_RATE"]), gains["LQR_R"]
+        self.k = (lqr_axis_gain(params.Ixx, *q, r), lqr_axis_gain(params.Iyy, *q, r), lqr_axis_gain(params.Izz, *qy, r))
 
     def torque(self, euler: Vec3, rates: Vec3, phi_d: float, theta_d: float, psi_d: float) -> Vec3:
         """LQR torque for the attitude error plus cancellation of the Euler cross-coupling, clipped."""

@@ -14,7 +14,7 @@ from sitl.physics.params import PlantParams
 from autopilot.control.attitude import tilt_from_direction
 from autopilot.control.base import Command, Controller, Measurement, Reference
 from autopilot.control.gains import merged
-from autopilot.control.lqr_attitude import LqrAttitude
+from autopilot.control.lqr_attitude import LqrAttitude, lqr_defaults
 from autopilot.control.sliding import clip
 
 
@@ -32,9 +32,7 @@ def pid_lqr_defaults() -> dict[str, float]:
         "PID_TILT_MAX": 0.6,  # rad
         "PID_TQ_RP": 0.4,  # roll/pitch torque limit, fraction of the rotors' authority
         "PID_TQ_YAW": 0.3,  # yaw torque limit, fraction of the rotors' authority
-        "LQR_Q_ANG": 400.0,  # 1/rad^2
-        "LQR_Q_RATE": 1.0,  # s^2/rad^2
-        "LQR_R": 1.0,  # 1/(N m)^2
+        **lqr_defaults(),
     }
 
 
@@ -50,7 +48,7 @@ class PidLqrController(Controller):
         self.kxy = (g["PID_XY_P"], g["PID_XY_I"], g["PID_XY_D"])
         self.kz = (g["PID_Z_P"], g["PID_Z_I"], g["PID_Z_D"])
         self.i_max, self.tilt_max = g["PID_I_MAX"], g["PID_TILT_MAX"]
-        self.att = LqrAttitude(params, g["LQR_Q_ANG"], g["LQR_Q_RATE"], g["LQR_R"], g["PID_TQ_RP"], g["PID_TQ_YAW"])
+        self.att = LqrAttitude(params, g, g["PID_TQ_RP"], g["PID_TQ_YAW"])
         self.reset()
 
     def reset(self) -> None:

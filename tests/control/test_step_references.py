@@ -1,9 +1,10 @@
-"""The sliding-mode laws on step references in yaw and position at several headings, in-process, on both plants.
+"""Every law on step references in yaw and position at several headings, in-process, on both plants.
 
 Found in the autopilot: a yaw step 0 -> 1.2 rad at hover never settled (a slow limit cycle
 against the yaw torque limit), and a 3 rad yaw step with a position step sent the vehicle
 away (the tilt was computed for the reference yaw, so a yaw error beyond 90 deg reversed
-the position loop). A flight controller must stay up and settle on any step.
+the position loop). PID-LQR and energy, with the roll/pitch LQR weights on yaw, were still up
+to 1.1 rad off a 3 rad yaw step after 12 s. A flight controller must stay up and settle on any step.
 """
 from __future__ import annotations
 
@@ -23,9 +24,9 @@ STEPS = [  # (yaw reference rad, position reference m ENU)
     (3.0, (1.0, -1.0, 2.0)),
     (-2.5, (-1.5, 1.0, 3.0)),
 ]
-#: every step is within tolerance from then on (NFTSMC takes about 2.3 s; linear SMC's
-#: position loop, lambda = 1/s, about 4.5 s on the longest move)
-SETTLE_S = {"nftsmc": 4.0, "lsmc": 5.0}
+#: every step is within tolerance from then on (NFTSMC takes about 2.3 s, PID-LQR 2.9 s,
+#: energy 3.3 s; linear SMC's position loop, lambda = 1/s, about 4.5 s on the longest move)
+SETTLE_S = {"nftsmc": 4.0, "lsmc": 5.0, "pid-lqr": 4.0, "energy": 4.5}
 FLIGHT_S = 6.5
 YAW_TOL, POS_TOL = 0.05, 0.1  #: rad, m
 
@@ -52,10 +53,10 @@ def _fly(law: str, model: str, yaw_ref: float, target: tuple[float, float, float
     return worst_yaw, worst_pos, lowest
 
 
-@pytest.mark.parametrize("law", ["nftsmc", "lsmc"])
+@pytest.mark.parametrize("law", list(SETTLE_S))
 @pytest.mark.parametrize("model", ["euler", "rigid"])
 @pytest.mark.parametrize("yaw_ref, target", STEPS)
-def test_sliding_mode_laws_settle_on_yaw_and_position_steps(law, model, yaw_ref, target):
+def test_every_law_settles_on_yaw_and_position_steps(law, model, yaw_ref, target):
     worst_yaw, worst_pos, lowest = _fly(law, model, yaw_ref, target)
     assert lowest > START[2] - 0.5, f"lost {START[2] - lowest:.2f} m of height"
     assert worst_yaw < YAW_TOL, f"yaw error {worst_yaw:.3f} rad after {SETTLE_S[law]} s"
