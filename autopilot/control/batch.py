@@ -106,10 +106,14 @@ class BatchSlidingMode:
                                  [c.ga for c in controllers], [c.gb for c in controllers]])
         self.g2 = ChannelArrays([[c.gatt for c in controllers], [c.gatt for c in controllers],
                                  [c.gyaw for c in controllers]])
-        w0 = np.array([c._obs_a.w0 for c in controllers], dtype=float)
-        zeta = np.array([c._obs_a.zeta for c in controllers], dtype=float)
+        def observer(name: str, i: int = 0) -> BatchObserver:
+            obs = [getattr(c, name) for c in controllers]
+            obs = [o[i] for o in obs] if name == "_obs_ref" else obs
+            return BatchObserver(np.array([o.w0 for o in obs], dtype=float), np.array([o.zeta for o in obs], dtype=float))
+
         #: swing alpha, beta, cable length; then the swing reference's alpha_d, beta_d
-        self._obs = [BatchObserver(w0, zeta) for _ in range(5)]
+        self._obs = [observer("_obs_a"), observer("_obs_b"), observer("_obs_l"), observer("_obs_ref", 0),
+                     observer("_obs_ref", 1)]
         self.n = len(controllers)
         self.reset()
 

@@ -38,6 +38,7 @@ def _common(prefix: str, ad_floor: float, tilt_max: float) -> dict[str, float]:
         f"{prefix}_TQ_RP": 0.4,  # roll/pitch torque limit, fraction of the rotors' authority
         f"{prefix}_TQ_YAW": 0.3,  # yaw torque limit, fraction of the rotors' authority
         f"{prefix}_OBS_W0": 40.0,  # rad/s, bandwidth of the swing-rate observer
+        f"{prefix}_SW_W0": 10.0,  # rad/s, bandwidth of the swing reference's rate/acceleration observer
         f"{prefix}_SW_CPL": 1.0,  # coupling v = u_xy + CPL u_swing (MODEL.md: +1 damps)
         f"{prefix}_SW_FF": 1.0,  # swing reference: 0 the paper's alpha_d = beta_d = 0, 1 the steady swing of ref.acc
     }
@@ -108,7 +109,8 @@ class SlidingModeController(Controller):
         w0 = gains[f"{prefix}_OBS_W0"]
         self._obs_a, self._obs_b, self._obs_l = RateObserver(w0), RateObserver(w0), RateObserver(w0)
         #: rates and accelerations of the swing reference (used when NFT_SW_FF != 0)
-        self._obs_ref = (RateObserver(w0), RateObserver(w0))
+        w_ref = gains[f"{prefix}_SW_W0"]
+        self._obs_ref = (RateObserver(w_ref), RateObserver(w_ref))
         self.reset()
 
     def reset(self) -> None:
