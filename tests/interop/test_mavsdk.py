@@ -66,7 +66,11 @@ async def fly(stack) -> dict:
         arm_watch = asyncio.ensure_future(_collect(telemetry.subscribe_armed(), armed))
         await until(lambda: track.pos is not None, 30, "a position", stack)
         out["home"] = await telemetry.home()
-        out["health_all_ok"] = await telemetry.health_all_ok()
+        loop = asyncio.get_running_loop()
+        end = loop.time() + 20  # health builds up from SYS_STATUS (1 Hz), HOME_POSITION and the position
+        while not (ok := await telemetry.health_all_ok()) and loop.time() < end:
+            await asyncio.sleep(0.2)
+        out["health_all_ok"] = ok
         out["ground_pos"] = track.pos
 
         await action.set_takeoff_altitude(TAKEOFF_ALT)
@@ -102,7 +106,6 @@ async def fly(stack) -> dict:
         await offboard.set_position_ned(PositionNedYaw(here[1], here[0], -here[2], 0.0))
         await offboard.start()
         target_enu = (east, north, -down)
-        loop = asyncio.get_running_loop()
         end = loop.time() + 60
         while math.dist(track.pos, target_enu) > OFFBOARD_TOL and loop.time() < end:
             await offboard.set_position_ned(PositionNedYaw(north, east, down, 0.0))
