@@ -44,8 +44,9 @@ def test_takeoff_hover_goto_spiral_land(make_stack):
     cx = sum(r["x"] for r in spiral) / len(spiral)
     cy = sum(r["y"] for r in spiral) / len(spiral)
     radii = [math.hypot(r["x"] - cx, r["y"] - cy) for r in spiral]
-    # a circle of the reference's 2 m radius, flown wide as the in-process case 3 is (rigid plant: 1.96 to 2.90 m)
-    assert 1.6 < min(radii) and max(radii) < 2.7
+    # a circle of the reference's 2 m radius (in-process, rigid plant, same window: 1.89 to 2.22 m;
+    # through the processes the start transient dips to about 1.55 m)
+    assert 1.4 < min(radii) and max(radii) < 2.5
     assert spiral[-1]["z"] > spiral[0]["z"] + 5.0  # climbing 0.5 m/s
     assert max(swing_deg(r) for r in spiral) < 30.0  # paper's case 3: 25.8 deg
 
