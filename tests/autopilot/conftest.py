@@ -1,9 +1,7 @@
 """Process fixtures: the real `python -m sitl` and `python -m autopilot`, and a raw pymavlink client."""
 from __future__ import annotations
 
-import math
 import os
-import random
 import socket
 import subprocess
 import sys
@@ -14,24 +12,7 @@ import pytest
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as M  # noqa: E402
 
-
-def _free(port: int) -> bool:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    try:
-        s.bind(("127.0.0.1", port))
-        return True
-    except OSError:
-        return False
-    finally:
-        s.close()
-
-
-def free_instance() -> int:
-    """An instance number whose simulator, GCS and API ports are all free."""
-    for i in random.sample(range(30, 90), 60):
-        if all(_free(p) for p in (4560 + i, 18570 + i, 14580 + i)):
-            return i
-    raise RuntimeError("no free instance")
+from qspse.stack import free_instance  # noqa: E402
 
 
 class Client:

@@ -71,12 +71,15 @@ class Stack(ProcessStack):
 
 
 class ModeRecorder:
-    """The sequence of distinct modes, and the NAMED_VALUE_FLOAT names, an observer sees on the wire."""
+    """What an observer sees on the wire: the sequence of distinct modes, the NAMED_VALUE_FLOAT names,
+    the STATUSTEXTs and the mission items reached (in order)."""
 
     def __init__(self, vehicle: Vehicle) -> None:
         self.modes: list[str] = []
         self.since: dict[str, float] = {}  #: mode -> vehicle time it was last entered, s
         self.named: set[str] = set()
+        self.texts: list[str] = []
+        self.reached: list[int] = []
         self._vehicle = vehicle
         self.armed_seen = False
         vehicle.on_message = self._on_message
@@ -91,6 +94,10 @@ class ModeRecorder:
             self.armed_seen |= bool(msg.base_mode & 128)
         elif kind == "NAMED_VALUE_FLOAT":
             self.named.add(msg.name)
+        elif kind == "STATUSTEXT":
+            self.texts.append(msg.text)
+        elif kind == "MISSION_ITEM_REACHED" and msg.seq not in self.reached:
+            self.reached.append(msg.seq)
 
 
 def rows_between(rows: list[dict[str, float]], t0: float, t1: float) -> list[dict[str, float]]:

@@ -11,15 +11,6 @@ def test_switching_controller_mid_hover_keeps_the_vehicle_up(make_stack):
     stack = make_stack()
     obs = stack.observer()
     seen = ModeRecorder(obs)
-    texts: list[str] = []
-    on_message = obs.on_message
-
-    def record(msg) -> None:
-        on_message(msg)
-        if msg.get_type() == "STATUSTEXT":
-            texts.append(msg.text)
-
-    obs.on_message = record
     code, out = stack.gcs(obs, "takeoff", "2", "--wait")
     assert code == 0, out
     hover_from = obs.telemetry.time_boot
@@ -30,7 +21,7 @@ def test_switching_controller_mid_hover_keeps_the_vehicle_up(make_stack):
         t0 = obs.telemetry.time_boot
         while obs.telemetry.time_boot < t0 + 6.0 and time.monotonic() < end:  # 6 s of vehicle time each
             obs.read(0.05)
-        assert f"Flying with {NAMES[value]}" in texts, texts
+        assert f"Flying with {NAMES[value]}" in seen.texts, seen.texts
     rows = [r for r in stack.truth_rows() if r["t"] >= hover_from + 1.0]
     assert rows and all(r["armed"] == 1.0 for r in rows)
     assert max(abs(r["z"] - 2.0) for r in rows) < 0.5  # up, within half a metre of the hover height

@@ -20,15 +20,6 @@ def test_gcs_flies_each_mission_format_through_every_waypoint(make_stack, name, 
     stack = make_stack()
     obs = stack.observer()
     seen = ModeRecorder(obs)
-    reached: list[int] = []
-    on_message = obs.on_message
-
-    def record(msg) -> None:
-        on_message(msg)
-        if msg.get_type() == "MISSION_ITEM_REACHED" and msg.seq not in reached:
-            reached.append(msg.seq)
-
-    obs.on_message = record
     code, out = stack.gcs(obs, "mission", "run", str(EXAMPLES / name), "--wait", "--wait-timeout", "150")
     assert code == 0 and "mission: done" in out, out
     assert "AUTO.MISSION" in seen.modes
@@ -37,8 +28,8 @@ def test_gcs_flies_each_mission_format_through_every_waypoint(make_stack, name, 
         closest = min(math.dist((r["x"], r["y"], r["z"]), corner) for r in rows)
         assert closest < RADIUS, (name, corner, closest)
     corner_seqs = [first_corner_seq + i for i in range(3)]
-    assert [s for s in reached if s in corner_seqs] == corner_seqs  # reached, in order
+    assert [s for s in seen.reached if s in corner_seqs] == corner_seqs  # reached, in order
     if name == "square.waypoints":
-        assert 0 not in reached  # the home line is not flown
+        assert 0 not in seen.reached  # the home line is not flown
     assert rows[-1]["armed"] == 0.0 and abs(rows[-1]["z"] - 0.15) < 0.05  # landed and disarmed
     assert max(r["load_z"] for r in rows) > 1.0  # the load was lifted
