@@ -4,7 +4,9 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 
+from autopilot.link.tlog import TlogWriter
 from gcs.commands import CommandTimeout
 from gcs.display import status_report, watch_line
 from gcs.mission_client import MissionClient, MissionError
@@ -48,6 +50,28 @@ def cmd_watch(vehicle: Vehicle, args) -> int:
             print(watch_line(vehicle.telemetry), flush=True)
     except KeyboardInterrupt:
         pass
+    return 0
+
+
+def cmd_log(vehicle: Vehicle, args) -> int:
+    """Record every message from the vehicle to a .tlog (wall-clock Unix time stamps, flushed as written)."""
+    count = 0
+    with open(args.file, "wb") as f:
+        tlog = TlogWriter(f)
+
+        def record(msg) -> None:
+            nonlocal count
+            tlog.write(round(time.time() * 1e6), [msg.get_msgbuf()])
+            count += 1
+
+        vehicle.on_message = record
+        end = vehicle.clock() + (args.duration if args.duration is not None else math.inf)
+        try:
+            while vehicle.clock() < end:
+                vehicle.read(min(0.1, max(0.0, end - vehicle.clock())))
+        except KeyboardInterrupt:
+            pass
+    print(f"logged {count} messages to {args.file}", flush=True)
     return 0
 
 
@@ -217,6 +241,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rate", type=float, default=5.0, help="lines per second (default 5)")
     p.add_argument("--duration", type=float, default=None, help="stop after this long, s (default: until Ctrl-C)")
     p.set_defaults(run=cmd_watch)
+    p = sub.add_parser("log", help="record everything the vehicle sends to a .tlog until Ctrl-C or --duration")
+    p.add_argument("file", help="the .tlog to write")
+    p.add_argument("--duration", type=float, default=None, help="stop after this many wall seconds")
+    p.set_defaults(run=cmd_log)
     sub.add_parser("arm", help="arm").set_defaults(run=cmd_arm)
     p = sub.add_parser("disarm", help="disarm")
     p.add_argument("--force", action="store_true", help="even in flight")
