@@ -48,7 +48,7 @@ class EnergyController(Controller):
     def __init__(self, params: PlantParams, gains: dict[str, float] | None = None) -> None:
         g = self.gains = merged(energy_defaults(), gains)
         self.M, self.L0, self.kc, self.grav = params.M, params.L0, params.k, params.g
-        self.thrust_max = 4.0 * params.c_T * params.w_max ** 2
+        self.thrust_max = params.max_thrust
         self.kp, self.kd, self.lam = g["ENG_KP"], g["ENG_KD"], g["ENG_LAMBDA"]
         self.lz, self.kz, self.gamma = g["ENG_Z_LAM"], g["ENG_Z_K"], g["ENG_GAMMA"]
         self.tilt_max = g["ENG_TILT_MAX"]

@@ -44,7 +44,7 @@ class PidLqrController(Controller):
     def __init__(self, params: PlantParams, gains: dict[str, float] | None = None) -> None:
         g = self.gains = merged(pid_lqr_defaults(), gains)
         self.mass, self.grav = params.M + params.m, params.g
-        self.thrust_max = 4.0 * params.c_T * params.w_max ** 2
+        self.thrust_max = params.max_thrust
         self.kxy = (g["PID_XY_P"], g["PID_XY_I"], g["PID_XY_D"])
         self.kz = (g["PID_Z_P"], g["PID_Z_I"], g["PID_Z_D"])
         self.i_max, self.tilt_max = g["PID_I_MAX"], g["PID_TILT_MAX"]

@@ -97,7 +97,7 @@ class SlidingModeController(Controller):
         self._law = law
         self.M, self.L0, self.kc, self.g = params.M, params.L0, params.k, params.g
         self.Ixx, self.Iyy, self.Izz = params.Ixx, params.Iyy, params.Izz
-        self.thrust_max = 4.0 * params.c_T * params.w_max ** 2
+        self.thrust_max = params.max_thrust
         self.gains = dict(gains)
         self.gx, self.gz, self.gatt, self.gyaw, self.ga, self.gb = (
             channel_gains(gains, f"{prefix}_{ch}", fields) for ch in CHANNELS)

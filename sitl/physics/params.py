@@ -46,6 +46,11 @@ class PlantParams:
         return self.L0 + self.m * self.g / self.k
 
     @property
+    def max_thrust(self) -> float:
+        """Collective thrust with every rotor at w_max, 4 c_T w_max^2, N."""
+        return 4.0 * self.c_T * self.w_max ** 2
+
+    @property
     def hover_speed(self) -> float:
         """Rotor speed that carries quadrotor and load, sqrt((M + m) g / (4 c_T)), rad/s."""
         return sqrt((self.M + self.m) * self.g / (4.0 * self.c_T))
