@@ -18,6 +18,7 @@ from pathlib import Path
 from autopilot.app import COMPONENT, Autopilot, AutopilotConfig
 from autopilot.control import CONTROLLER_NAMES
 from autopilot.link.channel import MavChannel
+from autopilot.link.fast_codec import SIM_LINK_MESSAGES
 from autopilot.link.tlog import TlogWriter
 from autopilot.link.transport import UdpTransport
 from autopilot.params import CONTROLLERS
@@ -27,6 +28,8 @@ SIM_BASE_PORT = 4560
 GCS_LOCAL_BASE, GCS_REMOTE = 18570, 14550
 API_LOCAL_BASE, API_REMOTE_BASE = 14580, 14540
 TICK_S = 0.02  #: wall seconds between Autopilot.tick calls (heartbeats when idle, parameter/mission streams)
+TLOG_FLUSH_S = 0.02  #: wall seconds between tlog flushes: a killed autopilot loses at most this much of its log
+TLOG_BUFFER = 1 << 20  #: bytes; far more than a flush period holds, so records reach the file whole
 
 
 def data_dir() -> Path:
@@ -97,11 +100,11 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
         instance=i, plant=PlantParams(M=args.mass, m=args.load_mass, L0=args.cable_l0, k=args.cable_k),
         params=_params(args.param, args.controller), param_file=str(param_file),
         idle=args.idle, start_armed=args.armed)
-    tlog = TlogWriter(open(tlog_path, "wb"))
+    tlog = TlogWriter(open(tlog_path, "wb", buffering=TLOG_BUFFER), flush_each=False)  # run() flushes
     logging.getLogger("autopilot").info("tlog %s, parameters saved to %s", tlog_path, param_file)
     sysid = cfg.sysid
     sim = MavChannel("sim", UdpTransport((args.host, 0), (args.host, SIM_BASE_PORT + i)), sysid, COMPONENT, tlog,
-                     robust=False)  # our own simulator: whole datagrams, parsed fast
+                     robust=False, fast=SIM_LINK_MESSAGES)  # our own simulator: whole datagrams, parsed fast
     gcs_remote = args.gcs_remote or ("127.0.0.1", GCS_REMOTE)
     api_remote = args.api_remote or ("127.0.0.1", API_REMOTE_BASE + i)
     gcs = MavChannel("gcs", UdpTransport((args.host, GCS_LOCAL_BASE + i), gcs_remote), sysid, COMPONENT, tlog)
@@ -114,11 +117,16 @@ def run(ap: Autopilot, channels: list[tuple[MavChannel, bool]]) -> None:
     by_fd = {ch.transport.fileno(): (ch, is_sim) for ch, is_sim in channels}
     fds = list(by_fd)
     clock = time.monotonic
+    tlogs = {ch.tlog for ch, _ in channels if ch.tlog is not None}
     ap.tick(clock())
-    last_tick = clock()
+    last_tick = last_flush = clock()
     while True:
         ready = select.select(fds, (), (), TICK_S)[0]
         wall = clock()
+        if wall - last_flush >= TLOG_FLUSH_S:
+            last_flush = wall
+            for tlog in tlogs:
+                tlog.flush()
         for fd in ready:
             ch, is_sim = by_fd[fd]
             for data, _addr in ch.transport.recv():

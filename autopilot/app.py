@@ -21,7 +21,7 @@ from autopilot.param_binding import (COMMANDER_PARAMS, HOME_PARAMS, commander_co
                                      controller_name, register_gains)
 from autopilot.params import ParamServer, ParamStore
 from autopilot.modes import Mode
-from autopilot.sim_link import ActuatorEncoder, FrameAssembler
+from autopilot.sim_link import FrameAssembler, actuator_packet
 from autopilot.telemetry import TelemetryScheduler
 from autopilot import telemetry_messages as tm
 from sitl.physics import PlantParams, allocation
@@ -135,7 +135,6 @@ class Autopilot:
         self.params.subscribe(self._on_param)
         self.meas: Measurement | None = None
         self.assembler = FrameAssembler()
-        self.encoder = ActuatorEncoder()
         self.sim_schedule = TelemetryScheduler({tm.HEARTBEAT: 1.0})
         self.links: list[tuple[MavChannel, TelemetryScheduler]] = []
         self.frames = 0
@@ -280,7 +279,7 @@ class Autopilot:
         self._flying = out.motors == Motors.FLY
         sim = self.sim
         sim.time_us = t_us
-        answer = sim.pack([self.encoder.fill(t_us, self._controls, cmd.armed)])
+        answer = actuator_packet(sim, t_us, self._controls, cmd.armed)
         sim.transport.send(answer)
         self._last_answer = answer
         if self.sim_schedule.due(t):

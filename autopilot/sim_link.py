@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from autopilot.control.base import Measurement
-from autopilot.link.channel import mavlink
+from autopilot.link.channel import MavChannel, mavlink
 from sitl.physics import frames
 
 SAFETY_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
@@ -43,17 +43,11 @@ class FrameAssembler:
         return None
 
 
-class ActuatorEncoder:
-    """Fills one reusable HIL_ACTUATOR_CONTROLS message with rotor commands."""
+_HIL_ACTUATOR_CONTROLS = mavlink.MAVLink_hil_actuator_controls_message
+_UNUSED = (0.0,) * 12
 
-    def __init__(self) -> None:
-        self.msg = mavlink.MAVLink_hil_actuator_controls_message(0, [0.0] * 16, 0, 0)
 
-    def fill(self, time_usec: int, controls: tuple[float, float, float, float],
-             armed: bool) -> mavlink.MAVLink_hil_actuator_controls_message:
-        """The message for this frame: controls = rotor speeds / w_max in [0, 1], PX4 quad-X order."""
-        m = self.msg
-        m.time_usec = time_usec
-        m.controls = [controls[0], controls[1], controls[2], controls[3]] + [0.0] * 12
-        m.mode = SAFETY_ARMED if armed else 0
-        return m
+def actuator_packet(channel: MavChannel, time_usec: int, controls: tuple[float, float, float, float],
+                    armed: bool) -> bytes:
+    """HIL_ACTUATOR_CONTROLS for this frame: controls = rotor speeds / w_max in [0, 1], PX4 quad-X order."""
+    return channel.encode(_HIL_ACTUATOR_CONTROLS, time_usec, controls + _UNUSED, SAFETY_ARMED if armed else 0, 0)

@@ -5,6 +5,7 @@ import logging
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
 from sitl.actuators import MotorInput
 from sitl.frame import FrameEncoder, make_mavlink
 from sitl.options import SimOptions
@@ -13,7 +14,6 @@ from sitl.scenario import build_plant
 log = logging.getLogger("sitl")
 
 _HIL_ACTUATOR_CONTROLS = mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
-_BAD_DATA = mavlink.MAVLink_bad_data
 
 
 class SimCore:
@@ -26,6 +26,7 @@ class SimCore:
         self.substeps = opts.substeps
         self.t_us = 0  #: simulated time of the current state (and of the next frame), us
         self.mav = make_mavlink(opts.instance)
+        self._codec = FastCodec(self.mav, SIM_LINK_MESSAGES)
         self.motors = MotorInput(params.w_max)
         self.encoder = FrameEncoder(self.mav, params.has_load, max(1, round(1e6 / opts.cable_rate)))
         self.answered_us: int | None = None  #: echoed time of the last actuator message, us
@@ -40,21 +41,22 @@ class SimCore:
 
     def receive(self, data: bytes) -> bool:
         """Take one datagram from the autopilot; True when it held an actuator message."""
-        mav = self.mav
-        msgs = mav.parse_buffer(data)
+        mav, codec = self.mav, self._codec
+        bad = codec.bad
+        msgs = codec.parse(data)[0]
+        if codec.bad > bad:
+            self._reject(f"{codec.bad - bad} undecodable MAVLink packet(s) in a datagram of {len(data)} bytes")
         if mav.buf_len():
             self._reject(f"truncated datagram of {len(data)} bytes dropped")
             mav.buf, mav.buf_index, mav.expected_length = bytearray(), 0, mavlink.HEADER_LEN_V1 + 2
         got = False
-        for msg in msgs or ():
+        for msg in msgs:
             if msg.id == _HIL_ACTUATOR_CONTROLS:
                 why = self.motors.apply(msg.controls, msg.mode, self.t)
                 if why is not None:
                     self._reject(why)
                 self.answered_us = msg.time_usec
                 got = True
-            elif isinstance(msg, _BAD_DATA):
-                self._reject(f"bad MAVLink data: {msg.reason}")
         return got
 
     def advance(self) -> None:

@@ -1,14 +1,14 @@
-"""One control period's sensor messages, encoded by pymavlink and packed into one datagram.
+"""One control period's sensor messages, encoded by `FastCodec` and packed into one datagram.
 
 Order on the wire: [HEARTBEAT, once per simulated second], ATTITUDE, NAMED_VALUE_FLOAT
 SWING_A, SWING_B (with a load), [CABLE_L, CABLE_T at the cable rate, with a load],
 LOCAL_POSITION_NED last: it marks the frame complete. Every time_boot_ms is simulated time.
-The message objects are made once and refilled each frame.
 """
 from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
 from sitl.physics import frames
 
 SIM_COMPONENT = 51  #: component id of the simulator
@@ -22,57 +22,41 @@ def make_mavlink(instance: int) -> mavlink.MAVLink:
     return mav
 
 
+_ATTITUDE = mavlink.MAVLink_attitude_message
+_NAMED_VALUE_FLOAT = mavlink.MAVLink_named_value_float_message
+_POSITION = mavlink.MAVLink_local_position_ned_message
+_HEARTBEAT = (mavlink.MAVLink_heartbeat_message, mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+              mavlink.MAV_STATE_ACTIVE, 3)
+
+
 class FrameEncoder:
     """Encodes a plant's state into the simulator's per-period datagram."""
 
     def __init__(self, mav: mavlink.MAVLink, has_load: bool, cable_period_us: int) -> None:
-        self._mav = mav
+        self._codec = FastCodec(mav, SIM_LINK_MESSAGES)
         self._has_load = has_load
         self._cable_period_us = cable_period_us
         self._next_heartbeat_us = 0
         self._next_cable_us = 0
-        self._heartbeat = mavlink.MAVLink_heartbeat_message(
-            mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3)
-        self._attitude = mavlink.MAVLink_attitude_message(0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        self._swing_a = mavlink.MAVLink_named_value_float_message(0, b"SWING_A", 0.0)
-        self._swing_b = mavlink.MAVLink_named_value_float_message(0, b"SWING_B", 0.0)
-        self._cable_l = mavlink.MAVLink_named_value_float_message(0, b"CABLE_L", 0.0)
-        self._cable_t = mavlink.MAVLink_named_value_float_message(0, b"CABLE_T", 0.0)
-        self._position = mavlink.MAVLink_local_position_ned_message(0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     def encode(self, t_us: int, plant) -> bytes:
         """The datagram for simulated time t_us (us) from a `sitl.physics.Plant`'s state."""
-        mav = self._mav
+        encode = self._codec.encode
         ms = t_us // 1000
         parts = []
         if t_us >= self._next_heartbeat_us:
             self._next_heartbeat_us = t_us - t_us % HEARTBEAT_PERIOD_US + HEARTBEAT_PERIOD_US
-            parts.append(self._heartbeat.pack(mav))
-        att = self._attitude
+            parts.append(encode(*_HEARTBEAT))
         phi, theta, psi = plant.euler
-        att.roll, att.pitch, att.yaw = frames.euler_to_frd(phi, theta, psi)
-        att.rollspeed, att.pitchspeed, att.yawspeed = frames.rates_flu_to_frd(plant.body_rates)
-        att.time_boot_ms = ms
-        parts.append(att.pack(mav))
+        parts.append(encode(_ATTITUDE, ms, *frames.euler_to_frd(phi, theta, psi),
+                            *frames.rates_flu_to_frd(plant.body_rates)))
         if self._has_load:
             alpha, beta = plant.swing
-            self._swing_a.time_boot_ms = ms
-            self._swing_a.value = alpha
-            self._swing_b.time_boot_ms = ms
-            self._swing_b.value = beta
-            parts.append(self._swing_a.pack(mav))
-            parts.append(self._swing_b.pack(mav))
+            parts.append(encode(_NAMED_VALUE_FLOAT, ms, b"SWING_A", alpha))
+            parts.append(encode(_NAMED_VALUE_FLOAT, ms, b"SWING_B", beta))
             if t_us >= self._next_cable_us:
                 self._next_cable_us = t_us - t_us % self._cable_period_us + self._cable_period_us
-                self._cable_l.time_boot_ms = ms
-                self._cable_l.value = plant.cable_length
-                self._cable_t.time_boot_ms = ms
-                self._cable_t.value = plant.tension
-                parts.append(self._cable_l.pack(mav))
-                parts.append(self._cable_t.pack(mav))
-        pos = self._position
-        pos.time_boot_ms = ms
-        pos.x, pos.y, pos.z = frames.enu_to_ned(plant.pos)
-        pos.vx, pos.vy, pos.vz = frames.enu_to_ned(plant.vel)
-        parts.append(pos.pack(mav))
+                parts.append(encode(_NAMED_VALUE_FLOAT, ms, b"CABLE_L", plant.cable_length))
+                parts.append(encode(_NAMED_VALUE_FLOAT, ms, b"CABLE_T", plant.tension))
+        parts.append(encode(_POSITION, ms, *frames.enu_to_ned(plant.pos), *frames.enu_to_ned(plant.vel)))
         return b"".join(parts)

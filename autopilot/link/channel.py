@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 import os
+from typing import Any, Iterable
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
+from autopilot.link.fast_codec import FastCodec  # noqa: E402
 from autopilot.link.router import Message, Router  # noqa: E402
 from autopilot.link.tlog import TlogWriter  # noqa: E402
 from autopilot.link.transport import Transport  # noqa: E402
@@ -15,13 +17,15 @@ class MavChannel:
     """Encodes and sends, receives and parses MAVLink 2 on one transport; routes what it parses."""
 
     def __init__(self, name: str, transport: Transport, sysid: int, compid: int,
-                 tlog: TlogWriter | None = None, robust: bool = True) -> None:
+                 tlog: TlogWriter | None = None, robust: bool = True, fast: Iterable[type] = ()) -> None:
         """robust: resynchronise inside a datagram after garbage (pymavlink's robust parsing, ~35%
-        slower); False drops the rest of a datagram at the first bad packet (a trusted link)."""
+        slower); False drops the rest of a datagram at the first bad packet (a trusted link).
+        fast: message classes encoded and decoded by `FastCodec` (decoded as light tuples)."""
         self.name = name
         self.transport = transport
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         self.mav.robust_parsing = robust
+        self.codec = FastCodec(self.mav, fast)
         self.router = Router()
         self.tlog = tlog
         self.time_us = 0  #: stamp for the tlog, us (the autopilot's clock)
@@ -29,31 +33,37 @@ class MavChannel:
 
     def parse(self, data: bytes) -> list[Message]:
         """Messages in one datagram; undecodable bytes are counted in bad_packets and skipped."""
-        mav = self.mav
+        codec = self.codec
+        bad = codec.bad
         try:
-            msgs = mav.parse_buffer(data) or []
+            msgs, raws = codec.parse(data)
         except mavlink.MAVError:
             self.bad_packets += 1
+            mav = self.mav
             mav.buf, mav.buf_index, mav.expected_length = bytearray(), 0, mavlink.HEADER_LEN_V1 + 2
             return []
-        good = []
-        for m in msgs:
-            kind = m.get_type()
-            if kind == "BAD_DATA" or kind.startswith("UNKNOWN_"):
-                self.bad_packets += 1
-            else:
-                good.append(m)
-        if self.tlog is not None and good:
-            self.tlog.write(self.time_us, [m.get_msgbuf() for m in good])
-        return good
+        self.bad_packets += codec.bad - bad
+        if self.tlog is not None and raws:
+            self.tlog.write(self.time_us, raws)
+        return msgs
 
     def pack(self, msgs: list[Message]) -> bytes:
-        """Encode messages into one datagram (advances the sequence number)."""
+        """Encode pymavlink messages into one datagram (each advances the sequence number)."""
         mav = self.mav
-        bufs = [m.pack(mav) for m in msgs]
+        bufs = []
+        for m in msgs:
+            bufs.append(m.pack(mav))
+            mav.seq = (mav.seq + 1) & 0xFF
         if self.tlog is not None and bufs:
             self.tlog.write(self.time_us, bufs)
         return b"".join(bufs)
+
+    def encode(self, cls: type, *values: Any) -> bytes:
+        """One packet of a `fast` message class from its fields in pymavlink's constructor order (logged)."""
+        buf = self.codec.encode(cls, *values)
+        if self.tlog is not None:
+            self.tlog.write(self.time_us, (buf,))
+        return buf
 
     def send(self, msgs: list[Message]) -> None:
         """Encode messages and send them as one datagram."""

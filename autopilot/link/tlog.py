@@ -8,15 +8,22 @@ _STAMP = struct.Struct(">Q")
 
 
 class TlogWriter:
-    """Appends packets to a binary file, one write and flush per batch (flushed as written)."""
+    """Appends packets to a binary file; flushed at every write, or by `flush()` when flush_each is False."""
 
-    def __init__(self, file: BinaryIO) -> None:
+    def __init__(self, file: BinaryIO, flush_each: bool = True) -> None:
+        """flush_each False: the owner calls flush() before it waits for input (one write syscall per wake-up)."""
         self.file = file
+        self.flush_each = flush_each
 
     def write(self, time_us: int, packets: Iterable[bytes]) -> None:
         """Log packets (raw MAVLink bytes, one message each) stamped with time_us (us)."""
         stamp = _STAMP.pack(max(0, int(time_us)))
-        self.file.write(b"".join(stamp + bytes(p) for p in packets))
+        self.file.write(stamp + stamp.join(packets))  # every packet behind its stamp
+        if self.flush_each:
+            self.file.flush()
+
+    def flush(self) -> None:
+        """Hand everything written so far to the operating system."""
         self.file.flush()
 
     def close(self) -> None:
