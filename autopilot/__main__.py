@@ -22,6 +22,7 @@ from autopilot.link.fast_codec import SIM_LINK_MESSAGES
 from autopilot.link.tlog import TlogWriter
 from autopilot.link.transport import UdpTransport
 from autopilot.params import CONTROLLERS
+from sitl.cpu_affinity import pin_to_cpu
 from sitl.physics import PlantParams
 
 SIM_BASE_PORT = 4560
@@ -65,6 +66,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tlog", default=None, metavar="FILE",
                    help="write every MAVLink packet of every link to FILE (default: <data dir>/logs/"
                         "autopilot-<i>-<UTC time>.tlog; the data dir is $QSPSE_DATA_DIR or ~/.local/share/qspse)")
+    p.add_argument("--cpu", type=int, default=None, metavar="N",
+                   help="run on CPU core N only; lockstep is fastest with the simulator on the same core")
     p.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
 
 
@@ -148,6 +151,8 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
                         format=f"autopilot[{args.instance}] %(levelname)s %(message)s")
     signal.signal(signal.SIGTERM, signal.default_int_handler)
+    if args.cpu is not None:
+        pin_to_cpu(args.cpu)
     try:
         ap, channels = build(args)
     except OSError as e:

@@ -16,6 +16,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+from sitl.cpu_affinity import allowed_cpus, cpu_for_instance
+
 SIM_BASE, GCS_LOCAL_BASE, GCS_REMOTE, API_LOCAL_BASE, API_REMOTE_BASE = 4560, 18570, 14550, 14580, 14540
 STOP_GRACE_S = 10.0  #: wall seconds a child gets to exit after SIGTERM before SIGKILL
 
@@ -102,7 +104,9 @@ class Stack:
     """`python -m sitl` and `python -m autopilot` of one instance; logs, tlog, saved parameters and truth CSV in folder."""
 
     def __init__(self, folder: Path, instance: int | None = None, speed: str = "1",
-                 sim_args: tuple[str, ...] = (), ap_args: tuple[str, ...] = ()) -> None:
+                 sim_args: tuple[str, ...] = (), ap_args: tuple[str, ...] = (), pin: bool = True) -> None:
+        """pin: run the simulator and the autopilot on one CPU core (`cpu_for_instance`): in lockstep
+        they take turns, and on a shared VM a wake-up across cores costs more than a whole frame."""
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.instance = free_instance() if instance is None else instance
@@ -112,11 +116,12 @@ class Stack:
         self.procs: dict[str, subprocess.Popen] = {}
         self.exit_codes: dict[str, int] = {}  #: the children's exit codes, once stopped
         self._logs: list = []
+        cpu = ("--cpu", str(cpu_for_instance(self.instance))) if pin and len(allowed_cpus()) > 1 else ()
         self._argv = {
             "sitl": ["-m", "sitl", "--instance", str(self.instance), "--speed", speed,
-                     "--truth-log", str(self.truth), *sim_args],
+                     "--truth-log", str(self.truth), *cpu, *sim_args],
             "autopilot": ["-m", "autopilot", "--instance", str(self.instance), "--tlog", str(self.tlog),
-                          "--param-file", str(self.folder / "params.json"), *ap_args],
+                          "--param-file", str(self.folder / "params.json"), *cpu, *ap_args],
         }
 
     def start(self) -> Stack:

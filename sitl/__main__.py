@@ -5,6 +5,7 @@ import logging
 import signal
 import sys
 
+from sitl.cpu_affinity import pin_to_cpu
 from sitl.options import parse
 from sitl.server import serve
 
@@ -12,6 +13,8 @@ from sitl.server import serve
 def main(argv: list[str] | None = None) -> int:
     """Parse the options, log to stderr and serve until done or stopped."""
     opts = parse(argv)
+    if opts.cpu is not None:
+        pin_to_cpu(opts.cpu)
     logging.basicConfig(level=logging.INFO, stream=sys.stderr,
                         format=f"sitl[{opts.instance}] %(levelname)s %(message)s")
     signal.signal(signal.SIGTERM, signal.default_int_handler)

@@ -38,6 +38,7 @@ class SimOptions:
     duration: float | None = None  #: stop after this much simulated time, s (None: run until stopped)
     truth_log: str | None = None  #: CSV file of ground truth, written at truth_rate
     truth_rate: float = 100.0  #: ground-truth log rate, Hz
+    cpu: int | None = None  #: run on this CPU core only (None: wherever the OS puts it)
 
     @property
     def port(self) -> int:
@@ -94,6 +95,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                       help="exit after this much simulated time, s (default: run until stopped)")
     link.add_argument("--truth-log", default=None, metavar="CSV", help="write ground truth to this CSV file")
     link.add_argument("--truth-rate", type=_positive, default=d.truth_rate, help="ground-truth log rate, Hz (default 100)")
+    link.add_argument("--cpu", type=int, default=None, metavar="N",
+                      help="run on CPU core N only; lockstep is fastest with the autopilot on the same core")
     phys = parser.add_argument_group("physics")
     phys.add_argument("--model", choices=("rigid", "euler"), default=d.model, help="attitude model (default rigid)")
     phys.add_argument("--integrator", choices=("semi-implicit", "rk4", "euler"), default=d.integrator,
@@ -136,7 +139,7 @@ def from_namespace(ns: argparse.Namespace) -> SimOptions:
         ground=ns.ground, wind=tuple(ns.wind), gust=ns.gust, seed=ns.seed,
         force_pulses=tuple(tuple(p) for p in ns.pulse), swing_pulses=tuple(tuple(p) for p in ns.swing_pulse),
         speed=ns.speed, free_run=ns.free_run, duration=ns.duration,
-        truth_log=ns.truth_log, truth_rate=ns.truth_rate,
+        truth_log=ns.truth_log, truth_rate=ns.truth_rate, cpu=ns.cpu,
     )
 
 

@@ -76,3 +76,22 @@ def test_wind_option_drifts_the_vehicle_downwind():
     _hover(core, 1.0)
     assert core.plant.vel[1] > 0.05  # north wind component carries it north
     assert abs(core.plant.vel[0]) < 1e-6
+
+
+def test_cpu_option_pins_the_simulator_and_a_bad_core_is_refused():
+    import os
+    import subprocess
+    import sys
+
+    from sitl.cpu_affinity import allowed_cpus, cpu_for_instance
+
+    cpus = allowed_cpus()
+    assert cpu_for_instance(len(cpus) + 1) == cpus[1 % len(cpus)]
+    code = ("import os, sys; from sitl.cpu_affinity import pin_to_cpu; pin_to_cpu(int(sys.argv[1])); "
+            "print(sorted(os.sched_getaffinity(0)))")
+    out = subprocess.run([sys.executable, "-c", code, str(cpus[-1])], capture_output=True, text=True, timeout=30)
+    assert out.stdout.strip() == f"[{cpus[-1]}]"
+    bad = subprocess.run([sys.executable, "-m", "sitl", "--cpu", str(max(cpus) + 64), "--duration", "0.01"],
+                         capture_output=True, text=True, timeout=30)
+    assert bad.returncode != 0 and "cannot run on that core" in bad.stderr
+    assert os.sched_getaffinity(0) == set(cpus)  # this process untouched
