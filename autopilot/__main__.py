@@ -132,7 +132,8 @@ def run(ap: Autopilot, channels: list[tuple[MavChannel, bool]]) -> None:
                 tlog.flush()
         for fd in ready:
             ch, is_sim = by_fd[fd]
-            for data, _addr in ch.transport.recv():
+            # one simulator frame per wake-up (select reports the next at once): no empty read per frame
+            for data, _addr in ch.transport.recv(1 if is_sim else 0):
                 if is_sim:
                     ap.on_sim_datagram(data, wall)
                 else:

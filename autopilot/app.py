@@ -172,11 +172,8 @@ class Autopilot:
     def on_sim_datagram(self, data: bytes, wall: float) -> None:
         """A datagram from the simulator arrived at wall-clock time wall (s)."""
         self.clocks.wall = wall
-        add = self.assembler.add
-        for msg in self.sim.parse(data):
-            meas = add(msg)
-            if meas is not None:
-                self._frame(meas, wall)
+        for meas in self.assembler.measurements(self.sim.parse(data)):
+            self._frame(meas, wall)
 
     def on_gcs_datagram(self, ch: MavChannel, data: bytes, wall: float) -> None:
         """A datagram from a ground station / API client on channel ch arrived at wall time wall (s)."""
@@ -264,10 +261,11 @@ class Autopilot:
             if out.reset_controller:
                 self.controller.reset()
             c = self.controller.update(meas, out.ref, self._period)
-            if math.isfinite(c.thrust) and all(math.isfinite(v) for v in c.torque):
-                w_max = self._w_max
+            tx, ty, tz = c.torque
+            if math.isfinite(c.thrust + tx + ty + tz):  # a sum is finite only if every term is
+                k = 1.0 / self._w_max
                 w = allocation.rotors_from_wrench(self.cfg.plant, c.thrust, c.torque)
-                self._controls = (w[0] / w_max, w[1] / w_max, w[2] / w_max, w[3] / w_max)
+                self._controls = (w[0] * k, w[1] * k, w[2] * k, w[3] * k)
                 self._bad_output = False
             elif not self._bad_output:  # said once per episode, not every frame
                 self._bad_output = True

@@ -13,8 +13,8 @@ class Transport(Protocol):
     def send(self, data: bytes) -> None:
         """Send one datagram to the current peer (dropped if there is none)."""
 
-    def recv(self) -> list[tuple[bytes, Address]]:
-        """All datagrams waiting now (never blocks), with their source addresses."""
+    def recv(self, limit: int = 0) -> list[tuple[bytes, Address]]:
+        """The datagrams waiting now, at most limit of them (0: all; never blocks), with their sources."""
 
     def fileno(self) -> int:
         """A selectable descriptor that becomes readable when data waits."""
@@ -48,10 +48,10 @@ class UdpTransport:
         except OSError:  # ICMP port unreachable from an earlier send, or buffer full
             self.sent_errors += 1
 
-    def recv(self) -> list[tuple[bytes, Address]]:
-        """Drain the socket; the last sender becomes the peer."""
+    def recv(self, limit: int = 0) -> list[tuple[bytes, Address]]:
+        """Drain the socket (at most limit datagrams, 0: all); the last sender becomes the peer."""
         out = []
-        while True:
+        while not limit or len(out) < limit:
             try:
                 data, addr = self.sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
