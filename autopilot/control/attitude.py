@@ -22,8 +22,9 @@ def tilt_from_direction(vx: float, vy: float, psi: float, max_tilt: float) -> tu
         vx, vy = vx * lim / n, vy * lim / n
     sps, cps = math.sin(psi), math.cos(psi)
     phi_d = math.asin(vx * sps - vy * cps)
-    theta_d = math.asin(max(-1.0, min(1.0, (vx * cps + vy * sps) / math.cos(phi_d))))
-    return phi_d, theta_d
+    st = (vx * cps + vy * sps) / math.cos(phi_d)
+    st = st if st < 1.0 else 1.0  # clamps as conditionals: equal to min/max, faster
+    return phi_d, math.asin(st if st > -1.0 else -1.0)
 
 
 def torque_limits(params: PlantParams, frac_rp: float, frac_yaw: float) -> tuple[float, float]:
@@ -36,5 +37,9 @@ def torque_limits(params: PlantParams, frac_rp: float, frac_yaw: float) -> tuple
 
 def clip_torque(tau_x: float, tau_y: float, tau_z: float, rp_max: float, yaw_max: float) -> tuple[float, float, float]:
     """Torques (N m) clipped to the roll/pitch and yaw limits, body FLU."""
-    return (min(max(tau_x, -rp_max), rp_max), min(max(tau_y, -rp_max), rp_max),
-            min(max(tau_z, -yaw_max), yaw_max))
+    # conditionals equal to min(max(tau, -limit), limit), several times faster than the builtins
+    tau_x = -rp_max if -rp_max > tau_x else tau_x
+    tau_y = -rp_max if -rp_max > tau_y else tau_y
+    tau_z = -yaw_max if -yaw_max > tau_z else tau_z
+    return (rp_max if rp_max < tau_x else tau_x, rp_max if rp_max < tau_y else tau_y,
+            yaw_max if yaw_max < tau_z else tau_z)

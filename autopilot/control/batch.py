@@ -20,11 +20,6 @@ from autopilot.control.sliding import ChannelGains, linear_channel, nft_channel
 from autopilot.control.sliding_mode import SlidingModeController, steady_swing
 
 
-def sig(x: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """Sign-preserving power |x|^a sgn(x), elementwise (as sliding.sig, but -0.0 for x = -0.0)."""
-    return np.copysign(np.abs(x) ** a, x)
-
-
 class ChannelArrays:
     """Gains of C channels of N vehicles, each field an array of shape (C, N), with derived constants."""
 
@@ -32,7 +27,7 @@ class ChannelArrays:
         g = np.array(rows, dtype=float).transpose(2, 0, 1)  # (field, C, N)
         self.c1, self.c2, self.k, self.eps, self.mu1, self.mu2, self.delta = g
         self.c1mu1, self.c2mu2 = self.c1 * self.mu1, self.c2 * self.mu2
-        self.mu1m1, self.twom2, self.mu2m1 = self.mu1 - 1.0, 2.0 - self.mu2, self.mu2 - 1.0
+        self.mu1m1, self.mu2m1 = self.mu1 - 1.0, self.mu2 - 1.0
 
 
 BatchLaw = Callable[[np.ndarray, np.ndarray, ChannelArrays], tuple[np.ndarray, np.ndarray, np.ndarray]]
@@ -40,11 +35,13 @@ BatchLaw = Callable[[np.ndarray, np.ndarray, ChannelArrays], tuple[np.ndarray, n
 
 def nft_channels(e: np.ndarray, e_dot: np.ndarray, g: ChannelArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Terminal law of C channels at once, (w, s, ds/de_dot) each (C, N), as sliding.nft_channel."""
-    ae, ad = np.abs(e), np.abs(e_dot)
-    s = e + g.c1 * sig(e, g.mu1) + g.c2 * sig(e_dot, g.mu2)
-    w = (sig(e_dot, g.twom2) * (1.0 + g.c1mu1 * ae ** g.mu1m1) / g.c2mu2
-         + g.k * s + g.eps * np.clip(s / g.delta, -1.0, 1.0))
-    return w, s, g.c2mu2 * ad ** g.mu2m1
+    pe = np.abs(e) ** g.mu1m1
+    pd = np.abs(e_dot) ** g.mu2m1
+    s = e + g.c1 * (e * pe) + g.c2 * (e_dot * pd)
+    ds = g.c2mu2 * pd
+    eq = np.divide(e_dot * (1.0 + g.c1mu1 * pe), ds, out=np.zeros_like(ds), where=ds != 0.0)
+    w = eq + g.k * s + g.eps * np.clip(s / g.delta, -1.0, 1.0)
+    return w, s, ds
 
 
 def linear_channels(e: np.ndarray, e_dot: np.ndarray, g: ChannelArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -82,8 +82,8 @@ class EnergyController(Controller):
         cx, cy, cvx, cvy = x, y, vx, vy
         if meas.swing is not None:
             a, b = meas.swing
-            _, da = self._obs_a.update(a, dt)
-            _, db = self._obs_b.update(b, dt)
+            da = self._obs_a.update(a, dt)
+            db = self._obs_b.update(b, dt)
             L = self.L0 + max(m_hat - self.M, 0.0) * grav / self.kc
             ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
             lam = self.lam * L

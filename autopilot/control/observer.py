@@ -11,7 +11,7 @@ below w0 with a second-order roll-off above it. The default w0 = 40 rad/s is ten
 pendulum frequency of the load (about 3.6 rad/s), so the rate lags by about 2 zeta / w0 = 50 ms
 at most, while sensor noise above 40 rad/s is rejected at 40 dB/decade. `acc` after an update
 is v_hat_dot = w0^2 (y - x_hat), the second derivative through the same filter (used on the
-smooth swing reference, not on measurements).
+smooth swing reference, not on measurements); `x` is the filtered value.
 """
 from __future__ import annotations
 
@@ -19,11 +19,12 @@ from __future__ import annotations
 class RateObserver:
     """Estimates a signal's rate from its samples; time enters only through dt."""
 
-    __slots__ = ("w0", "zeta", "x", "v", "acc", "_started")
+    __slots__ = ("w0", "zeta", "x", "v", "acc", "_started", "_w0w0", "_zw2")
 
     def __init__(self, w0: float = 40.0, zeta: float = 1.0) -> None:
         self.w0 = w0
         self.zeta = zeta
+        self._w0w0, self._zw2 = w0 * w0, 2.0 * zeta * w0
         self.reset()
 
     def reset(self) -> None:
@@ -33,15 +34,14 @@ class RateObserver:
         self.acc = 0.0  #: v_hat_dot = w0^2 (y - x_hat): the second derivative, filtered alike
         self._started = False
 
-    def update(self, y: float, dt: float) -> tuple[float, float]:
-        """Feed one sample y taken dt seconds after the previous; returns (value, rate)."""
+    def update(self, y: float, dt: float) -> float:
+        """Feed one sample y taken dt seconds after the previous; returns the rate (the value is `x`)."""
         if not self._started:
             self.x, self.v, self._started = y, 0.0, True
-            return self.x, self.v
-        w0 = self.w0
+            return 0.0
         r = y - self.x
-        self.acc = w0 * w0 * r
+        self.acc = acc = self._w0w0 * r
         # semi-implicit Euler: stable for w0 dt < 1 (w0 = 40 rad/s at dt = 1 ms gives 0.04)
-        self.v += self.acc * dt
-        self.x += (self.v + 2.0 * self.zeta * w0 * r) * dt
-        return self.x, self.v
+        self.v = v = self.v + acc * dt
+        self.x += (v + self._zw2 * r) * dt
+        return v

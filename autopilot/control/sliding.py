@@ -6,7 +6,6 @@ the sliding variable `s`, and `ds/de_dot` (the factor the adaptive laws need).
 """
 from __future__ import annotations
 
-from math import copysign
 from typing import NamedTuple
 
 
@@ -47,20 +46,37 @@ class ChannelGains(NamedTuple):
     delta: float  #: boundary-layer width on s
 
 
-def nft_channel(e: float, e_dot: float, g: ChannelGains) -> tuple[float, float, float]:
+NftTerms = tuple[float, float, float, float, float, float, float, float, float]
+
+
+def nft_terms(g: ChannelGains) -> NftTerms:
+    """The constants nft_channel needs, derived once from a channel's gains:
+    (c1, c2, k, eps, delta, c1 mu1, c2 mu2, mu1 - 1, mu2 - 1), a plain tuple (fastest to unpack)."""
+    return (g.c1, g.c2, g.k, g.eps, g.delta, g.c1 * g.mu1, g.c2 * g.mu2, g.mu1 - 1.0, g.mu2 - 1.0)
+
+
+def nft_channel(e: float, e_dot: float, t: NftTerms) -> tuple[float, float, float]:
     """Nonsingular fast terminal law: (w, s, ds/de_dot) for s = e + c1 sig(e)^mu1 + c2 sig(e_dot)^mu2.
 
-    The powers are written out with math.copysign (the hot path: about half the cost of sig
-    calls; equal to sig but for the sign of a zero result).
+    Two powers a call (the hot path): with pe = |e|^(mu1-1) and pd = |e_dot|^(mu2-1),
+    sig(e)^mu1 = e pe, sig(e_dot)^mu2 = e_dot pd, ds/de_dot = c2 mu2 pd, and the equivalent
+    term sig(e_dot)^(2-mu2) (1 + c1 mu1 |e|^(mu1-1)) / (c2 mu2) = e_dot (1 + c1 mu1 pe) / (ds/de_dot),
+    0 at e_dot = 0.
     """
-    c1, c2, k, eps, mu1, mu2, delta = g
-    ae = abs(e)
-    ad = abs(e_dot)
-    s = e + c1 * copysign(ae ** mu1, e) + c2 * copysign(ad ** mu2, e_dot)
+    c1, c2, k, eps, delta, c1mu1, c2mu2, mu1m1, mu2m1 = t
+    pe = abs(e) ** mu1m1
+    pd = abs(e_dot) ** mu2m1
+    s = e + c1 * (e * pe) + c2 * (e_dot * pd)
+    ds = c2mu2 * pd
     r = s / delta
-    w = (copysign(ad ** (2.0 - mu2), e_dot) * (1.0 + c1 * mu1 * ae ** (mu1 - 1.0)) / (c2 * mu2)
+    w = ((e_dot * (1.0 + c1mu1 * pe) / ds if ds else 0.0)
          + k * s + eps * (1.0 if r > 1.0 else -1.0 if r < -1.0 else r))
-    return w, s, c2 * mu2 * ad ** (mu2 - 1.0)
+    return w, s, ds
+
+
+def linear_terms(g: ChannelGains) -> ChannelGains:
+    """The constants linear_channel needs: the gains themselves."""
+    return g
 
 
 def linear_channel(e: float, e_dot: float, g: ChannelGains) -> tuple[float, float, float]:

@@ -21,9 +21,9 @@ from autopilot.control.attitude import clip_torque, tilt_from_direction, torque_
 from autopilot.control.base import Command, Controller, Measurement, Reference
 from autopilot.control.gains import LINEAR_FIELDS, NFT_FIELDS, channel_gains, channel_table, merged
 from autopilot.control.observer import RateObserver
-from autopilot.control.sliding import ChannelGains, linear_channel, nft_channel
+from autopilot.control.sliding import ChannelGains, linear_channel, linear_terms, nft_channel, nft_terms
 
-ChannelLaw = Callable[[float, float, ChannelGains], tuple[float, float, float]]
+ChannelLaw = Callable[[float, float, tuple], tuple[float, float, float]]  #: (e, e_dot, the law's terms) -> (w, s, ds/de_dot)
 CHANNELS = ("XY", "Z", "ATT", "YAW", "SWA", "SWB")
 
 
@@ -92,7 +92,7 @@ class SlidingModeController(Controller):
     """Adaptive sliding-mode controller with anti-swing coupling (NFTSMC or linear surface)."""
 
     def __init__(self, params: PlantParams, gains: dict[str, float], prefix: str, fields: dict[str, str],
-                 law: ChannelLaw, name: str) -> None:
+                 law: ChannelLaw, terms: Callable[[ChannelGains], tuple], name: str) -> None:
         self.name = name
         self._law = law
         self.M, self.L0, self.kc, self.g = params.M, params.L0, params.k, params.g
@@ -101,6 +101,9 @@ class SlidingModeController(Controller):
         self.gains = dict(gains)
         self.gx, self.gz, self.gatt, self.gyaw, self.ga, self.gb = (
             channel_gains(gains, f"{prefix}_{ch}", fields) for ch in CHANNELS)
+        #: the law's constants of each channel, derived once
+        self._tx, self._tz, self._tatt, self._tyaw, self._ta, self._tb = (
+            terms(g) for g in (self.gx, self.gz, self.gatt, self.gyaw, self.ga, self.gb))
         self.eta1, self.eta2, self.v0 = gains[f"{prefix}_ETA1"], gains[f"{prefix}_ETA2"], gains[f"{prefix}_V0"]
         self.ad_floor = gains[f"{prefix}_AD_FLOOR"]
         self.sw_ff = gains[f"{prefix}_SW_FF"]
@@ -123,61 +126,77 @@ class SlidingModeController(Controller):
         self._obs_l.reset()
         for obs in self._obs_ref:
             obs.reset()
+        self._sw_acc: tuple | None = None  # reference acceleration of the cached swing reference
+        self._sw_ref = (0.0, 0.0)
 
     def estimates(self) -> dict[str, float]:
         """Cable force (N) and length (m) estimated from the adaptive vertical force."""
         return {"cable_force": self.T_hat, "cable_length": self.L_hat}
 
+    def _swing_reference(self, acc: tuple[float, float, float]) -> tuple[float, float]:
+        """Swing reference (alpha_d, beta_d), rad: NFT_SW_FF times the steady swing of the reference
+        acceleration acc (m/s^2), recomputed only when acc changes."""
+        if acc != self._sw_acc:
+            a_d, b_d = steady_swing(*acc, self.g)
+            self._sw_acc, self._sw_ref = acc, (self.sw_ff * a_d, self.sw_ff * b_d)
+        return self._sw_ref
+
     def update(self, meas: Measurement, ref: Reference, dt: float) -> Command:
         """One control step: thrust (N) along body z and torques (N m) about body FLU axes."""
-        law, M, g = self._law, self.M, self.g
+        law, M = self._law, self.M
         x, y, z = meas.pos
         vx, vy, vz = meas.vel
-        phi, theta, psi = meas.euler
-        dphi, dtheta, dpsi = euler_rates_from_body_rates(meas.euler, meas.rates)
-        (xd, yd, zd), (vxd, vyd, vzd), (axd, ayd, azd) = ref.pos, ref.vel, ref.acc
+        phi, theta, psi = euler = meas.euler
+        dphi, dtheta, dpsi = euler_rates_from_body_rates(euler, meas.rates)
+        (xd, yd, zd), (vxd, vyd, vzd), acc = ref.pos, ref.vel, ref.acc
+        axd, ayd, azd = acc
+        swing = meas.swing
 
         # altitude with the adaptive vertical cable force (MODEL.md 4)
-        wz, sz, dsz = law(zd - z, vzd - vz, self.gz)
-        cc = max(math.cos(phi) * math.cos(theta), 0.5)
-        uz = (M * (azd + g + wz) + self.Tz_hat) / cc
-        uz = min(max(uz, 0.0), self.thrust_max)
+        # (clamps written as conditionals, equal to min/max and several times faster in CPython 3.11)
+        wz, sz, dsz = law(zd - z, vzd - vz, self._tz)
+        cc = math.cos(phi) * math.cos(theta)
+        uz = (M * (azd + self.g + wz) + self.Tz_hat) / (0.5 if cc < 0.5 else cc)
+        uz = 0.0 if uz < 0.0 else uz
+        thrust_max, ad_floor = self.thrust_max, self.ad_floor
+        uz = thrust_max if uz > thrust_max else uz
         gamma = self.eta1 if abs(vz) > self.v0 else self.eta2
-        self.Tz_hat += gamma * max(dsz, self.ad_floor) * sz / M * dt
+        self.Tz_hat = Tz_hat = self.Tz_hat + gamma * (ad_floor if ad_floor > dsz else dsz) * sz / M * dt
 
         # swing angles, their observed rates, and the force / length estimates
-        if meas.swing is not None:
-            a, b = meas.swing
-            _, da = self._obs_a.update(a, dt)
-            _, db = self._obs_b.update(b, dt)
+        if swing is not None:
+            a, b = swing
+            da = self._obs_a.update(a, dt)
+            db = self._obs_b.update(b, dt)
             ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
-            self.T_hat = self.Tz_hat / max(ca * cb, 0.1)
-            self.L_hat = self.L0 + max(self.T_hat, 0.0) / self.kc
-            _, dL = self._obs_l.update(self.L_hat, dt)
-            tx_hat, ty_hat = self.T_hat * sa * cb, self.T_hat * sb
+            cacb = ca * cb
+            self.T_hat = T_hat = Tz_hat / (0.1 if cacb < 0.1 else cacb)
+            self.L_hat = L_hat = self.L0 + (0.0 if T_hat < 0.0 else T_hat) / self.kc
+            dL = self._obs_l.update(L_hat, dt)
+            tx_hat, ty_hat = T_hat * sa * cb, T_hat * sb
         else:
-            self.T_hat, tx_hat, ty_hat = self.Tz_hat, 0.0, 0.0
+            self.T_hat, tx_hat, ty_hat = Tz_hat, 0.0, 0.0
 
         # horizontal loop: wanted horizontal components of the thrust axis
-        uzs = max(uz, 1e-3)
-        wx, _, _ = law(xd - x, vxd - vx, self.gx)
-        wy, _, _ = law(yd - y, vyd - vy, self.gx)
+        uzs = 1e-3 if uz < 1e-3 else uz
+        tx = self._tx
+        wx = law(xd - x, vxd - vx, tx)[0]
+        wy = law(yd - y, vyd - vy, tx)[0]
         ux = (M * (axd + wx) + tx_hat) / uzs
         uy = (M * (ayd + wy) + ty_hat) / uzs
 
         # anti-swing loop coupled into the horizontal command
-        if meas.swing is not None:
-            L = max(self.L_hat, 0.1)
+        if swing is not None:
+            L = 0.1 if L_hat < 0.1 else L_hat
             a_d = b_d = da_d = db_d = dda_d = ddb_d = 0.0
             if self.sw_ff:
-                a_d, b_d = steady_swing(axd, ayd, azd, g)
-                a_d, b_d = self.sw_ff * a_d, self.sw_ff * b_d
+                a_d, b_d = self._swing_reference(acc)
                 oa, ob = self._obs_ref
-                _, da_d = oa.update(a_d, dt)
-                _, db_d = ob.update(b_d, dt)
+                da_d = oa.update(a_d, dt)
+                db_d = ob.update(b_d, dt)
                 dda_d, ddb_d = oa.acc, ob.acc
-            wa, _, _ = law(a_d - a, da_d - da, self.ga)
-            wb, _, _ = law(b_d - b, db_d - db, self.gb)
+            wa = law(a_d - a, da_d - da, self._ta)[0]
+            wb = law(b_d - b, db_d - db, self._tb)[0]
             f_a = -2.0 * dL * da / L + 2.0 * da * db * sb / cb
             f_b = -2.0 * dL * db / L - da * da * sb * cb
             u_a = (dda_d + wa - f_a) * M * L * cb / uzs
@@ -187,22 +206,23 @@ class SlidingModeController(Controller):
         phi_d, theta_d = tilt_from_direction(ux, uy, psi, self.tilt_max)
 
         # attitude loop (paper Eq. 15 without the unknown rotor-gyro term)
-        w_phi, _, _ = law(phi_d - phi, -dphi, self.gatt)
-        w_theta, _, _ = law(theta_d - theta, -dtheta, self.gatt)
-        w_psi, _, _ = law(wrap_pi(ref.yaw - psi), -dpsi, self.gyaw)
-        tau_x = self.Ixx * w_phi - dtheta * dpsi * (self.Iyy - self.Izz)
-        tau_y = self.Iyy * w_theta - dphi * dpsi * (self.Izz - self.Ixx)
-        tau_z = self.Izz * w_psi - dphi * dtheta * (self.Ixx - self.Iyy)
+        tatt, Ixx, Iyy, Izz = self._tatt, self.Ixx, self.Iyy, self.Izz
+        w_phi = law(phi_d - phi, -dphi, tatt)[0]
+        w_theta = law(theta_d - theta, -dtheta, tatt)[0]
+        w_psi = law(wrap_pi(ref.yaw - psi), -dpsi, self._tyaw)[0]
+        tau_x = Ixx * w_phi - dtheta * dpsi * (Iyy - Izz)
+        tau_y = Iyy * w_theta - dphi * dpsi * (Izz - Ixx)
+        tau_z = Izz * w_psi - dphi * dtheta * (Ixx - Iyy)
         return Command(uz, clip_torque(tau_x, tau_y, tau_z, self.tq_rp, self.tq_yaw))
 
 
 def make_nftsmc(params: PlantParams, gains: dict[str, float] | None = None) -> SlidingModeController:
     """The paper's nonsingular fast terminal sliding-mode controller."""
     return SlidingModeController(params, merged(nftsmc_defaults(), gains), "NFT", NFT_FIELDS,
-                                 nft_channel, "nftsmc")
+                                 nft_channel, nft_terms, "nftsmc")
 
 
 def make_lsmc(params: PlantParams, gains: dict[str, float] | None = None) -> SlidingModeController:
     """The conventional linear sliding-mode baseline, same structure, s = e_dot + lambda e."""
     return SlidingModeController(params, merged(lsmc_defaults(), gains), "LSM", LINEAR_FIELDS,
-                                 linear_channel, "lsmc")
+                                 linear_channel, linear_terms, "lsmc")

@@ -122,7 +122,8 @@ class Dynamics:
     @staticmethod
     def swing_of(nx: float, ny: float, nz: float) -> tuple[float, float]:
         """Swing angles (alpha, beta), rad, of the cable direction n = (sin a cos b, sin b, cos a cos b)."""
-        return atan2(nx, nz), asin(max(-1.0, min(1.0, ny)))
+        ny = ny if ny < 1.0 else 1.0  # equal to max(-1, min(1, ny)), faster than the builtins
+        return atan2(nx, nz), asin(ny if ny > -1.0 else -1.0)
 
     def wrench(self, y: Sequence[float]) -> tuple[float, Vec3]:
         """Thrust (N) and torques (N m) acting now: from the lagged rotors, or the held inputs."""

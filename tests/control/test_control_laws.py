@@ -9,7 +9,7 @@ import pytest
 from autopilot.control.attitude import tilt_from_direction
 from autopilot.control.lqr_attitude import lqr_axis_gain
 from autopilot.control.observer import RateObserver
-from autopilot.control.sliding import ChannelGains, linear_channel, nft_channel, sat, sig
+from autopilot.control.sliding import ChannelGains, linear_channel, nft_channel, nft_terms, sat, sig
 from sitl.physics.frames import thrust_direction
 
 GAINS = ChannelGains(c1=0.5, c2=0.85, k=4.0, eps=0.1, mu1=9 / 7, mu2=11 / 7, delta=0.05)
@@ -33,7 +33,7 @@ def _s_nft(e, ed, g):
 @pytest.mark.parametrize("e, ed", [(0.4, -0.2), (-0.3, 0.5), (0.05, 0.01), (-1.2, -0.7)])
 def test_nft_channel_gives_the_reaching_law(e, ed):
     """With xi_ddot = xi_ddot_d + w (so e_ddot = -w), s_dot = -c2 mu2 |e_dot|^(mu2-1) (k s + eps sat(s/D))."""
-    w, s, ds = nft_channel(e, ed, GAINS)
+    w, s, ds = nft_channel(e, ed, nft_terms(GAINS))
     assert s == pytest.approx(_s_nft(e, ed, GAINS))
     h = 1e-7
     s_dot = (_s_nft(e + ed * h, ed - w * h, GAINS) - s) / h
@@ -55,11 +55,11 @@ def test_linear_channel_gives_the_reaching_law():
 def test_rate_observer_tracks_a_ramp_exactly_and_a_sine_with_its_stated_lag():
     dt, obs = 0.001, RateObserver(w0=40.0)
     for i in range(1000):
-        _, v = obs.update(0.5 * i * dt, dt)
+        v = obs.update(0.5 * i * dt, dt)
     assert v == pytest.approx(0.5, abs=1e-4)
     obs.reset()
     t = np.arange(0.0, 3.0, dt)
-    v = np.array([obs.update(math.sin(3 * ti), dt)[1] for ti in t])
+    v = np.array([obs.update(math.sin(3 * ti), dt) for ti in t])
     lag = 2.0 / 40.0  # 2 zeta / w0
     late = t > 1.0
     assert np.max(np.abs(v[late] - 3 * np.cos(3 * (t[late] - lag)))) < 0.03
@@ -68,7 +68,7 @@ def test_rate_observer_tracks_a_ramp_exactly_and_a_sine_with_its_stated_lag():
 def test_rate_observer_attenuates_sensor_noise():
     rng = np.random.default_rng(0)
     dt, obs = 0.001, RateObserver(w0=40.0)
-    v = np.array([obs.update(0.01 * rng.standard_normal(), dt)[1] for _ in range(5000)])
+    v = np.array([obs.update(0.01 * rng.standard_normal(), dt) for _ in range(5000)])
     naive = np.std(np.diff(0.01 * rng.standard_normal(5000)) / dt)  # finite differences: ~14 rad/s
     assert np.std(v[1000:]) < 0.05 * naive
 
