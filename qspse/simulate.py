@@ -6,7 +6,9 @@ semi-implicit Euler, the command turned into four clamped rotor speeds by the al
 
 The measurement is built from the plant's outputs (position, velocity, Euler angles, body
 rates, swing angles); the controller never sees the swing rates, the load mass or the cable
-tension. The hot loop uses plain floats and tuples.
+tension. The hot loop records the raw state and the command only; the derived columns
+(angles, swing, cable, energies) are computed after the run with the numpy functions of
+`sitl.physics.batch`.
 """
 from __future__ import annotations
 
@@ -18,7 +20,8 @@ from autopilot.control import Controller, Measurement, make_controller
 from qspse.scenarios import Scenario
 from sitl.physics import Plant
 from sitl.physics.allocation import rotors_from_wrench
-from sitl.physics.dynamics import Dynamics, cable_geometry, cable_tension
+from sitl.physics.batch import (BatchParams, body_rates_from_euler_rates, cable_geometry, cable_tension,
+                                euler_from_quaternion, kinetic_energy, swing_of)
 
 SETUPS = {"paper": ("euler", "euler"), "rigid": ("rigid", "semi-implicit")}  #: setup -> (model, integrator)
 
@@ -58,7 +61,7 @@ def run(sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, 
     ctrl = make_controller(controller, sc.params, gains) if isinstance(controller, str) else controller
     ctrl.reset()
     plant = make_plant(sc, setup)
-    params, has_load, swing, swing_of = sc.params, sc.params.has_load, None, Dynamics.swing_of
+    params = sc.params
     if setup == "paper":
         step = plant.step_wrench
     else:
@@ -66,28 +69,43 @@ def run(sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, 
 
         def step(thrust: float, torque: tuple[float, float, float]) -> None:
             step_rotors(rotors_from_wrench(params, thrust, torque))
-    dt, ref_at, update = sc.dt, sc.reference, ctrl.update
+    dt, ref_at, update, sensors, estimates = sc.dt, sc.reference, ctrl.update, plant.sensors, ctrl.estimates
     steps = int(round(sc.duration / dt))
-    rows = []
-    append = rows.append
-    for i in range(steps + 1):
+    # the loop records only the raw state, the reference point, the estimates and the thrust of
+    # each step; every derived column is computed from them after the run, vectorised
+    states, refs, ests, thrusts = [], [], [], []
+    for i in range(steps):
         t = i * dt
         ref = ref_at(t)
-        # the cable geometry once a step: swing, length and tension all come from it
-        length, nx, ny, nz, ldot = cable_geometry(plant.y)
-        if has_load:
-            swing = swing_of(nx, ny, nz)
-        pos, euler = plant.pos, plant.euler
-        est = ctrl.estimates()
-        ke = plant.kinetic_energy
-        sw = swing or (0.0, 0.0)
-        cable = (length, cable_tension(params, length, ldot), est.get("cable_force", np.nan),
-                 est.get("cable_length", np.nan))
-        if i == steps:
-            append((t, *pos, *ref.pos, *euler, *sw, *cable, *ke, np.nan))
-            break
-        cmd = update(Measurement(t, pos, plant.vel, euler, plant.body_rates, swing), ref, dt)
-        append((t, *pos, *ref.pos, *euler, *sw, *cable, *ke, cmd.thrust))
+        # the plant replaces its state list every step (step_wrench only overwrites the rotor
+        # entries of the current one, which no column reads), so the list itself is recorded
+        states.append(plant.y)
+        refs.append(ref.pos)
+        ests.append(estimates())
+        cmd = update(Measurement(t, *sensors()), ref, dt)
+        thrusts.append(cmd.thrust)
         step(cmd.thrust, cmd.torque)
+    states.append(plant.y)
+    refs.append(ref_at(steps * dt).pos)
+    ests.append(estimates())
+    thrusts.append(np.nan)
     name = controller if isinstance(controller, str) else ctrl.name
-    return Trace(sc, name, np.array(rows, dtype=float))
+    return Trace(sc, name, _columns(plant, np.array(states).T, refs, ests, thrusts, dt))
+
+
+def _columns(plant: Plant, y: np.ndarray, refs: list, ests: list[dict[str, float]], thrusts: list[float],
+             dt: float) -> np.ndarray:
+    """The Trace table (rows of COLUMNS) of recorded states y (state rows, steps), as the plant's outputs give them."""
+    p = BatchParams([plant.params])
+    if plant.model == "euler":
+        euler, rates = y[12:15], body_rates_from_euler_rates(y[12:15], y[15:18])
+    else:
+        euler, rates = euler_from_quaternion(y[12:16]), y[16:19]
+    length, n, ldot = cable_geometry(y)
+    n_rows = y.shape[1]
+    swing = swing_of(n) if plant.params.has_load else np.zeros((2, n_rows))
+    force = [e.get("cable_force", np.nan) for e in ests]
+    est_length = [e.get("cable_length", np.nan) for e in ests]
+    cols = (np.arange(n_rows) * dt, y[0], y[1], y[2], *np.array(refs, dtype=float).T, *euler, *swing, length,
+            cable_tension(p, length, ldot), force, est_length, *kinetic_energy(p, y, rates), thrusts)
+    return np.column_stack([np.asarray(c, dtype=float) for c in cols])

@@ -152,20 +152,14 @@ class BatchPlant:
     def geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Cable length L (m), unit vectors n (3, N) from load to quadrotor, L_dot (m/s) of the current state."""
         if self._geo is None:
-            self._geo = _cable_geometry(self.y)
+            self._geo = cable_geometry(self.y)
         return self._geo
-
-    def _tension(self, length: np.ndarray, ldot: np.ndarray) -> np.ndarray:
-        """Cable tension (N), zero when slack, pushing or without a load."""
-        p = self.p
-        t = p.k * (length - p.L0) + p.c * ldot
-        return np.where(p.has_load & (length > p.L0) & (t > 0.0), t, 0.0)
 
     def _deriv(self, y: np.ndarray, geo: tuple, tension: np.ndarray | float | None) -> np.ndarray:
         """State derivative with the held wrench or the lagged rotors; tension None: from the state."""
         p, t, r = self.p, self.t, self.r
         length, n, ldot = geo
-        T = self._tension(length, ldot) if tension is None else tension
+        T = cable_tension(p, length, ldot) if tension is None else tension
         if self._cmd is None:
             thrust, torque = self._thrust, self._torque
         else:
@@ -290,8 +284,7 @@ class BatchPlant:
     @property
     def swing(self) -> np.ndarray:
         """Swing angles (alpha, beta), rad, shape (2, N) (meaningless where there is no load)."""
-        _, n, _ = self.geometry()
-        return np.array([np.arctan2(n[0], n[2]), np.arcsin(np.clip(n[1], -1.0, 1.0))])
+        return swing_of(self.geometry()[1])
 
     @property
     def cable_length(self) -> np.ndarray:
@@ -302,15 +295,31 @@ class BatchPlant:
     def tension(self) -> np.ndarray:
         """Cable tensions, N, shape (N,)."""
         length, _, ldot = self.geometry()
-        return self._tension(length, ldot)
+        return cable_tension(self.p, length, ldot)
 
     def kinetic_energy(self, body_rates: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Kinetic energy (quadrotor translational + rotational, load, total), J, each shape (N,)."""
-        p, y = self.p, self.y
-        wp, wq, wr = self.body_rates if body_rates is None else body_rates
-        quad = 0.5 * p.M * (y[3] ** 2 + y[4] ** 2 + y[5] ** 2) + 0.5 * (p.Ixx * wp * wp + p.Iyy * wq * wq + p.Izz * wr * wr)
-        load = 0.5 * p.m * (y[9] ** 2 + y[10] ** 2 + y[11] ** 2)
-        return quad, load, quad + load
+        return kinetic_energy(self.p, self.y, self.body_rates if body_rates is None else body_rates)
+
+
+def kinetic_energy(p: BatchParams, y: np.ndarray, body_rates: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Kinetic energy (quadrotor translational + rotational, load, total), J, of states y (rows, N) with
+    body rates (3, N) rad/s, as Plant.kinetic_energy."""
+    wp, wq, wr = body_rates
+    quad = 0.5 * p.M * (y[3] ** 2 + y[4] ** 2 + y[5] ** 2) + 0.5 * (p.Ixx * wp * wp + p.Iyy * wq * wq + p.Izz * wr * wr)
+    load = 0.5 * p.m * (y[9] ** 2 + y[10] ** 2 + y[11] ** 2)
+    return quad, load, quad + load
+
+
+def cable_tension(p: BatchParams, length: np.ndarray, ldot: np.ndarray) -> np.ndarray:
+    """Cable tension (N), zero when slack, pushing or without a load, as dynamics.cable_tension."""
+    t = p.k * (length - p.L0) + p.c * ldot
+    return np.where(p.has_load & (length > p.L0) & (t > 0.0), t, 0.0)
+
+
+def swing_of(n: np.ndarray) -> np.ndarray:
+    """Swing angles (alpha, beta), rad, shape (2, N), of cable unit vectors n (3, N), as Dynamics.swing_of."""
+    return np.array([np.arctan2(n[0], n[2]), np.arcsin(np.clip(n[1], -1.0, 1.0))])
 
 
 def _omega_q(q: np.ndarray, wp, wq, wr) -> np.ndarray:
@@ -351,7 +360,7 @@ def wrench_from_rotors(p: BatchParams, w: np.ndarray) -> tuple[np.ndarray, np.nd
     return f1 + f2 + f3 + f4, np.array([a * (-f1 + f2 + f3 - f4), a * (-f1 + f2 - f3 + f4), km * (-f1 - f2 + f3 + f4)])
 
 
-def _cable_geometry(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def cable_geometry(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cable length (N,), unit vector (3, N) and length rate (N,) of a state (22, N), as dynamics.cable_geometry."""
     d = y[0:3] - y[6:9]
     length = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])

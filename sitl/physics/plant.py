@@ -32,6 +32,8 @@ class Plant:
         self.ground = ground
         self.integrator = integrator
         self._dyn = Dynamics(params, model, wind, pulses)
+        self._rigid = model == "rigid"
+        self._has_load = params.has_load
         self._step = stepper(integrator)
         self._substeps = rk4_substeps(self._dyn, dt) if integrator == "rk4" else 1
         self.t = 0.0
@@ -102,9 +104,11 @@ class Plant:
     def step_rotors(self, speeds: Sequence[float]) -> None:
         """Advance dt seconds with four rotor speed commands (rad/s, clamped to [0, w_max])."""
         w_max = self.params.w_max
-        cmd = tuple(0.0 if w < 0.0 else w_max if w > w_max else w for w in speeds)
+        w1, w2, w3, w4 = speeds
+        cmd = (0.0 if w1 < 0.0 else w_max if w1 > w_max else w1, 0.0 if w2 < 0.0 else w_max if w2 > w_max else w2,
+               0.0 if w3 < 0.0 else w_max if w3 > w_max else w3, 0.0 if w4 < 0.0 else w_max if w4 > w_max else w4)
         dyn = self._dyn
-        if self.model == "rigid":
+        if self._rigid:
             dyn.rotor_cmd = cmd
         else:  # the paper's Euler form has no motor dynamics: speeds act at once
             dyn.rotor_cmd = None
@@ -115,12 +119,15 @@ class Plant:
 
     def _advance(self) -> None:
         n = self._substeps
-        h = self.dt / n
-        y, t = self.y, self.t
-        for _ in range(n):
-            y = self._step(self._dyn, t, y, h)
-            t += h
-        if self.model == "rigid":
+        if n == 1:
+            y = self._step(self._dyn, self.t, self.y, self.dt)
+        else:
+            h = self.dt / n
+            y, t = self.y, self.t
+            for _ in range(n):
+                y = self._step(self._dyn, t, y, h)
+                t += h
+        if self._rigid:
             s = 1.0 / sqrt(y[12] * y[12] + y[13] * y[13] + y[14] * y[14] + y[15] * y[15])
             y[12], y[13], y[14], y[15] = y[12] * s, y[13] * s, y[14] * s, y[15] * s
         if self.ground:
@@ -148,6 +155,21 @@ class Plant:
 
     # --- outputs ------------------------------------------------------------------------
 
+    def sensors(self) -> tuple[Vec3, Vec3, Vec3, Vec3, tuple[float, float] | None]:
+        """(pos, vel, euler, body_rates, swing) at once, each as its property gives it (the hot path of a loop)."""
+        y = self.y
+        if self._rigid:
+            euler = frames.euler_from_quaternion(y[12], y[13], y[14], y[15])
+            rates = (y[16], y[17], y[18])
+        else:
+            euler = (y[12], y[13], y[14])
+            rates = frames.body_rates_from_euler_rates(euler, (y[15], y[16], y[17]))
+        swing = None
+        if self._has_load:
+            _, nx, ny, nz, _ = cable_geometry(y)
+            swing = Dynamics.swing_of(nx, ny, nz)
+        return (y[0], y[1], y[2]), (y[3], y[4], y[5]), euler, rates, swing
+
     @property
     def pos(self) -> Vec3:
         """Quadrotor position, world ENU, m."""
@@ -172,7 +194,7 @@ class Plant:
     def euler(self) -> Vec3:
         """Attitude as Z-Y-X Euler angles (phi, theta, psi), rad."""
         y = self.y
-        if self.model == "euler":
+        if not self._rigid:
             return (y[12], y[13], y[14])
         return frames.euler_from_quaternion(y[12], y[13], y[14], y[15])
 
@@ -180,7 +202,7 @@ class Plant:
     def body_rates(self) -> Vec3:
         """Body angular rates about FLU axes (p, q, r), rad/s."""
         y = self.y
-        if self.model == "euler":
+        if not self._rigid:
             return frames.body_rates_from_euler_rates((y[12], y[13], y[14]), (y[15], y[16], y[17]))
         return (y[16], y[17], y[18])
 
@@ -188,7 +210,7 @@ class Plant:
     def euler_rates(self) -> Vec3:
         """Time derivatives of (phi, theta, psi), rad/s."""
         y = self.y
-        if self.model == "euler":
+        if not self._rigid:
             return (y[15], y[16], y[17])
         return frames.euler_rates_from_body_rates(self.euler, (y[16], y[17], y[18]))
 
