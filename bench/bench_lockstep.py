@@ -1,13 +1,16 @@
 """Lockstep speed-up over real time at a 1 kHz control rate, and where the time goes (prints figures).
 
 Measured in one run:
-  1. the raw loopback UDP round trip between two processes (one small datagram each way);
-  2. in-process costs per control period of the pieces on the path (simulator side and a
-     stand-in for the autopilot side: pymavlink parse, controller update, pack);
-  3. `python -m sitl --speed max` against a minimal answering peer (the simulator alone);
-  4. `python -m sitl --speed max` against the real `python -m autopilot` (the whole loop);
-  3 and 4 once placed by the scheduler and once with both processes pinned to one core (on
-  this VM a wake-up across cores costs far more than one on the same core).
+  1. the raw loopback UDP round trip between two processes (one small datagram each way),
+     placed by the scheduler, on two cores, and on one core;
+  2. the wall time per frame of each piece on the path, in one process: the real SimCore
+     (case 1 start) and the real Autopilot (armed, then an offboard step to (2, 2, 2) ENU)
+     handing frames over in memory: decode, physics, encode, commander, control law, the rest;
+  3. `python -m sitl --speed max --scenario case1` against a minimal answering peer (the
+     simulator alone) and against the real `python -m autopilot` flying the case 1 step
+     (offboard set point sent from this process, as tests/integration/test_case1_lockstep.py
+     does), once placed by the scheduler and once with both on one core (`--cpu 0`); for
+     each, the user and system CPU per frame of both processes (from /proc).
 
 Run: python bench/bench_lockstep.py [--seconds S] [--instance I]
 """
@@ -21,10 +24,14 @@ import re
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
+from gcs.vehicle import Setpoint
+from qspse.stack import Ports, wait_heartbeat
 from sitl.core import SimCore
 from sitl.options import SimOptions
 
@@ -80,118 +87,224 @@ def _per_call_us(fn, n: int) -> float:
     return (time.perf_counter() - t0) / n * 1e6
 
 
-def piece_costs_us(n: int = 3000) -> dict[str, float]:
-    """Per-period costs of each piece on the lockstep path, hovering with the load, us."""
-    core = SimCore(SimOptions(scenario="hover"))
-    p = core.plant.params
-    level = p.hover_speed / p.w_max
-    ap_mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-    hil = mavlink.MAVLink_hil_actuator_controls_message(0, [level] * 4 + [0.0] * 12, 128, 0)
-    datagram = hil.pack(ap_mav)
-    core.receive(datagram)
-    core.frame()  # the first frame carries the heartbeat and the cable truth; measure a typical one
-    core.advance()
-    frame = core.frame()
-    parser = mavlink.MAVLink(None)
-    costs = {
-        "sim: parse HIL_ACTUATOR_CONTROLS": _per_call_us(lambda: core.receive(datagram), n),
-        "sim: physics step (rigid, semi-implicit)": _per_call_us(core.advance, n),
-        "sim: encode frame (4 messages, 6 every 20 ms)": _per_call_us(core.frame, n),
-        "autopilot: parse frame (4 messages, pymavlink)": _per_call_us(lambda: parser.parse_buffer(frame), n),
-        "autopilot: pack HIL_ACTUATOR_CONTROLS": _per_call_us(lambda: hil.pack(ap_mav), n),
-    }
-    try:
-        from autopilot.control import Measurement, Reference, make_controller
+class _Memory:
+    """An in-memory transport: what is sent is kept for the benchmark to hand on."""
 
-        ctrl = make_controller("nftsmc", p)
-        meas = Measurement(0.0, (0.0, 0.0, 2.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.01, 0.0))
-        ref = Reference((0.0, 0.0, 2.0))
-        costs["autopilot: controller update (nftsmc)"] = _per_call_us(lambda: ctrl.update(meas, ref, 0.001), n)
-    except Exception as exc:  # the controller is another package's; report and go on
-        print(f"(controller not measured: {exc})")
-    return costs
+    def __init__(self) -> None:
+        self.sent: list[bytes] = []
+
+    def send(self, data: bytes) -> None:
+        self.sent.append(data)
+
+    def recv(self, limit: int = 0) -> list:
+        return []
+
+    def fileno(self) -> int:
+        return -1
+
+    def close(self) -> None:
+        pass
+
+
+def _timed(obj, name: str, totals: dict[str, float], label: str) -> None:
+    """Wrap obj.name so that its wall time adds up in totals[label]."""
+    fn, clock = getattr(obj, name), time.perf_counter
+
+    def wrapper(*args):
+        t0 = clock()
+        out = fn(*args)
+        totals[label] += clock() - t0
+        return out
+    setattr(obj, name, wrapper)
+
+
+def piece_costs_us(frames: int = 6000) -> dict[str, float]:
+    """Per-frame wall time of each piece of the lockstep path, us: the real SimCore (case 1 start) and the
+    real Autopilot (armed, then an offboard step to (2, 2, 2) ENU) in this process, frames handed over in memory."""
+    from autopilot.app import COMPONENT, Autopilot, AutopilotConfig
+    from autopilot.commander import Setpoint as Sp
+    from autopilot.link.channel import MavChannel
+    from autopilot.link.fast_codec import SIM_LINK_MESSAGES
+    from autopilot.link.tlog import TlogWriter
+    from autopilot.modes import Mode
+
+    core = SimCore(SimOptions(scenario="case1"))
+    tlog = TlogWriter(open(os.devnull, "wb"), flush_each=False)
+    sim = MavChannel("sim", _Memory(), 1, COMPONENT, tlog, robust=False, fast=SIM_LINK_MESSAGES)
+    links = [MavChannel(n, _Memory(), 1, COMPONENT, tlog) for n in ("gcs", "api")]
+    ap = Autopilot(AutopilotConfig(start_armed=True), sim, links)
+    totals = dict.fromkeys(("sim: decode HIL_ACTUATOR_CONTROLS + motor input", "sim: physics step (rigid, rotors)",
+                            "sim: encode frame (4 messages, 6 every 20 ms)",
+                            "autopilot: decode frame + measurement", "autopilot: commander + reference",
+                            "autopilot: control law (nftsmc)", "autopilot: allocation, encode, telemetry, log"), 0.0)
+    keys = list(totals)
+    _timed(ap.assembler, "measurements", totals, keys[3])
+    _timed(ap.sim, "parse", totals, keys[3])
+    _timed(ap.commander, "update", totals, keys[4])
+    _timed(ap.commander, "on_frame", totals, keys[4])
+    clock, wall_ap = time.perf_counter, 0.0
+
+    def step() -> None:
+        nonlocal wall_ap
+        t0 = clock()
+        frame = core.frame()
+        t1 = clock()
+        ap.on_sim_datagram(frame, time.monotonic())
+        t2 = clock()
+        answer = sim.transport.sent[-1]
+        sim.transport.sent.clear()
+        for ch in links:
+            ch.transport.sent.clear()
+        core.receive(answer)
+        t3 = clock()
+        core.advance()
+        t4 = clock()
+        totals[keys[2]] += t1 - t0
+        totals[keys[0]] += t3 - t2
+        totals[keys[1]] += t4 - t3
+        wall_ap += t2 - t1
+
+    for _ in range(200):
+        step()
+    ap.commander.offboard_setpoint(Sp(pos=(2.0, 2.0, 2.0)), time.monotonic())
+    ap.commander.set_mode(Mode.OFFBOARD, time.monotonic())
+    for _ in range(200):
+        ap.commander.offboard_setpoint(Sp(pos=(2.0, 2.0, 2.0)), time.monotonic())
+        step()
+    ctrl = ap.controller
+    _timed(ctrl, "update", totals, keys[5])
+    for k in totals:
+        totals[k] = 0.0
+    wall_ap = 0.0
+    for i in range(frames):
+        if i % 20 == 0:
+            ap.commander.offboard_setpoint(Sp(pos=(2.0, 2.0, 2.0)), time.monotonic())
+        step()
+    totals[keys[6]] = wall_ap - totals[keys[3]] - totals[keys[4]] - totals[keys[5]]
+    return {k: v / frames * 1e6 for k, v in totals.items()}
 
 
 def _peer(port: int, cpu: int | None = None) -> None:
-    """Child process: a minimal autopilot stand-in answering every frame with hover commands (on cpu if given)."""
+    """Child process: a minimal autopilot stand-in answering every frame with hover commands through
+    the same FastCodec as the autopilot (on cpu if given): the simulator's own share of a frame."""
     if cpu is not None:
         os.sched_setaffinity(0, {cpu})
-    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-    msg = mavlink.MAVLink_hil_actuator_controls_message(0, [0.62] * 4 + [0.0] * 12, 128, 0)
+    codec = FastCodec(mavlink.MAVLink(None, srcSystem=1, srcComponent=1), SIM_LINK_MESSAGES)
+    hil, controls = mavlink.MAVLink_hil_actuator_controls_message, (0.62,) * 4 + (0.0,) * 12
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     addr = ("127.0.0.1", port)
     s.settimeout(0.2)
     while True:
-        s.sendto(mavlink.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(mav), addr)
+        s.sendto(codec.encode(mavlink.MAVLink_heartbeat_message, 2, 12, 0, 0, 3, 3), addr)
         try:
             data, _ = s.recvfrom(4096)
             break
         except TimeoutError:
             pass
     s.settimeout(5.0)
-    parser = mavlink.MAVLink(None)
     try:
         while True:
-            parsed = parser.parse_buffer(data)
-            msg.time_usec = parsed[-1].time_boot_ms * 1000
-            s.sendto(msg.pack(mav), addr)
+            t_ms = codec.parse(data)[0][-1].time_boot_ms
+            s.sendto(codec.encode(hil, t_ms * 1000, controls, 128, 0), addr)
             data, _ = s.recvfrom(4096)
     except (TimeoutError, ConnectionRefusedError):
         return
 
 
-def sitl_speedup(instance: int, seconds: float, autopilot: bool, cpu: int | None) -> tuple[float | None, str]:
-    """Speed-up over real time the simulator reports at --speed max, with the real autopilot or the stand-in;
-    cpu pins both processes to that core (None: the scheduler places them)."""
-    pin = (lambda: os.sched_setaffinity(0, {cpu})) if cpu is not None else None
-    sim = subprocess.Popen([sys.executable, "-m", "sitl", "--instance", str(instance), "--speed", "max",
-                            "--scenario", "hover", "--duration", str(seconds)],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, preexec_fn=pin)
-    if autopilot:
-        other = subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", str(instance), "--armed"],
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, preexec_fn=pin)
-    else:
-        other = multiprocessing.Process(target=_peer, args=(4560 + instance, cpu), daemon=True)
-        other.start()
-    try:
-        deadline = time.monotonic() + seconds * 20 + 60
-        while sim.poll() is None and time.monotonic() < deadline:
-            if autopilot and other.poll() is not None:
+def _cpu_s(pid: int) -> tuple[float, float]:
+    """User and system CPU seconds a process has used so far (Linux /proc)."""
+    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    tick = os.sysconf("SC_CLK_TCK")
+    return int(fields[11]) / tick, int(fields[12]) / tick
+
+
+def lockstep_run(instance: int, seconds: float, autopilot: bool, cpu: int | None) -> dict:
+    """One `python -m sitl --speed max` run of case 1 against the real autopilot (an offboard step to
+    (2, 2, 2) ENU sent from here, as the integration test does) or the stand-in peer; cpu pins both
+    processes to that core. Returns the speed-up and the CPU each process used per frame (user, sys), us."""
+    pin = ("--cpu", str(cpu)) if cpu is not None else ()
+    with tempfile.TemporaryDirectory() as tmp:
+        sim = subprocess.Popen([sys.executable, "-m", "sitl", "--instance", str(instance), "--speed", "max",
+                                "--scenario", "case1", "--duration", str(seconds), *pin],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        vehicle = None
+        if autopilot:
+            other = subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", str(instance), "--armed",
+                                      "--tlog", f"{tmp}/a.tlog", "--param-file", f"{tmp}/p.json", *pin],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            other_pid = other.pid
+            vehicle = wait_heartbeat(Ports(instance).api_url, 30.0)
+            vehicle.stream(lambda: Setpoint((2.0, 2.0, -2.0)))  # NED of (2, 2, 2) ENU
+            vehicle.pump(0.3)
+            vehicle.set_mode("OFFBOARD")
+        else:
+            other = multiprocessing.Process(target=_peer, args=(4560 + instance, cpu), daemon=True)
+            other.start()
+            other_pid = other.pid
+            time.sleep(0.3)
+        try:
+            first = (_cpu_s(sim.pid), _cpu_s(other_pid), time.monotonic())
+            last = first
+            deadline = time.monotonic() + seconds * 20 + 60
+            while sim.poll() is None and time.monotonic() < deadline:
+                try:
+                    last = (_cpu_s(sim.pid), _cpu_s(other_pid), time.monotonic())
+                except (FileNotFoundError, ProcessLookupError):
+                    break
+                if vehicle is not None:
+                    vehicle.pump(0.02)
+                else:
+                    time.sleep(0.02)
+            if sim.poll() is None:
                 sim.terminate()
-                return None, "autopilot exited: " + other.stderr.read().strip()[-300:]
-            time.sleep(0.1)
-        if sim.poll() is None:
-            sim.terminate()
-        err = sim.communicate()[1]
-    finally:
-        other.terminate()
+            err = sim.communicate()[1]
+        finally:
+            other.terminate()
+            if vehicle is not None:
+                vehicle.close()
     match = SUMMARY.search(err)
-    return (float(match.group(1)) if match else None), err.strip().splitlines()[-1] if err.strip() else ""
+    if not match:
+        return {"speed": None, "why": err.strip().splitlines()[-1] if err.strip() else "no summary"}
+    speed = float(match.group(1))
+    frames = (last[2] - first[2]) * speed * 1000.0  # frames run while the CPU was sampled
+    per = lambda a, b: 1e6 * (b - a) / frames if frames > 0 else float("nan")  # noqa: E731
+    return {"speed": speed, "wall_us": 1e6 * (last[2] - first[2]) / frames if frames > 0 else float("nan"),
+            "sim": (per(first[0][0], last[0][0]), per(first[0][1], last[0][1])),
+            "peer": (per(first[1][0], last[1][0]), per(first[1][1], last[1][1]))}
 
 
 def main() -> None:
     """Print the round trip, the per-piece costs and the measured speed-ups."""
     logging.getLogger("sitl").setLevel(logging.ERROR)  # the in-process core's motor warnings
+    logging.getLogger("autopilot").setLevel(logging.ERROR)
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per lockstep run (default 5)")
+    ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per lockstep run (default 10)")
     ap.add_argument("--instance", type=int, default=199, help="simulator instance to use (default 199)")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, python {sys.version.split()[0]}")
     port = 14900 + args.instance % 100
+    rtts = {}
     for cpus, where in ((None, "any cores"), ((0, 1), "cores 0 and 1"), ((0, 0), "both on core 0")):
-        rtt = udp_round_trip_us(port, cpus)
-        print(f"raw loopback UDP round trip (2 processes, 60 B each way), {where:15}: {rtt:7.1f} us")
-    print("per control period, in process:")
+        rtts[where] = udp_round_trip_us(port, cpus)
+        print(f"raw loopback UDP round trip (2 processes, 60 B each way), {where:15}: {rtts[where]:7.1f} us")
+    print("per frame, in one process (real SimCore and Autopilot, case 1 step, frames handed over in memory):")
     costs = piece_costs_us()
     for name, us in costs.items():
-        print(f"  {name:44} {us:7.1f} us")
-    total = sum(costs.values()) + rtt
-    print(f"  {'sum of the pieces + a same-core round trip':44} {total:7.1f} us  -> bound {1000.0 / total:5.1f}x real time")
-    for label, real in (("sitl + minimal answering peer", False), ("sitl + python -m autopilot", True)):
+        print(f"  {name:52} {us:7.1f} us")
+    total = sum(costs.values())
+    print(f"  {'sum':52} {total:7.1f} us  -> {1000.0 / total:5.1f}x real time without the link")
+    print(f"  {'sum + a same-core round trip':52} {total + rtts['both on core 0']:7.1f} us  -> bound "
+          f"{1000.0 / (total + rtts['both on core 0']):5.1f}x real time")
+    print("lockstep at 1 kHz, case 1, --speed max (CPU per frame from /proc: user + sys, us):")
+    for label, real in (("sitl + stand-in peer", False), ("sitl + python -m autopilot", True)):
         for cpu, where in ((None, "any cores"), (0, "both on core 0")):
-            speed, last = sitl_speedup(args.instance, args.seconds, real, cpu)
-            shown = f"{speed:5.2f}x real time" if speed is not None else f"not measured ({last})"
-            print(f"lockstep at 1 kHz, {label:30} {where:15}: {shown}")
+            r = lockstep_run(args.instance, args.seconds, real, cpu)
+            if r["speed"] is None:
+                print(f"  {label:27} {where:15}: not measured ({r['why']})")
+                continue
+            print(f"  {label:27} {where:15}: {r['speed']:5.2f}x real time, {r['wall_us']:6.1f} us a frame; "
+                  f"sim {r['sim'][0]:5.1f} + {r['sim'][1]:4.1f}, peer {r['peer'][0]:5.1f} + {r['peer'][1]:4.1f}")
+
 
 if __name__ == "__main__":
     main()
