@@ -6,6 +6,8 @@ LOCAL_POSITION_NED last: it marks the frame complete. Every time_boot_ms is simu
 """
 from __future__ import annotations
 
+from functools import partial
+
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
@@ -22,18 +24,16 @@ def make_mavlink(instance: int) -> mavlink.MAVLink:
     return mav
 
 
-_ATTITUDE = mavlink.MAVLink_attitude_message
-_NAMED_VALUE_FLOAT = mavlink.MAVLink_named_value_float_message
-_POSITION = mavlink.MAVLink_local_position_ned_message
-_HEARTBEAT = (mavlink.MAVLink_heartbeat_message, mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
-              mavlink.MAV_STATE_ACTIVE, 3)
-
-
 class FrameEncoder:
     """Encodes a plant's state into the simulator's per-period datagram."""
 
     def __init__(self, mav: mavlink.MAVLink, has_load: bool, cable_period_us: int) -> None:
-        self._codec = FastCodec(mav, SIM_LINK_MESSAGES)
+        codec = FastCodec(mav, SIM_LINK_MESSAGES)
+        self._attitude = codec.encoder(mavlink.MAVLink_attitude_message)
+        self._named = codec.encoder(mavlink.MAVLink_named_value_float_message)
+        self._position = codec.encoder(mavlink.MAVLink_local_position_ned_message)
+        self._heartbeat = partial(codec.encoder(mavlink.MAVLink_heartbeat_message), mavlink.MAV_TYPE_QUADROTOR,
+                                  mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3)
         self._has_load = has_load
         self._cable_period_us = cable_period_us
         self._next_heartbeat_us = 0
@@ -41,22 +41,22 @@ class FrameEncoder:
 
     def encode(self, t_us: int, plant) -> bytes:
         """The datagram for simulated time t_us (us) from a `sitl.physics.Plant`'s state."""
-        encode = self._codec.encode
         ms = t_us // 1000
         parts = []
         if t_us >= self._next_heartbeat_us:
             self._next_heartbeat_us = t_us - t_us % HEARTBEAT_PERIOD_US + HEARTBEAT_PERIOD_US
-            parts.append(encode(*_HEARTBEAT))
+            parts.append(self._heartbeat())
         phi, theta, psi = plant.euler
-        parts.append(encode(_ATTITUDE, ms, *frames.euler_to_frd(phi, theta, psi),
-                            *frames.rates_flu_to_frd(plant.body_rates)))
+        parts.append(self._attitude(ms, *frames.euler_to_frd(phi, theta, psi),
+                                    *frames.rates_flu_to_frd(plant.body_rates)))
         if self._has_load:
+            named = self._named
             alpha, beta = plant.swing
-            parts.append(encode(_NAMED_VALUE_FLOAT, ms, b"SWING_A", alpha))
-            parts.append(encode(_NAMED_VALUE_FLOAT, ms, b"SWING_B", beta))
+            parts.append(named(ms, b"SWING_A", alpha))
+            parts.append(named(ms, b"SWING_B", beta))
             if t_us >= self._next_cable_us:
                 self._next_cable_us = t_us - t_us % self._cable_period_us + self._cable_period_us
-                parts.append(encode(_NAMED_VALUE_FLOAT, ms, b"CABLE_L", plant.cable_length))
-                parts.append(encode(_NAMED_VALUE_FLOAT, ms, b"CABLE_T", plant.tension))
-        parts.append(encode(_POSITION, ms, *frames.enu_to_ned(plant.pos), *frames.enu_to_ned(plant.vel)))
+                parts.append(named(ms, b"CABLE_L", plant.cable_length))
+                parts.append(named(ms, b"CABLE_T", plant.tension))
+        parts.append(self._position(ms, *frames.enu_to_ned(plant.pos), *frames.enu_to_ned(plant.vel)))
         return b"".join(parts)

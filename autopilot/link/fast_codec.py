@@ -3,56 +3,85 @@
 pymavlink parses byte by byte and builds an object per message (about 7 us a message here),
 and the simulator link carries four to six messages each way every millisecond. `FastCodec`
 encodes and decodes the message types it is given straight from pymavlink's own definitions
-of them (wire field order, struct format, CRC_EXTRA) and hands every other packet (other
-ids, signed, MAVLink 1, damaged) to the pymavlink parser of the same MAVLink object. The
-bytes on the wire are the ones pymavlink makes (tested); decoded messages are light tuples
-with pymavlink's field names, `get_type()` and `id`.
+of them (wire field order, struct format, CRC_EXTRA), with one small function per type
+compiled at start-up, and hands every other packet (other ids, signed, MAVLink 1, damaged)
+to the pymavlink parser of the same MAVLink object. The bytes on the wire are the ones
+pymavlink makes (tested); decoded messages are light tuples with pymavlink's field names,
+`get_type()` and `id`.
 """
 from __future__ import annotations
 
 import struct
 from collections import namedtuple
-from typing import Any, Iterable
+from functools import partial
+from typing import Any, Callable, Iterable
 
 from fastcrc.crc16 import mcrf4xx  # pymavlink's own CRC dependency
 from pymavlink.dialects.v20 import common as mavlink
 
 _HEADER = struct.Struct("<BBBBBBHB")  # after the magic: len, incompat, compat, seq, sysid, compid, msgid (24 bit)
-_CRC = struct.Struct("<H")
 MAGIC_V2 = 0xFD
 HEADER_LEN = 10
 MIN_PACKET = HEADER_LEN + 1 + 2  #: header, one payload byte, checksum
+SIGNATURE_LEN = 13
 
-
-class _Spec:
-    """What one message type needs on the fast path."""
-
-    __slots__ = ("msg_id", "id_lo", "id_hi", "extra", "struct", "size", "light", "order", "groups", "arrays",
-                 "chars")
-
-    def __init__(self, cls: type) -> None:
-        self.msg_id = cls.id
-        self.id_lo, self.id_hi = cls.id & 0xFFFF, cls.id >> 16
-        self.extra = bytes([cls.crc_extra])
-        self.struct = struct.Struct(cls.unpacker.format)
-        self.size = self.struct.size
-        order = [cls.fieldnames.index(name) for name in cls.ordered_fieldnames]
-        kinds = [cls.fieldtypes[j] for j in order]
-        # per wire field: ("s", 1) a scalar, ("a", n) an array of n, ("c", n) a char[n] string
-        self.groups = [("c", n) if kind == "char" else ("a", n) if n else ("s", 1)
-                       for kind, n in zip(kinds, cls.array_lengths)]  # array_lengths is in wire order
-        self.arrays = any(kind == "a" for kind, _ in self.groups)
-        self.chars = [k for k, (kind, _) in enumerate(self.groups) if kind == "c"]
-        self.order = None if order == list(range(len(order))) else order  #: wire position -> constructor position
-        self.light = _light_type(cls)
+Encoder = Callable[..., bytes]
 
 
 def _light_type(cls: type) -> type:
-    """A tuple type holding a decoded message: pymavlink's field names, get_type() and id."""
+    """A tuple type holding a decoded message: pymavlink's field names (wire order), get_type() and id."""
     base = namedtuple(cls.msgname, cls.ordered_fieldnames)
     name = cls.msgname
     return type(name, (base,), {"__slots__": (), "id": cls.id, "msgname": name,
                                  "get_type": lambda self: name})
+
+
+def _compile(cls: type) -> tuple[Callable[..., bytes], Callable[[bytes, int], tuple]]:
+    """An encoder (mav, *constructor fields) -> packet and a decoder (packet, payload length) -> light
+    tuple for cls, written out from pymavlink's definition of it and compiled."""
+    declared = [f"a{j}" for j in range(len(cls.fieldnames))]
+    wire_args, fields, k = [], [], 0
+    for name, n in zip(cls.ordered_fieldnames, cls.array_lengths):  # array_lengths is in wire order
+        j = cls.fieldnames.index(name)
+        if cls.fieldtypes[j] == "char":  # one struct item: bytes in, str out (up to the first NUL)
+            wire_args.append(declared[j])
+            fields.append(f"text(f[{k}])")
+            k += 1
+        elif n:
+            wire_args.append(f"*{declared[j]}[:{n}]")
+            fields.append(f"list(f[{k}:{k + n}])")
+            k += n
+        else:
+            wire_args.append(declared[j])
+            fields.append(f"f[{k}]")
+            k += 1
+    packer = struct.Struct(cls.unpacker.format)
+    plain = all(f == f"f[{i}]" for i, f in enumerate(fields))
+    src = f"""
+def encode(mav, {", ".join(declared)}):
+    if mav.signing.sign_outgoing:  # pymavlink owns the signing keys and timestamps
+        buf = cls({", ".join(declared)}).pack(mav)
+    else:
+        payload = pack({", ".join(wire_args)}).rstrip(b"\\0") or b"\\0"  # MAVLink 2 drops trailing zeros
+        body = (header(len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent, {cls.id & 0xFFFF}, {cls.id >> 16})
+                + payload)
+        crc = mcrf4xx(extra, mcrf4xx(body, 0xFFFF))
+        buf = b"\\xfd" + body + bytes((crc & 0xFF, crc >> 8))
+    mav.seq = (mav.seq + 1) & 0xFF
+    return buf
+
+def decode(packet, plen):
+    if plen < {packer.size}:
+        f = unpack(packet[{HEADER_LEN}:-2] + bytes({packer.size} - plen))
+    else:
+        f = unpack_from(packet, {HEADER_LEN})
+    return new(light, {"f" if plain else "(" + ", ".join(fields) + ",)"})
+"""
+    scope = {"cls": cls, "pack": packer.pack, "unpack": packer.unpack, "unpack_from": packer.unpack_from,
+             "header": _HEADER.pack, "mcrf4xx": mcrf4xx, "extra": bytes([cls.crc_extra]), "text": _text,
+             "new": tuple.__new__, "light": _light_type(cls)}
+    exec(compile(src, f"<fast_codec {cls.msgname}>", "exec"), scope)
+    return scope["encode"], scope["decode"]
 
 
 class FastCodec:
@@ -61,39 +90,32 @@ class FastCodec:
     def __init__(self, mav: mavlink.MAVLink, classes: Iterable[type]) -> None:
         self.mav = mav
         self.bad = 0  #: packets that could not be decoded (bad checksum, unknown id, garbage)
-        self._by_id: dict[int, _Spec] = {}
-        self._by_cls: dict[type, _Spec] = {}
+        self._encoders: dict[type, Encoder] = {}
+        self._decoders: dict[int, tuple[bytes, Callable[[bytes, int], tuple]]] = {}
         for cls in classes:
-            spec = _Spec(cls)
-            self._by_id[spec.msg_id] = spec
-            self._by_cls[cls] = spec
+            encode, decode = _compile(cls)
+            self._encoders[cls] = partial(encode, mav)
+            self._decoders[cls.id] = (bytes([cls.crc_extra]), decode)
+
+    def encoder(self, cls: type) -> Encoder:
+        """The function making one packet of cls from its fields in pymavlink's constructor order, char
+        fields as bytes (each call advances seq); pymavlink packs types not given to the codec."""
+        return self._encoders.get(cls) or partial(self._pymavlink_packet, cls)
 
     def encode(self, cls: type, *values: Any) -> bytes:
-        """One packet of message type cls from its fields in pymavlink's constructor order, char fields as
-        bytes (advances seq); types not given to the codec, and every type on a signing link, are packed
-        by pymavlink."""
-        mav = self.mav
-        spec = self._by_cls.get(cls)
-        if spec is None or mav.signing.sign_outgoing:  # pymavlink owns the signing keys and timestamps
-            buf = cls(*values).pack(mav)
-        else:
-            order = spec.order
-            if order is not None:
-                values = [values[j] for j in order]
-            if spec.arrays:
-                values = _flattened(spec, values)
-            payload = spec.struct.pack(*values).rstrip(b"\0") or b"\0"  # MAVLink 2 drops trailing zeros
-            body = _HEADER.pack(len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
-                                spec.id_lo, spec.id_hi) + payload
-            buf = b"\xfd" + body + _CRC.pack(mcrf4xx(spec.extra, mcrf4xx(body, 0xFFFF)))
-        mav.seq = (mav.seq + 1) & 0xFF
+        """One packet of cls from its fields in pymavlink's constructor order (see `encoder`)."""
+        return self.encoder(cls)(*values)
+
+    def _pymavlink_packet(self, cls: type, *values: Any) -> bytes:
+        buf = cls(*values).pack(self.mav)
+        self.mav.seq = (self.mav.seq + 1) & 0xFF
         return buf
 
     def parse(self, data: bytes) -> tuple[list, list[bytes]]:
         """Decodable messages in one datagram and the raw bytes of each; other packets go through pymavlink."""
         msgs: list = []
         raws: list[bytes] = []
-        by_id, unpack_header = self._by_id, _HEADER.unpack_from
+        decoders, unpack_header = self._decoders, _HEADER.unpack_from
         i, n = 0, len(data)
         while i < n:
             if n - i < MIN_PACKET or data[i] != MAGIC_V2:
@@ -101,28 +123,19 @@ class FastCodec:
                 break
             plen, flags, _, _, _, _, id_lo, id_hi = unpack_header(data, i + 1)
             end = i + HEADER_LEN + plen + 2
-            spec = by_id.get(id_lo | id_hi << 16)
-            if spec is None or flags or end > n:
-                end = min(end + (13 if flags & mavlink.MAVLINK_IFLAG_SIGNED else 0), n)
+            known = decoders.get(id_lo | id_hi << 16)
+            if known is None or flags or end > n:
+                end = min(end + (SIGNATURE_LEN if flags & mavlink.MAVLINK_IFLAG_SIGNED else 0), n)
                 self._slow(data[i:end], msgs, raws)
                 i = end
                 continue
             packet = data[i:end]
             i = end
-            if mcrf4xx(spec.extra, mcrf4xx(packet[1:-2], 0xFFFF)) != packet[-2] | packet[-1] << 8:
+            extra, decode = known
+            if mcrf4xx(extra, mcrf4xx(packet[1:-2], 0xFFFF)) != packet[-2] | packet[-1] << 8:
                 self._slow(packet, msgs, raws)  # pymavlink reports the bad checksum its way
                 continue
-            if plen < spec.size:
-                flat = spec.struct.unpack(packet[HEADER_LEN:-2] + bytes(spec.size - plen))
-            else:
-                flat = spec.struct.unpack_from(packet, HEADER_LEN)
-            if spec.arrays:
-                flat = _grouped(spec, flat)
-            elif spec.chars:
-                flat = list(flat)
-                for k in spec.chars:
-                    flat[k] = _text(flat[k])
-            msgs.append(spec.light._make(flat))
+            msgs.append(decode(packet, plen))
             raws.append(packet)
         return msgs, raws
 
@@ -141,33 +154,6 @@ class FastCodec:
 def _text(raw: bytes) -> str:
     """A char[n] field as pymavlink gives it: up to the first NUL."""
     return raw.split(b"\0", 1)[0].decode("ascii", "replace")
-
-
-def _flattened(spec: _Spec, values: list) -> list:
-    """Wire-order field values with arrays spread out, for struct.pack."""
-    flat: list = []
-    for (kind, n), v in zip(spec.groups, values):
-        if kind == "a":
-            flat.extend(v[:n])
-        else:
-            flat.append(v)
-    return flat
-
-
-def _grouped(spec: _Spec, flat: tuple) -> list:
-    """Wire-order field values with arrays as lists and char strings as str, as pymavlink gives them."""
-    out, k = [], 0
-    for kind, n in spec.groups:
-        if kind == "a":
-            out.append(list(flat[k:k + n]))
-            k += n
-        elif kind == "c":
-            out.append(_text(flat[k]))
-            k += 1
-        else:
-            out.append(flat[k])
-            k += 1
-    return out
 
 
 #: what the simulator link carries each period (both ends encode and decode these fast)
