@@ -575,7 +575,9 @@ class Commander:
         vel = sp.vel or (0.0, 0.0, 0.0)
         acc = sp.acc or (0.0, 0.0, 0.0)
         if sp.pos is not None:
-            pos = tuple(sp.pos[i] + vel[i] * age + 0.5 * acc[i] * age * age for i in range(3))
+            p = sp.pos
+            pos = (p[0] + vel[0] * age + 0.5 * acc[0] * age * age, p[1] + vel[1] * age + 0.5 * acc[1] * age * age,
+                   p[2] + vel[2] * age + 0.5 * acc[2] * age * age)
             self._off_pos = pos
         else:
             base = self._off_pos if self._off_pos is not None else s.pos
