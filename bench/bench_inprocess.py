@@ -39,13 +39,13 @@ def single_path_rate(seconds: float) -> float:
 
 
 def bare_loop(seconds: float) -> float:
-    """Steps/s of the closed loop alone (plant step, measurement, NFTSMC update), case 1."""
+    """Steps/s of the closed loop alone (plant step, measurement from Plant.sensors, NFTSMC update), case 1."""
     sc = replace(scenario("1"), duration=seconds)
     plant, ctrl = make_plant(sc), make_controller("nftsmc", sc.params)
     ref, dt, steps = sc.reference(0.0), sc.dt, round(seconds / sc.dt)
     t0 = time.perf_counter()
     for i in range(steps):
-        cmd = ctrl.update(Measurement(i * dt, plant.pos, plant.vel, plant.euler, plant.body_rates, plant.swing), ref, dt)
+        cmd = ctrl.update(Measurement(i * dt, *plant.sensors()), ref, dt)
         plant.step_wrench(cmd.thrust, cmd.torque)
     return steps / (time.perf_counter() - t0)
 

@@ -12,7 +12,9 @@ tension. The hot loop records the raw state and the command only; the derived co
 """
 from __future__ import annotations
 
+from array import array
 from dataclasses import dataclass
+from struct import Struct
 
 import numpy as np
 
@@ -71,31 +73,32 @@ def run(sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, 
             step_rotors(rotors_from_wrench(params, thrust, torque))
     dt, ref_at, update, sensors, estimates = sc.dt, sc.reference, ctrl.update, plant.sensors, ctrl.estimates
     steps = int(round(sc.duration / dt))
-    # the loop records only the raw state, the reference point, the estimates and the thrust of
-    # each step; every derived column is computed from them after the run, vectorised
-    states, refs, ests, thrusts = [], [], [], []
+    # the loop records only the raw state and the reference point (packed into bytes: no Python
+    # object per step for the garbage collector to walk), the estimates and the thrust of each
+    # step; every derived column is computed from them after the run, vectorised
+    pack = Struct(f"{len(plant.y) + 3}d").pack
+    rows: list[bytes] = []
+    record, ests, thrusts = rows.append, [], array("d")
     for i in range(steps):
         t = i * dt
         ref = ref_at(t)
-        # the plant replaces its state list every step (step_wrench only overwrites the rotor
-        # entries of the current one, which no column reads), so the list itself is recorded
-        states.append(plant.y)
-        refs.append(ref.pos)
+        record(pack(*plant.y, *ref.pos))
         ests.append(estimates())
         cmd = update(Measurement(t, *sensors()), ref, dt)
         thrusts.append(cmd.thrust)
         step(cmd.thrust, cmd.torque)
-    states.append(plant.y)
-    refs.append(ref_at(steps * dt).pos)
+    record(pack(*plant.y, *ref_at(steps * dt).pos))
     ests.append(estimates())
     thrusts.append(np.nan)
     name = controller if isinstance(controller, str) else ctrl.name
-    return Trace(sc, name, _columns(plant, np.array(states).T, refs, ests, thrusts, dt))
+    table = np.frombuffer(b"".join(rows)).reshape(steps + 1, -1).T
+    return Trace(sc, name, _columns(plant, table[:-3], table[-3:], ests, np.frombuffer(thrusts), dt))
 
 
-def _columns(plant: Plant, y: np.ndarray, refs: list, ests: list[dict[str, float]], thrusts: list[float],
+def _columns(plant: Plant, y: np.ndarray, refs: np.ndarray, ests: list[dict[str, float]], thrusts: np.ndarray,
              dt: float) -> np.ndarray:
-    """The Trace table (rows of COLUMNS) of recorded states y (state rows, steps), as the plant's outputs give them."""
+    """The Trace table (rows of COLUMNS) of recorded states y (state rows, steps), reference positions
+    (3, steps), estimates and thrusts, as the plant's outputs and the controller's estimates give them."""
     p = BatchParams([plant.params])
     if plant.model == "euler":
         euler, rates = y[12:15], body_rates_from_euler_rates(y[12:15], y[15:18])
@@ -106,6 +109,6 @@ def _columns(plant: Plant, y: np.ndarray, refs: list, ests: list[dict[str, float
     swing = swing_of(n) if plant.params.has_load else np.zeros((2, n_rows))
     force = [e.get("cable_force", np.nan) for e in ests]
     est_length = [e.get("cable_length", np.nan) for e in ests]
-    cols = (np.arange(n_rows) * dt, y[0], y[1], y[2], *np.array(refs, dtype=float).T, *euler, *swing, length,
+    cols = (np.arange(n_rows) * dt, y[0], y[1], y[2], *refs, *euler, *swing, length,
             cable_tension(p, length, ldot), force, est_length, *kinetic_energy(p, y, rates), thrusts)
     return np.column_stack([np.asarray(c, dtype=float) for c in cols])

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from typing import Callable
 
-from sitl.physics.frames import euler_rates_from_body_rates, wrap_pi
+from sitl.physics.frames import wrap_pi
 from sitl.physics.params import PlantParams
 
 from autopilot.control.attitude import clip_torque, tilt_from_direction, torque_limits
@@ -91,6 +91,12 @@ def steady_swing(ax: float, ay: float, az: float, g: float) -> tuple[float, floa
 class SlidingModeController(Controller):
     """Adaptive sliding-mode controller with anti-swing coupling (NFTSMC or linear surface)."""
 
+    # slots: more than 30 instance attributes would leave CPython's fast (shared-key) attribute path
+    __slots__ = ("_law", "M", "L0", "kc", "g", "Ixx", "Iyy", "Izz", "thrust_max", "gains",
+                 "gx", "gz", "gatt", "gyaw", "ga", "gb", "_tx", "_tz", "_tatt", "_tyaw", "_ta", "_tb",
+                 "eta1", "eta2", "v0", "ad_floor", "sw_ff", "tilt_max", "cpl", "tq_rp", "tq_yaw",
+                 "_obs_a", "_obs_b", "_obs_l", "_obs_ref", "Tz_hat", "T_hat", "L_hat", "_sw_acc", "_sw_ref")
+
     def __init__(self, params: PlantParams, gains: dict[str, float], prefix: str, fields: dict[str, str],
                  law: ChannelLaw, terms: Callable[[ChannelGains], tuple], name: str) -> None:
         self.name = name
@@ -126,7 +132,7 @@ class SlidingModeController(Controller):
         self._obs_l.reset()
         for obs in self._obs_ref:
             obs.reset()
-        self._sw_acc: tuple | None = None  # reference acceleration of the cached swing reference
+        self._sw_acc = None  # reference acceleration of the cached swing reference
         self._sw_ref = (0.0, 0.0)
 
     def estimates(self) -> dict[str, float]:
@@ -146,8 +152,13 @@ class SlidingModeController(Controller):
         law, M = self._law, self.M
         x, y, z = meas.pos
         vx, vy, vz = meas.vel
-        phi, theta, psi = euler = meas.euler
-        dphi, dtheta, dpsi = euler_rates_from_body_rates(euler, meas.rates)
+        phi, theta, psi = meas.euler
+        # Euler angle rates from the gyro rates (frames.euler_rates_from_body_rates, written out to
+        # share its cosines with the altitude loop)
+        wp, wq, wr = meas.rates
+        cph, sph, cth = math.cos(phi), math.sin(phi), math.cos(theta)
+        rq = wq * sph + wr * cph
+        dphi, dtheta, dpsi = wp + rq * math.sin(theta) / cth, wq * cph - wr * sph, rq / cth
         (xd, yd, zd), (vxd, vyd, vzd), acc = ref.pos, ref.vel, ref.acc
         axd, ayd, azd = acc
         swing = meas.swing
@@ -155,7 +166,7 @@ class SlidingModeController(Controller):
         # altitude with the adaptive vertical cable force (MODEL.md 4)
         # (clamps written as conditionals, equal to min/max and several times faster in CPython 3.11)
         wz, sz, dsz = law(zd - z, vzd - vz, self._tz)
-        cc = math.cos(phi) * math.cos(theta)
+        cc = cph * cth
         uz = (M * (azd + self.g + wz) + self.Tz_hat) / (0.5 if cc < 0.5 else cc)
         uz = 0.0 if uz < 0.0 else uz
         thrust_max, ad_floor = self.thrust_max, self.ad_floor
