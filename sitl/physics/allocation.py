@@ -19,7 +19,9 @@ _SQRT_HALF = sqrt(0.5)
 
 def wrench_from_rotors(p: PlantParams, w: Sequence[float]) -> tuple[float, Vec3]:
     """Collective thrust (N) and body FLU torques (N m) of four rotor speeds (rad/s)."""
-    f1, f2, f3, f4 = (p.c_T * wi * wi for wi in w)
+    w1, w2, w3, w4 = w
+    c_T = p.c_T
+    f1, f2, f3, f4 = c_T * w1 * w1, c_T * w2 * w2, c_T * w3 * w3, c_T * w4 * w4
     a = p.d * _SQRT_HALF
     km = p.c_M / p.c_T
     return f1 + f2 + f3 + f4, (a * (-f1 + f2 + f3 - f4), a * (-f1 + f2 - f3 + f4), km * (-f1 - f2 + f3 + f4))

@@ -46,11 +46,11 @@ def rk4_substeps(dyn: Dynamics, h: float) -> int:
 
 def semi_implicit_step(dyn: Dynamics, t: float, y: list[float], h: float) -> list[float]:
     """One symplectic-Euler step of length h (s) with the cable tension implicit along the cable."""
-    p = dyn.p
+    p, has_load = dyn.p, dyn.has_load
     k = dyn.deriv(t, y, 0.0)  # every force but the cable's
     T = 0.0
     length, nx, ny, nz, ldot = cable_geometry(y)
-    if p.has_load and length > 0.0:
+    if has_load and length > 0.0:
         inv_mu = 1.0 / p.M + 1.0 / p.m
         arel = nx * (k[3] - k[9]) + ny * (k[4] - k[10]) + nz * (k[5] - k[11])
         u1 = (ldot + h * arel - h * inv_mu * p.k * (length - p.L0)) / (1.0 + h * inv_mu * (p.c + h * p.k))
@@ -58,18 +58,22 @@ def semi_implicit_step(dyn: Dynamics, t: float, y: list[float], h: float) -> lis
             T = p.k * (length + h * u1 - p.L0) + p.c * u1
             T = T if T > 0.0 else 0.0
     out = list(y)
-    tq, tl = T / p.M, T / p.m if p.has_load else 0.0
-    for i, n in enumerate((nx, ny, nz)):
-        out[3 + i] = v = y[3 + i] + h * (k[3 + i] - tq * n)
-        out[i] = y[i] + h * v
-        out[9 + i] = vl = y[9 + i] + h * (k[9 + i] + tl * n)
-        out[6 + i] = y[6 + i] + h * vl
+    tq, tl = T / p.M, T / p.m if has_load else 0.0
+    # velocities first, positions from the new velocities (written out per axis: the hot path)
+    out[3] = vx = y[3] + h * (k[3] - tq * nx)
+    out[4] = vy = y[4] + h * (k[4] - tq * ny)
+    out[5] = vz = y[5] + h * (k[5] - tq * nz)
+    out[0], out[1], out[2] = y[0] + h * vx, y[1] + h * vy, y[2] + h * vz
+    out[9] = vx = y[9] + h * (k[9] + tl * nx)
+    out[10] = vy = y[10] + h * (k[10] + tl * ny)
+    out[11] = vz = y[11] + h * (k[11] + tl * nz)
+    out[6], out[7], out[8] = y[6] + h * vx, y[7] + h * vy, y[8] + h * vz
     if dyn.model == "euler":
         for i in range(3):
             out[15 + i] = w = y[15 + i] + h * k[15 + i]
             out[12 + i] = y[12 + i] + h * w
     else:
-        wp, wq, wr = (y[16 + i] + h * k[16 + i] for i in range(3))
+        wp, wq, wr = y[16] + h * k[16], y[17] + h * k[17], y[18] + h * k[18]
         out[16], out[17], out[18] = wp, wq, wr
         qw, qx, qy, qz = y[12], y[13], y[14], y[15]
         hh = 0.5 * h
@@ -84,8 +88,11 @@ def semi_implicit_step(dyn: Dynamics, t: float, y: list[float], h: float) -> lis
     cmd = dyn.rotor_cmd
     if cmd is not None:
         r, decay = dyn.rotor_index, exp(-h / p.tau_motor)
-        for i in range(4):
-            out[r + i] = cmd[i] + (y[r + i] - cmd[i]) * decay
+        c1, c2, c3, c4 = cmd
+        out[r] = c1 + (y[r] - c1) * decay
+        out[r + 1] = c2 + (y[r + 1] - c2) * decay
+        out[r + 2] = c3 + (y[r + 2] - c3) * decay
+        out[r + 3] = c4 + (y[r + 3] - c4) * decay
     return out
 
 
