@@ -22,7 +22,7 @@ from autopilot.link.fast_codec import SIM_LINK_MESSAGES
 from autopilot.link.tlog import TlogWriter
 from autopilot.link.transport import UdpTransport
 from autopilot.params import CONTROLLERS
-from sitl.cpu import SpinWait, pin_to_cpu
+from sitl.cpu import pin_to_cpu
 from sitl.physics import PlantParams
 
 SIM_BASE_PORT = 4560
@@ -68,9 +68,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "autopilot-<i>-<UTC time>.tlog; the data dir is $QSPSE_DATA_DIR or ~/.local/share/qspse)")
     p.add_argument("--cpu", type=int, default=None, metavar="N",
                    help="run on CPU core N only; lockstep is fastest with the simulator on the same core")
-    p.add_argument("--spin-us", type=float, default=0.0, metavar="US",
-                   help="poll this long for each simulator frame before blocking (default 0); with the "
-                        "simulator spinning too and each on its own --cpu, no wake-up crosses cores")
     p.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
 
 
@@ -118,10 +115,8 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
     return Autopilot(cfg, sim, [gcs, api]), [(sim, True), (gcs, False), (api, False)]
 
 
-def run(ap: Autopilot, channels: list[tuple[MavChannel, bool]], spin: SpinWait | None = None) -> None:
-    """Serve the links until interrupted: frames in lockstep as they come, GCS traffic in between;
-    spin: poll before blocking while frames come fast (default: always block)."""
-    spin = spin or SpinWait(0.0)
+def run(ap: Autopilot, channels: list[tuple[MavChannel, bool]]) -> None:
+    """Serve the links until interrupted: frames in lockstep as they come, GCS traffic in between."""
     by_fd = {ch.transport.fileno(): (ch, is_sim) for ch, is_sim in channels}
     fds = list(by_fd)
     clock = time.monotonic
@@ -129,18 +124,8 @@ def run(ap: Autopilot, channels: list[tuple[MavChannel, bool]], spin: SpinWait |
     ap.tick(clock())
     last_tick = last_flush = clock()
     while True:
-        start = clock()
-        deadline = spin.deadline(start)
-        ready = []
-        if deadline is not None:  # poll, yielding the core, while frames come fast
-            while not ready and clock() < deadline:
-                ready = select.select(fds, (), (), 0.0)[0]
-                if not ready:
-                    os.sched_yield()
-        if not ready:
-            ready = select.select(fds, (), (), TICK_S)[0]
+        ready = select.select(fds, (), (), TICK_S)[0]
         wall = clock()
-        spin.waited(wall - start)
         if wall - last_flush >= TLOG_FLUSH_S:
             last_flush = wall
             for tlog in tlogs:
@@ -179,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.cfg.sysid, SIM_BASE_PORT + args.instance, GCS_LOCAL_BASE + args.instance,
         API_LOCAL_BASE + args.instance, ap.controller.name)
     try:
-        run(ap, channels, SpinWait(max(0.0, args.spin_us) * 1e-6))
+        run(ap, channels)
     except KeyboardInterrupt:
         pass
     finally:

@@ -1,9 +1,9 @@
-"""How the simulator and the autopilot use CPU cores: pinning to one core (`--cpu`) and spinning
-for the next datagram before blocking (`--spin-us`).
+"""Pinning a process to one CPU core (`--cpu`).
 
-A lockstep pair takes turns, so on one core a wake-up is cheap; across cores (on a VM) it costs
-more than a frame, unless the waiting side polls instead of sleeping. `SpinWait` is the pure
-rule for when to poll; the processes own the sockets and the clock.
+A lockstep pair takes turns, so on one core a wake-up is cheap, while across cores (on this
+VM) it costs more than a frame. Polling instead of sleeping, each process on its own core,
+was measured slower still (4.5-4.9x real time against 9-9.8x on one core): the VM's two
+cores share one physical core's resources, so a polling process halves the other's speed.
 """
 from __future__ import annotations
 
@@ -33,22 +33,3 @@ def pin_to_cpu(cpu: int) -> None:
     except (OSError, ValueError) as e:
         raise SystemExit(f"--cpu {cpu}: cannot run on that core ({e}); allowed: {allowed_cpus()}") from None
 
-
-class SpinWait:
-    """Whether to poll for the next datagram before blocking: only while datagrams keep arriving
-    within the window (lockstep at full speed), so a real-time run never burns a core."""
-
-    def __init__(self, window_s: float) -> None:
-        """window_s: how long to poll before blocking, s (0: never poll)."""
-        self.window_s = window_s
-        self._last_wait_s = 0.0
-
-    def deadline(self, now: float) -> float | None:
-        """Until when (s, the caller's clock) to poll before blocking; None: block at once."""
-        if self.window_s <= 0.0 or self._last_wait_s > self.window_s:
-            return None
-        return now + self.window_s
-
-    def waited(self, seconds: float) -> None:
-        """How long the last wait for a datagram took, s."""
-        self._last_wait_s = seconds

@@ -39,7 +39,6 @@ class SimOptions:
     truth_log: str | None = None  #: CSV file of ground truth, written at truth_rate
     truth_rate: float = 100.0  #: ground-truth log rate, Hz
     cpu: int | None = None  #: run on this CPU core only (None: wherever the OS puts it)
-    spin_us: float = 0.0  #: lockstep: poll this long for the answer before blocking, us (0: block)
 
     @property
     def port(self) -> int:
@@ -98,9 +97,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     link.add_argument("--truth-rate", type=_positive, default=d.truth_rate, help="ground-truth log rate, Hz (default 100)")
     link.add_argument("--cpu", type=int, default=None, metavar="N",
                       help="run on CPU core N only; lockstep is fastest with the autopilot on the same core")
-    link.add_argument("--spin-us", type=_non_negative, default=d.spin_us, metavar="US",
-                      help="lockstep: poll this long for each answer before blocking (default 0); with the "
-                           "autopilot spinning too and each on its own --cpu, no wake-up crosses cores")
     phys = parser.add_argument_group("physics")
     phys.add_argument("--model", choices=("rigid", "euler"), default=d.model, help="attitude model (default rigid)")
     phys.add_argument("--integrator", choices=("semi-implicit", "rk4", "euler"), default=d.integrator,
@@ -143,7 +139,7 @@ def from_namespace(ns: argparse.Namespace) -> SimOptions:
         ground=ns.ground, wind=tuple(ns.wind), gust=ns.gust, seed=ns.seed,
         force_pulses=tuple(tuple(p) for p in ns.pulse), swing_pulses=tuple(tuple(p) for p in ns.swing_pulse),
         speed=ns.speed, free_run=ns.free_run, duration=ns.duration,
-        truth_log=ns.truth_log, truth_rate=ns.truth_rate, cpu=ns.cpu, spin_us=ns.spin_us,
+        truth_log=ns.truth_log, truth_rate=ns.truth_rate, cpu=ns.cpu,
     )
 
 

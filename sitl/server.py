@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import logging
-import os
 import select
 import socket
 import struct
@@ -10,7 +9,6 @@ import time
 
 from sitl.clock import LockstepGate, Pacer
 from sitl.core import SimCore
-from sitl.cpu import SpinWait
 from sitl.options import SimOptions
 from sitl.truth_log import TruthLog
 
@@ -41,35 +39,16 @@ class SimServer:
         if self.truth is not None:
             self.truth.close()
 
-    def _recv(self, spin: SpinWait | None = None) -> bool:
-        """Read one datagram (blocking per the socket's timeout, after polling while spin says so);
-        True when it held an actuator message."""
+    def _recv(self) -> bool:
+        """Read one datagram (blocking per the socket's timeout); True when it held an actuator message."""
         try:
-            data, addr = self.sock.recvfrom(4096) if spin is None else self._polled_recv(spin)
+            data, addr = self.sock.recvfrom(4096)
         except ConnectionRefusedError:  # ICMP port unreachable: the autopilot went away; keep waiting
             return False
         if addr != self.peer:
             log.info("autopilot at %s:%d", *addr)
             self.peer = addr
         return self.core.receive(data)
-
-    def _polled_recv(self, spin: SpinWait) -> tuple[bytes, tuple[str, int]]:
-        """recvfrom, polling (and yielding the core) until spin's deadline before blocking."""
-        sock, clock = self.sock, time.monotonic
-        start = clock()
-        deadline = spin.deadline(start)
-        try:
-            if deadline is not None:
-                while True:
-                    try:
-                        return sock.recvfrom(4096, socket.MSG_DONTWAIT)
-                    except BlockingIOError:
-                        if clock() >= deadline:
-                            break
-                        os.sched_yield()  # a peer on this core runs now
-            return sock.recvfrom(4096)
-        finally:
-            spin.waited(clock() - start)
 
     def wait_for_autopilot(self) -> None:
         """Block until the first datagram from an autopilot arrives (the simulator sends nothing before)."""
@@ -106,7 +85,6 @@ class SimServer:
         """Advance one period per answered frame, paced by the speed factor; re-send unanswered frames."""
         core, sock, clock = self.core, self.sock, time.monotonic
         pacer, gate = Pacer(self.opts.speed), self._gate
-        spin = SpinWait(self.opts.spin_us * 1e-6) if self.opts.spin_us > 0 else None
         self.wait_for_autopilot()
         # a kernel receive timeout on a blocking socket: one syscall per send and per receive
         # (a Python-level timeout would poll() before each of them)
@@ -133,7 +111,7 @@ class SimServer:
                 gate.sent(core.t_us, clock())
                 continue
             try:
-                if self._recv(spin) and gate.answer(core.answered_us):
+                if self._recv() and gate.answer(core.answered_us):
                     continue
             except BlockingIOError:  # SO_RCVTIMEO expired
                 pass

@@ -96,16 +96,3 @@ def test_cpu_option_pins_the_simulator_and_a_bad_core_is_refused():
     assert bad.returncode != 0 and "cannot run on that core" in bad.stderr
     assert os.sched_getaffinity(0) == set(cpus)  # this process untouched
 
-
-def test_spin_wait_polls_only_while_answers_come_within_the_window():
-    from sitl.cpu import SpinWait
-
-    spin = SpinWait(300e-6)
-    assert spin.deadline(10.0) == 10.0 + 300e-6  # at first: poll
-    spin.waited(100e-6)
-    assert spin.deadline(11.0) == 11.0 + 300e-6  # answers come fast: keep polling
-    spin.waited(900e-6)  # real-time pace: the wait outlasted the window
-    assert spin.deadline(12.0) is None  # block at once, burn no core
-    spin.waited(50e-6)
-    assert spin.deadline(13.0) is not None  # fast again: poll again
-    assert SpinWait(0.0).deadline(1.0) is None
