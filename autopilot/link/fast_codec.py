@@ -20,9 +20,9 @@ from fastcrc.crc16 import mcrf4xx  # pymavlink's own CRC dependency
 from pymavlink.dialects.v20 import common as mavlink
 
 _HEADER = struct.Struct("<BBBBBBHB")  # after the magic: len, incompat, compat, seq, sysid, compid, msgid (24 bit)
+_PEEK = struct.Struct("<BBB4xHB")  # what parsing needs of a header: magic, len, incompat flags, msgid
 MAGIC_V2 = 0xFD
 HEADER_LEN = 10
-MIN_PACKET = HEADER_LEN + 1 + 2  #: header, one payload byte, checksum
 SIGNATURE_LEN = 13
 
 Encoder = Callable[..., bytes]
@@ -115,13 +115,16 @@ class FastCodec:
         """Decodable messages in one datagram and the raw bytes of each; other packets go through pymavlink."""
         msgs: list = []
         raws: list[bytes] = []
-        decoders, unpack_header = self._decoders, _HEADER.unpack_from
+        decoders, unpack_header = self._decoders, _PEEK.unpack_from
         i, n = 0, len(data)
         while i < n:
-            if n - i < MIN_PACKET or data[i] != MAGIC_V2:
+            try:
+                magic, plen, flags, id_lo, id_hi = unpack_header(data, i)
+            except struct.error:  # less than a header left
+                magic = None
+            if magic != MAGIC_V2:
                 self._slow(data[i:], msgs, raws)
                 break
-            plen, flags, _, _, _, _, id_lo, id_hi = unpack_header(data, i + 1)
             end = i + HEADER_LEN + plen + 2
             known = decoders.get(id_lo | id_hi << 16)
             if known is None or flags or end > n:
@@ -132,7 +135,7 @@ class FastCodec:
             packet = data[i:end]
             i = end
             extra, decode = known
-            if mcrf4xx(extra, mcrf4xx(packet[1:-2], 0xFFFF)) != packet[-2] | packet[-1] << 8:
+            if mcrf4xx(packet[1:-2] + extra) != packet[-2] | packet[-1] << 8:
                 self._slow(packet, msgs, raws)  # pymavlink reports the bad checksum its way
                 continue
             msgs.append(decode(packet, plen))
