@@ -42,6 +42,21 @@ def test_nft_channel_gives_the_reaching_law(e, ed):
     assert ds == pytest.approx(GAINS.c2 * GAINS.mu2 * abs(ed) ** (GAINS.mu2 - 1))
 
 
+@pytest.mark.parametrize("e", [0.4, -0.3, 0.0])
+def test_nft_channel_is_the_textbook_formula_and_continuous_at_zero_error_rate(e):
+    """The two-power form equals the five-power textbook form; at e_dot = 0 the equivalent term vanishes."""
+    t = nft_terms(GAINS)
+    for ed in (0.37, -1.2, 1e-9, -1e-9):
+        w, s, ds = nft_channel(e, ed, t)
+        eq = sig(ed, 2 - GAINS.mu2) * (1 + GAINS.c1 * GAINS.mu1 * abs(e) ** (GAINS.mu1 - 1)) / (GAINS.c2 * GAINS.mu2)
+        want_w = eq + GAINS.k * s + GAINS.eps * sat(s / GAINS.delta)
+        assert s == pytest.approx(_s_nft(e, ed, GAINS), rel=1e-14, abs=1e-15)
+        assert w == pytest.approx(want_w, rel=1e-13, abs=1e-15)
+    w0, s0, ds0 = nft_channel(e, 0.0, t)
+    assert ds0 == 0.0 and s0 == pytest.approx(_s_nft(e, 0.0, GAINS))
+    assert w0 == pytest.approx(nft_channel(e, 1e-15, t)[0], abs=1e-5)  # e_dot^(3/7) -> 0
+
+
 def test_linear_channel_gives_the_reaching_law():
     g = ChannelGains(c1=1.5, c2=1.0, k=2.0, eps=0.1, mu1=1.0, mu2=1.0, delta=0.05)
     e, ed = 0.3, -0.1
