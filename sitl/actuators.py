@@ -21,7 +21,7 @@ class MotorInput:
     def apply(self, controls: Sequence[float], mode: int, sim_t: float) -> str | None:
         """Take one HIL_ACTUATOR_CONTROLS at simulated time sim_t (s); None if accepted, else why not."""
         c0, c1, c2, c3 = controls[0], controls[1], controls[2], controls[3]
-        if not (math.isfinite(c0) and math.isfinite(c1) and math.isfinite(c2) and math.isfinite(c3)):
+        if not math.isfinite(c0 + c1 + c2 + c3):  # float32 values: the sum is finite iff each one is
             return "non-finite rotor command ignored"
         w = self.w_max
         self._speeds = (

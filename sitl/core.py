@@ -28,7 +28,7 @@ class SimCore:
         self.mav = make_mavlink(opts.instance)
         self._codec = FastCodec(self.mav, SIM_LINK_MESSAGES)
         self.motors = MotorInput(params.w_max)
-        self.encoder = FrameEncoder(self.mav, params.has_load, max(1, round(1e6 / opts.cable_rate)))
+        self.encoder = FrameEncoder(self.mav, max(1, round(1e6 / opts.cable_rate)))
         self.answered_us: int | None = None  #: echoed time of the last actuator message, us
         self.rejected = 0  #: messages or datagrams refused (bad data, bad commands)
         self._was_armed = False

@@ -27,14 +27,13 @@ def make_mavlink(instance: int) -> mavlink.MAVLink:
 class FrameEncoder:
     """Encodes a plant's state into the simulator's per-period datagram."""
 
-    def __init__(self, mav: mavlink.MAVLink, has_load: bool, cable_period_us: int) -> None:
+    def __init__(self, mav: mavlink.MAVLink, cable_period_us: int) -> None:
         codec = FastCodec(mav, SIM_LINK_MESSAGES)
         self._attitude = codec.encoder(mavlink.MAVLink_attitude_message)
         self._named = codec.encoder(mavlink.MAVLink_named_value_float_message)
         self._position = codec.encoder(mavlink.MAVLink_local_position_ned_message)
         self._heartbeat = partial(codec.encoder(mavlink.MAVLink_heartbeat_message), mavlink.MAV_TYPE_QUADROTOR,
                                   mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3)
-        self._has_load = has_load
         self._cable_period_us = cable_period_us
         self._next_heartbeat_us = 0
         self._next_cable_us = 0
@@ -46,17 +45,16 @@ class FrameEncoder:
         if t_us >= self._next_heartbeat_us:
             self._next_heartbeat_us = t_us - t_us % HEARTBEAT_PERIOD_US + HEARTBEAT_PERIOD_US
             parts.append(self._heartbeat())
-        phi, theta, psi = plant.euler
-        parts.append(self._attitude(ms, *frames.euler_to_frd(phi, theta, psi),
-                                    *frames.rates_flu_to_frd(plant.body_rates)))
-        if self._has_load:
+        pos, vel, (phi, theta, psi), rates, swing = plant.sensors()
+        parts.append(self._attitude(ms, *frames.euler_to_frd(phi, theta, psi), *frames.rates_flu_to_frd(rates)))
+        if swing is not None:
             named = self._named
-            alpha, beta = plant.swing
+            alpha, beta = swing
             parts.append(named(ms, b"SWING_A", alpha))
             parts.append(named(ms, b"SWING_B", beta))
             if t_us >= self._next_cable_us:
                 self._next_cable_us = t_us - t_us % self._cable_period_us + self._cable_period_us
                 parts.append(named(ms, b"CABLE_L", plant.cable_length))
                 parts.append(named(ms, b"CABLE_T", plant.tension))
-        parts.append(self._position(ms, *frames.enu_to_ned(plant.pos), *frames.enu_to_ned(plant.vel)))
+        parts.append(self._position(ms, *frames.enu_to_ned(pos), *frames.enu_to_ned(vel)))
         return b"".join(parts)

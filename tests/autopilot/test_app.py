@@ -40,7 +40,7 @@ def make(armed=False):
                    [MavChannel("gcs", gcs_t, 1, 1)])
     plant = Plant(params=PlantParams())
     plant.reset(pos=(0.0, 0.0, 2.0))
-    return ap, sim_t, gcs_t, plant, FrameEncoder(make_mavlink(0), True, 20000)
+    return ap, sim_t, gcs_t, plant, FrameEncoder(make_mavlink(0), 20000)
 
 
 def test_one_answer_per_frame_echoing_time_and_resend_is_not_stepped_twice():
