@@ -138,7 +138,7 @@ class Dynamics:
         if cmd is None:
             return [0.0, 0.0, 0.0, 0.0]
         r, tau = self.rotor_index, self.p.tau_motor
-        return [(cmd[i] - y[r + i]) / tau for i in range(4)]
+        return [(cmd[0] - y[r]) / tau, (cmd[1] - y[r + 1]) / tau, (cmd[2] - y[r + 2]) / tau, (cmd[3] - y[r + 3]) / tau]
 
     def _deriv_euler(self, t: float, y: Sequence[float], tension: float | None = None) -> list[float]:
         """Full state derivative, Euler-angle attitude model (paper Eq. 15)."""

@@ -20,7 +20,16 @@ INTEGRATORS = ("semi-implicit", "rk4", "euler")
 def euler_step(dyn: Dynamics, t: float, y: list[float], h: float) -> list[float]:
     """One forward-Euler step of length h (s)."""
     k = dyn.deriv(t, y)
-    return [a + h * b for a, b in zip(y, k)]
+    # y + h k written out over the 22 entries both models have (a comprehension costs ~10k more
+    # CPU instructions a step, about 7 % of a closed-loop step), then any further entries
+    out = [y[0] + h * k[0], y[1] + h * k[1], y[2] + h * k[2], y[3] + h * k[3], y[4] + h * k[4],
+           y[5] + h * k[5], y[6] + h * k[6], y[7] + h * k[7], y[8] + h * k[8], y[9] + h * k[9],
+           y[10] + h * k[10], y[11] + h * k[11], y[12] + h * k[12], y[13] + h * k[13], y[14] + h * k[14],
+           y[15] + h * k[15], y[16] + h * k[16], y[17] + h * k[17], y[18] + h * k[18], y[19] + h * k[19],
+           y[20] + h * k[20], y[21] + h * k[21]]
+    for i in range(22, len(y)):
+        out.append(y[i] + h * k[i])
+    return out
 
 
 def rk4_step(dyn: Dynamics, t: float, y: list[float], h: float) -> list[float]:
