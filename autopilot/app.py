@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from autopilot.commander import Commander, Motors, Result, Severity, VehicleState
 from autopilot.commands import Clocks, CommandHandler
 from autopilot.ftp import FtpHandler
-from autopilot.control import Controller, Measurement, gain_defaults, make_controller
+from autopilot.control import Controller, Measurement, Reference, gain_defaults, make_controller
 from autopilot.link.channel import MavChannel, mavlink
 from autopilot.mission import MissionExecutor, MissionServer
 from autopilot.offboard import setpoint_from_local_ned
@@ -134,6 +134,7 @@ class Autopilot:
         self._mission_link: MavChannel | None = None
         self.params.subscribe(self._on_param)
         self.meas: Measurement | None = None
+        self.ref: Reference | None = None  #: what the controller tracked at the last frame (None: not flying)
         self.assembler = FrameAssembler()
         self.sim_schedule = TelemetryScheduler({tm.HEARTBEAT: 1.0})
         self.links: list[tuple[MavChannel, TelemetryScheduler]] = []
@@ -275,6 +276,7 @@ class Autopilot:
                 self.controller.reset()
             self._controls = self._idle if out.motors == Motors.IDLE else (0.0, 0.0, 0.0, 0.0)
         self._flying = out.motors == Motors.FLY
+        self.ref = out.ref if self._flying else None
         sim = self.sim
         sim.time_us = t_us
         answer = actuator_packet(sim, t_us, self._controls, cmd.armed)
@@ -324,6 +326,8 @@ class Autopilot:
             return [tm.global_position_int(meas, origin, cmd.home[2] if cmd.home else 0.0)]
         if msg_id == tm.NAMED_VALUE_FLOAT:
             return tm.named_values(meas, self.controller.estimates())
+        if msg_id == tm.POSITION_TARGET_LOCAL_NED:
+            return [tm.position_target_local_ned(meas.t, self.ref)] if self.ref is not None else []
         return []
 
     def _flush_events(self) -> None:

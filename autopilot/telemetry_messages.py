@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from autopilot.commander import Commander
-from autopilot.control.base import Measurement
+from autopilot.control.base import Measurement, Reference
 from autopilot.mission.geo import Home, local_to_global
 from autopilot.mission.statustext import statustext
 from autopilot.link.channel import mavlink
@@ -15,13 +15,17 @@ M = mavlink
 HEARTBEAT, SYS_STATUS, ATTITUDE, LOCAL_POSITION_NED = 0, 1, 30, 32
 GLOBAL_POSITION_INT, AUTOPILOT_VERSION, HOME_POSITION = 33, 148, 242
 EXTENDED_SYS_STATE, NAMED_VALUE_FLOAT, GPS_GLOBAL_ORIGIN, MISSION_CURRENT = 245, 251, 49, 42
+POSITION_TARGET_LOCAL_NED = 85
 
 #: default stream rates on each ground-station link, Hz of the autopilot's (simulated) clock
 DEFAULT_RATES: dict[int, float] = {
     HEARTBEAT: 1.0, SYS_STATUS: 1.0, ATTITUDE: 20.0, LOCAL_POSITION_NED: 20.0,
     GLOBAL_POSITION_INT: 5.0, HOME_POSITION: 0.5, EXTENDED_SYS_STATE: 2.0,
     AUTOPILOT_VERSION: 0.2, NAMED_VALUE_FLOAT: 20.0, GPS_GLOBAL_ORIGIN: 0.0, MISSION_CURRENT: 1.0,
+    POSITION_TARGET_LOCAL_NED: 10.0,
 }
+#: POSITION_TARGET_LOCAL_NED type_mask: position, velocity, acceleration and yaw all given; no yaw rate
+TARGET_MASK = M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
 CAPABILITIES = (M.MAV_PROTOCOL_CAPABILITY_MISSION_INT | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
                 | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
@@ -78,6 +82,16 @@ def local_position_ned(meas: Measurement) -> M.MAVLink_message:
     x, y, z = frames.enu_to_ned(meas.pos)
     vx, vy, vz = frames.enu_to_ned(meas.vel)
     return M.MAVLink_local_position_ned_message(_ms(meas.t), x, y, z, vx, vy, vz)
+
+
+def position_target_local_ned(t: float, ref: Reference) -> M.MAVLink_message:
+    """POSITION_TARGET_LOCAL_NED: the reference the controller tracks at t (s): m, m/s, m/s^2, yaw rad (NED)."""
+    x, y, z = frames.enu_to_ned(ref.pos)
+    vx, vy, vz = frames.enu_to_ned(ref.vel)
+    ax, ay, az = frames.enu_to_ned(ref.acc)
+    yaw = frames.euler_to_frd(0.0, 0.0, ref.yaw)[2]
+    return M.MAVLink_position_target_local_ned_message(_ms(t), M.MAV_FRAME_LOCAL_NED, TARGET_MASK, x, y, z,
+                                                       vx, vy, vz, ax, ay, az, yaw, 0.0)
 
 
 def global_position_int(meas: Measurement, origin: Home, home_z: float) -> M.MAVLink_message:

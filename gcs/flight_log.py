@@ -27,7 +27,8 @@ SIM_COMPONENT = 51
 _STAMP = struct.Struct(">Q")
 _ATTITUDE, _LOCAL_POSITION, _NAMED = 30, 32, 251
 _HEARTBEAT, _STATUSTEXT, _COMMAND_LONG, _COMMAND_INT, _SETPOINT, _HOME = 0, 253, 76, 75, 84, 242
-_AUTOPILOT_IDS = {_ATTITUDE, _LOCAL_POSITION, _NAMED, _HEARTBEAT, _STATUSTEXT, _HOME}
+_TARGET = 85  #: POSITION_TARGET_LOCAL_NED
+_AUTOPILOT_IDS = {_ATTITUDE, _LOCAL_POSITION, _NAMED, _HEARTBEAT, _STATUSTEXT, _HOME, _TARGET}
 _GCS_IDS = {_COMMAND_LONG, _COMMAND_INT, _SETPOINT}
 
 
@@ -83,6 +84,7 @@ class FlightLog:
     euler: Series  #: attitude the autopilot reports, phi, theta, psi, rad
     estimates: Series  #: EST_T N, EST_L m (the controller's cable force and length estimates)
     setpoints: Series  #: offboard position setpoints received, world ENU, m (t: the tlog stamp)
+    references: Series  #: the reference the controller tracked (POSITION_TARGET_LOCAL_NED), world ENU, m
     modes: list[tuple[float, str, bool]]  #: (t, mode, armed) at every change of the autopilot's heartbeat
     commands: list[tuple[float, int, tuple[float, ...]]]  #: (t, MAV_CMD, params 1..7) received from ground stations
     statustexts: list[tuple[float, int, str]]  #: (t, severity, text) the autopilot sent
@@ -163,7 +165,8 @@ def read_tlog(path: str | Path, truth_rate: float = 100.0) -> FlightLog:
     mav = mavlink.MAVLink(None)
     mav.robust_parsing = True
     c = {k: _Collector(w) for k, w in (("tp", 3), ("tv", 3), ("te", 3), ("sw", 2), ("cl", 1), ("ct", 1),
-                                       ("p", 3), ("v", 3), ("e", 3), ("et", 1), ("el", 1), ("sp", 3))}
+                                       ("p", 3), ("v", 3), ("e", 3), ("et", 1), ("el", 1), ("sp", 3),
+                                       ("rf", 3))}
     modes: list[tuple[float, str, bool]] = []
     commands: list[tuple[float, int, tuple[float, ...]]] = []
     texts: list[tuple[float, int, str]] = []
@@ -230,6 +233,8 @@ def read_tlog(path: str | Path, truth_rate: float = 100.0) -> FlightLog:
             home = tuple(frames.ned_to_enu((msg.x, msg.y, msg.z)))
         elif msgid == _SETPOINT:
             c["sp"].add(ts, tuple(frames.ned_to_enu((msg.x, msg.y, msg.z))))
+        elif msgid == _TARGET:
+            c["rf"].add(t, tuple(frames.ned_to_enu((msg.x, msg.y, msg.z))))
         elif msgid in (_COMMAND_LONG, _COMMAND_INT):
             params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z) \
                 if msgid == _COMMAND_INT else tuple(getattr(msg, f"param{k}") for k in range(1, 8))
@@ -238,7 +243,7 @@ def read_tlog(path: str | Path, truth_rate: float = 100.0) -> FlightLog:
     return FlightLog(
         truth_pos=s["tp"], truth_vel=s["tv"], truth_euler=s["te"], swing=s["sw"],
         cable=_join(s["cl"], s["ct"]), pos=s["p"], vel=s["v"], euler=s["e"], estimates=_join(s["et"], s["el"]),
-        setpoints=s["sp"], modes=modes, commands=_dedupe(commands), statustexts=_dedupe(texts), home=home,
+        setpoints=s["sp"], references=s["rf"], modes=modes, commands=_dedupe(commands), statustexts=_dedupe(texts), home=home,
         records=records, bad_bytes=bad, truncated=truncated, end_time=last_stamp * 1e-6, counts=counts)
 
 

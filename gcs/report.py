@@ -1,8 +1,8 @@
 """The figures of a flight from its tlog alone: PNGs and an index.html (`python -m gcs report LOG [--out DIR]`).
 
-Position vs the offboard reference, attitude, swing angles, cable force and length estimates
-vs the simulator's truth, kinetic energy; world ENU, SI units, degrees for angles, vehicle time
-in s. Mode changes are marked on every time plot.
+Position vs the autopilot's reference and the offboard set points, attitude, swing angles, cable
+force and length estimates vs the simulator's truth, kinetic energy; world ENU, SI units, degrees for
+angles, vehicle time in s. Mode changes are marked on every time plot.
 """
 from __future__ import annotations
 
@@ -50,6 +50,8 @@ def _position(log: FlightLog):
         ax.plot(log.truth_pos.t, log.truth_pos.v[:, k], lw=1.0, label="truth (simulator)")
         if len(log.pos):
             ax.plot(log.pos.t, log.pos.v[:, k], lw=0.8, ls="--", label="reported (autopilot)")
+        if len(log.references):
+            ax.plot(log.references.t, log.references.v[:, k], lw=0.8, ls=":", label="reference (autopilot)")
         if len(log.setpoints):
             ax.plot(log.setpoints.t, log.setpoints.v[:, k], ".", ms=1.5, label="offboard setpoint")
         ax.set_ylabel(f"{name} (m)")

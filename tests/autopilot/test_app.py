@@ -1,4 +1,6 @@
 """The Autopilot core without sockets: frames in, one HIL_ACTUATOR_CONTROLS out per frame."""
+import math
+
 from pymavlink.dialects.v20 import common as M
 
 from autopilot.app import Autopilot, AutopilotConfig
@@ -121,3 +123,22 @@ def test_cable_force_estimate_starts_afresh_once_the_motors_stop_flying():
     assert ap.commander.disarm(force=True)[0] == 0  # MAV_RESULT_ACCEPTED
     ap.on_sim_datagram(enc.encode(400 * 1000, plant), 0.4)
     assert ap.controller.estimates()["cable_force"] == 0.0
+
+
+def test_the_reference_streams_as_position_target_local_ned_while_flying_only():
+    ap, sim_t, gcs_t, plant, enc = make(armed=True)  # airborne at (0, 0, 2) ENU, holding there
+    for k in range(300):
+        ap.on_sim_datagram(enc.encode(k * 1000, plant), k * 0.001)
+    mav = M.MAVLink(None, 255, 190)
+    targets = [m for d in gcs_t.sent for m in mav.parse_buffer(d) or [] if m.get_type() == "POSITION_TARGET_LOCAL_NED"]
+    assert 2 <= len(targets) <= 4  # 10 Hz of simulated time over 0.3 s
+    t = targets[-1]
+    assert t.coordinate_frame == M.MAV_FRAME_LOCAL_NED and not t.type_mask & 0x0FF  # position, velocity, acc used
+    assert abs(t.x) < 1e-6 and abs(t.y) < 1e-6 and abs(t.z + 2.0) < 0.01  # ENU (0, 0, 2) is NED down -2
+    assert abs(t.yaw - math.pi / 2) < 1e-6  # psi 0 (east) is NED yaw 90 deg
+    ap.commander.disarm(force=True)
+    gcs_t.sent.clear()
+    for k in range(300, 600):
+        ap.on_sim_datagram(enc.encode(k * 1000, plant), k * 0.001)
+    after = [m for d in gcs_t.sent for m in mav.parse_buffer(d) or [] if m.get_type() == "POSITION_TARGET_LOCAL_NED"]
+    assert after == [] and ap.ref is None  # disarmed: nothing is tracked

@@ -37,6 +37,9 @@ def _flight(path, seconds: float = 2.0) -> None:
                 out.append(_record(ap, mavlink.MAVLink_local_position_ned_message(ms, 0.0, x, -2.0, 0, 1, 0), us))
                 out.append(_record(ap, mavlink.MAVLink_named_value_float_message(ms, b"EST_T", 4.5), us))
                 out.append(_record(ap, mavlink.MAVLink_named_value_float_message(ms, b"EST_L", 0.88), us))
+        if ms % 100 == 0:  # the reference: (x + 0.1, 0, 2) ENU
+            out.append(_record(ap, mavlink.MAVLink_position_target_local_ned_message(
+                ms, 1, 3072, 0.0, x + 0.1, -2.0, 0, 1, 0, 0, 0, 0, 0, 0), us))
         if ms % 500 == 0:
             mode = (4 << 16 | 3 << 24) if ms >= 1000 else (3 << 16)
             out.append(_record(ap, mavlink.MAVLink_heartbeat_message(2, 12, 128 | 1, mode, 4, 3), us))
@@ -60,6 +63,8 @@ def test_reads_truth_telemetry_and_commands(tmp_path):
     np.testing.assert_allclose(log.estimates.at(1.0), (4.5, 0.88), rtol=1e-6)
     assert [m for _t, m, _a in log.modes] == ["POSCTL", "AUTO.LOITER"]
     np.testing.assert_allclose(log.setpoints.v[0], (2.0, 1.0, 3.0))  # NED (1, 2, -3) -> ENU
+    assert len(log.references) == 20  # 10 Hz for 2 s
+    np.testing.assert_allclose(log.references.at(1.0), (1.1, 0.0, 2.0), atol=1e-6)
     # load hangs 0.9 m below, swung by (alpha, beta): its height is 2 - 0.9 cos a cos b
     assert abs(log.load_pos().at(1.0)[2] - (2.0 - 0.9 * math.cos(0.05) * math.cos(-0.02))) < 1e-6
     ke = log.kinetic_energy(2.0, 0.5).at(1.0)
