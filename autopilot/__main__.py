@@ -7,10 +7,12 @@ whoever talked to it last. System id 1 + i, component 1.
 from __future__ import annotations
 
 import argparse
+import ipaddress
 import logging
 import os
 import select
 import signal
+import socket
 import sys
 import time
 from pathlib import Path
@@ -42,7 +44,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The autopilot's command-line options."""
     d, pp = AutopilotConfig(), PlantParams()
     p.add_argument("--instance", "-i", type=int, default=0, help="instance i: ports + i, system id 1 + i (default 0)")
-    p.add_argument("--host", default="127.0.0.1", help="address of the simulator and the local bind (default 127.0.0.1)")
+    p.add_argument("--host", default="127.0.0.1", help="address of the simulator (default 127.0.0.1)")
+    p.add_argument("--bind", default=None, metavar="ADDR",
+                   help="local address of the GCS and API links (default 127.0.0.1, or 0.0.0.0 when --gcs-remote "
+                        "or --api-remote is another machine)")
     p.add_argument("--gcs-remote", type=_address, default=None, metavar="HOST:PORT",
                    help=f"where the GCS stream goes until someone talks (default 127.0.0.1:{GCS_REMOTE})")
     p.add_argument("--api-remote", type=_address, default=None, metavar="HOST:PORT",
@@ -69,6 +74,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cpu", type=int, default=None, metavar="N",
                    help="run on CPU core N only; lockstep is fastest with the simulator on the same core")
     p.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
+
+
+def is_loopback(host: str) -> bool:
+    """Whether a host name or address is this machine's loopback (an unresolvable name is not)."""
+    try:
+        return ipaddress.ip_address(socket.gethostbyname(host)).is_loopback
+    except (OSError, ValueError):
+        return False
+
+
+def link_bind(*remotes: tuple[str, int]) -> str:
+    """Local address for the ground-station links: loopback unless a remote is on another machine."""
+    return "127.0.0.1" if all(is_loopback(host) for host, _ in remotes) else "0.0.0.0"
 
 
 def _address(text: str) -> tuple[str, int]:
@@ -106,12 +124,14 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
     tlog = TlogWriter(open(tlog_path, "wb", buffering=TLOG_BUFFER), flush_each=False)  # run() flushes
     logging.getLogger("autopilot").info("tlog %s, parameters saved to %s", tlog_path, param_file)
     sysid = cfg.sysid
-    sim = MavChannel("sim", UdpTransport((args.host, 0), (args.host, SIM_BASE_PORT + i)), sysid, COMPONENT, tlog,
+    sim_local = link_bind((args.host, 0))
+    sim = MavChannel("sim", UdpTransport((sim_local, 0), (args.host, SIM_BASE_PORT + i)), sysid, COMPONENT, tlog,
                      robust=False, fast=SIM_LINK_MESSAGES)  # our own simulator: whole datagrams, parsed fast
     gcs_remote = args.gcs_remote or ("127.0.0.1", GCS_REMOTE)
     api_remote = args.api_remote or ("127.0.0.1", API_REMOTE_BASE + i)
-    gcs = MavChannel("gcs", UdpTransport((args.host, GCS_LOCAL_BASE + i), gcs_remote), sysid, COMPONENT, tlog)
-    api = MavChannel("api", UdpTransport((args.host, API_LOCAL_BASE + i), api_remote), sysid, COMPONENT, tlog)
+    bind = args.bind or link_bind(gcs_remote, api_remote)
+    gcs = MavChannel("gcs", UdpTransport((bind, GCS_LOCAL_BASE + i), gcs_remote), sysid, COMPONENT, tlog)
+    api = MavChannel("api", UdpTransport((bind, API_LOCAL_BASE + i), api_remote), sysid, COMPONENT, tlog)
     return Autopilot(cfg, sim, [gcs, api]), [(sim, True), (gcs, False), (api, False)]
 
 

@@ -159,3 +159,11 @@ def test_parameters_and_mission(stack):
     assert closest[0] < 0.35
     x, y, z = c.enu()
     assert math.hypot(x - 2.0, y - 1.0) < 0.6 and abs(z - home_z) < 0.05  # landed where the waypoint was reached
+
+
+def test_ground_station_links_bind_all_interfaces_only_for_a_remote_ground_station():
+    from autopilot.__main__ import is_loopback, link_bind
+
+    assert is_loopback("127.0.0.1") and is_loopback("localhost") and not is_loopback("192.0.2.7")
+    assert link_bind(("127.0.0.1", 14550), ("localhost", 14540)) == "127.0.0.1"
+    assert link_bind(("192.0.2.7", 14550), ("127.0.0.1", 14540)) == "0.0.0.0"  # QGC on another machine
