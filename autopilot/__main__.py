@@ -56,6 +56,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="control law, sets parameter QSP_CTRL (default: the parameter's value, nftsmc)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter at boot (repeatable), e.g. MIS_TAKEOFF_ALT=2 or a controller gain")
+    p.add_argument("--mission-file", default=None, metavar="JSON",
+                   help="load the mission from and save uploads to this file "
+                        "(default: <data dir>/missions/instance-<i>.json)")
     p.add_argument("--param-file", default=None, metavar="JSON",
                    help="load parameters from and save changes to this file "
                         "(default: <data dir>/params/instance-<i>.json)")
@@ -113,16 +116,18 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
     """The Autopilot and its channels (channel, is_simulator) from parsed options."""
     i = args.instance
     param_file = Path(args.param_file) if args.param_file else data_dir() / "params" / f"instance-{i}.json"
+    mission_file = Path(args.mission_file) if args.mission_file else data_dir() / "missions" / f"instance-{i}.json"
     stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
     tlog_path = Path(args.tlog) if args.tlog else data_dir() / "logs" / f"autopilot-{i}-{stamp}.tlog"
     for path in (param_file, tlog_path):
         path.parent.mkdir(parents=True, exist_ok=True)
     cfg = AutopilotConfig(
         instance=i, plant=PlantParams(M=args.mass, m=args.load_mass, L0=args.cable_l0, k=args.cable_k),
-        params=_params(args.param, args.controller), param_file=str(param_file),
+        params=_params(args.param, args.controller), param_file=str(param_file), mission_file=str(mission_file),
         idle=args.idle, start_armed=args.armed)
     tlog = TlogWriter(open(tlog_path, "wb", buffering=TLOG_BUFFER), flush_each=False)  # run() flushes
-    logging.getLogger("autopilot").info("tlog %s, parameters saved to %s", tlog_path, param_file)
+    logging.getLogger("autopilot").info("tlog %s, parameters saved to %s, the mission to %s", tlog_path, param_file,
+                                        mission_file)
     sysid = cfg.sysid
     sim_local = link_bind((args.host, 0))
     sim = MavChannel("sim", UdpTransport((sim_local, 0), (args.host, SIM_BASE_PORT + i)), sysid, COMPONENT, tlog,

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import math
+from pathlib import Path
 from dataclasses import dataclass, field
 
 from autopilot.commander import Commander, Motors, Result, Severity, VehicleState
@@ -16,6 +17,7 @@ from autopilot.ftp import FtpHandler
 from autopilot.control import Controller, Measurement, Reference, gain_defaults, make_controller
 from autopilot.link.channel import MavChannel, mavlink
 from autopilot.mission import MissionExecutor, MissionServer
+from autopilot.mission.store import load_mission, save_mission
 from autopilot.offboard import setpoint_from_local_ned
 from autopilot.param_binding import (COMMANDER_PARAMS, HOME_PARAMS, commander_config, controller_gains,
                                      controller_name, register_gains)
@@ -39,6 +41,7 @@ class AutopilotConfig:
     plant: PlantParams = field(default_factory=PlantParams)  #: as the user knows it (M, L0, k; m for baselines)
     params: dict[str, float] = field(default_factory=dict)  #: parameter values set at boot (over the file)
     param_file: str | None = None  #: where parameters persist (None: not saved)
+    mission_file: str | None = None  #: where the mission persists (None: not saved)
     idle: float = 0.1  #: armed-on-the-ground rotor speed, fraction of w_max
     start_armed: bool = False  #: boot armed and holding the first frame's position (airborne scenarios)
 
@@ -131,6 +134,12 @@ class Autopilot:
         self.controller = controller or self._make_controller()
         self._controller_stale = False
         self.mission_server = MissionServer(self.mission, cfg.sysid, COMPONENT, self.origin, self.params.fence())
+        if cfg.mission_file is not None:
+            items, why = load_mission(Path(cfg.mission_file), self.origin, self.params.fence())
+            self.mission_server.store(items)
+            if why:
+                self.commander.events.append((Severity.WARNING, why))
+        self._saved_items = self.mission_server.mission
         self._mission_link: MavChannel | None = None
         self.params.subscribe(self._on_param)
         self.meas: Measurement | None = None
@@ -193,6 +202,9 @@ class Autopilot:
                 self.commander.reject(Result.FAILED, f"{msg.get_type()} failed: {type(e).__name__}: {e}")
                 replies = []
             ch.send(replies)
+        if self.mission_server.mission is not self._saved_items and self.cfg.mission_file is not None:
+            self._saved_items = self.mission_server.mission  # uploaded or cleared: kept for the next start
+            save_mission(Path(self.cfg.mission_file), self._saved_items)
         self._flush_events()
 
     def tick(self, wall: float) -> None:

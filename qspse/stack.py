@@ -121,7 +121,8 @@ class Stack:
             "sitl": ["-m", "sitl", "--instance", str(self.instance), "--speed", speed,
                      "--truth-log", str(self.truth), *cpu, *sim_args],
             "autopilot": ["-m", "autopilot", "--instance", str(self.instance), "--tlog", str(self.tlog),
-                          "--param-file", str(self.folder / "params.json"), *cpu, *ap_args],
+                          "--param-file", str(self.folder / "params.json"),
+                          "--mission-file", str(self.folder / "mission.json"), *cpu, *ap_args],
         }
 
     def start(self) -> Stack:

@@ -88,7 +88,7 @@ class MissionServer:
         up.sent_at = now
         return [mav.MAVLink_mission_request_int_message(up.partner[0], up.partner[1], len(up.items), MISSION)]
 
-    def _store(self, items: list[MissionItem]) -> None:
+    def store(self, items: list[MissionItem]) -> None:
         """Make items the stored mission and hand them to the executor."""
         self.mission = tuple(items)
         self.revision += 1
@@ -129,7 +129,7 @@ class MissionServer:
             return self._refuse(partner, mav.MAV_MISSION_NO_SPACE,
                                 f"Mission of {msg.count} items refused: at most {self.max_items}")
         if msg.count == 0:
-            self._store([])
+            self.store([])
             return [self._ack(partner, mav.MAV_MISSION_ACCEPTED)]
         self._upload = _Upload(partner, msg.count, retries_left=self.retries)
         return self._request(now)
@@ -165,7 +165,7 @@ class MissionServer:
         if len(up.items) < up.count:
             return self._request(now)
         self._upload, self._accepted = None, (partner, msg.seq)
-        self._store(up.items)
+        self.store(up.items)
         return [self._ack(partner, mav.MAV_MISSION_ACCEPTED),
                 *statustext(mav.MAV_SEVERITY_INFO, f"Mission of {up.count} items accepted")]
 
@@ -195,7 +195,7 @@ class MissionServer:
     def _on_clear_all(self, msg, partner, now) -> list:
         if msg.mission_type in (MISSION, mav.MAV_MISSION_TYPE_ALL):
             self._upload, self._accepted = None, None
-            self._store([])
+            self.store([])
         return [self._ack(partner, mav.MAV_MISSION_ACCEPTED, msg.mission_type)]
 
     def set_current(self, seq: int) -> tuple[bool, list]:

@@ -16,13 +16,12 @@ API: ``ParamStore(definitions=DEFINITIONS, path=None)``.
 """
 from __future__ import annotations
 
-import json
-import os
 from pathlib import Path
 from typing import Callable
 
 from autopilot.mission.geo import Home
 from autopilot.mission.items import Fence
+from autopilot.persist import read_json, write_json_atomically
 
 from .definitions import DEFINITIONS, ParamDef
 from .encoding import INT32, REAL32, float32
@@ -141,26 +140,15 @@ class ParamStore:
         changed = {n: self._values[n] for n in self._order
                    if self._values[n] != _typed(self._defs[n], self._defs[n].default)}
         changed.update(self._saved)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with open(tmp, "w") as f:
-            json.dump({"params": changed}, f, indent=1, sort_keys=True)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.path)
+        write_json_atomically(self.path, {"params": changed})
 
     def load(self) -> list[str]:
         """Apply the values saved in path; returns warnings about values not applied."""
-        if self.path is None or not self.path.exists():
+        if self.path is None:
             return []
-        try:
-            saved = json.loads(self.path.read_text())["params"]
-            if not isinstance(saved, dict):
-                raise ValueError("'params' is not an object")
-        except (ValueError, KeyError, TypeError) as e:
-            bad = self.path.with_name(self.path.name + ".corrupt")
-            os.replace(self.path, bad)
-            return [f"parameter file {self.path} unreadable ({e}); moved to {bad}, defaults used"]
+        saved, why = read_json(self.path, "params", dict, "parameter")
+        if saved is None:
+            return [why + ", defaults used"] if why else []
         warnings = []
         for name, value in saved.items():
             d = self._defs.get(name)

@@ -60,3 +60,24 @@ def test_a_plain_autopilot_run_writes_its_tlog_to_the_data_dir(tmp_path):
     while (msg := log.recv_match()) is not None:
         kinds.append(msg.get_type())
     assert kinds.count("HEARTBEAT") >= 3, kinds
+
+
+def test_an_uploaded_mission_survives_an_autopilot_restart(tmp_path):
+    from gcs.mission_files import load_mission
+
+    first = Stack(tmp_path / "run").start()
+    try:
+        code, out = first.gcs(first.observer(), "mission", "upload", "docs/examples/square.toml")
+        assert code == 0, out
+    finally:
+        first.stop()
+    second = Stack(tmp_path / "run").start()  # same folder: same mission file
+    try:
+        code, out = second.gcs(second.observer(), "mission", "download", str(tmp_path / "back.toml"))
+        assert code == 0, out
+    finally:
+        second.stop()
+    sent, back = load_mission("docs/examples/square.toml"), load_mission(tmp_path / "back.toml")
+    assert [(i.command, i.frame) for i in back.items] == [(i.command, i.frame) for i in sent.items]
+    for a, b in zip(sent.items, back.items):
+        assert abs(a.x - b.x) < 1e-6 and abs(a.y - b.y) < 1e-6 and abs(a.z - b.z) < 1e-3
