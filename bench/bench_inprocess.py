@@ -1,7 +1,8 @@
 """In-process speed (issue 6, goals 1 and 3): prints figures, asserts nothing.
 
 1. Closed loop plant + NFTSMC, 1 kHz, case 1 (15 s): steps per second of the single-run path
-   (`qspse.simulate.run`, recording every step) and of the bare loop (no recording), next
+   (`qspse.simulate.run`, recording every step) and of the bare loop (no recording; the
+   measurement from `Plant.sensors`, a Measurement and a Command every step), next
    to RotorPy 3 flying its own quadrotor (Crazyflie parameters) with its SE3 controller to a
    hover point at 1 kHz, measured in the same run (skipped, with the reason, if rotorpy is absent).
 2. Batched plant + controller: vehicle-steps per second for N vehicles in one process.
