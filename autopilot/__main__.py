@@ -143,21 +143,23 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
 def run(ap: Autopilot, channels: list[tuple[MavChannel, bool]]) -> None:
     """Serve the links until interrupted: frames in lockstep as they come, GCS traffic in between."""
     by_fd = {ch.transport.fileno(): (ch, is_sim) for ch, is_sim in channels}
-    fds = list(by_fd)
+    poller = select.poll()  # registered once: cheaper per wake-up than select() over a list
+    for fd in by_fd:
+        poller.register(fd, select.POLLIN)
     clock = time.monotonic
     tlogs = {ch.tlog for ch, _ in channels if ch.tlog is not None}
     ap.tick(clock())
     last_tick = last_flush = clock()
     while True:
-        ready = select.select(fds, (), (), TICK_S)[0]
+        ready = poller.poll(TICK_S * 1000.0)
         wall = clock()
         if wall - last_flush >= TLOG_FLUSH_S:
             last_flush = wall
             for tlog in tlogs:
                 tlog.flush()
-        for fd in ready:
+        for fd, _events in ready:
             ch, is_sim = by_fd[fd]
-            # one simulator frame per wake-up (select reports the next at once): no empty read per frame
+            # one simulator frame per wake-up (poll reports the next at once): no empty read per frame
             for data, _addr in ch.transport.recv(1 if is_sim else 0):
                 if is_sim:
                     ap.on_sim_datagram(data, wall)
