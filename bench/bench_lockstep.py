@@ -7,16 +7,19 @@ Measured in one run:
      (case 1 start) and the real Autopilot (armed, then an offboard step to (2, 2, 2) ENU)
      handing frames over in memory: decode, physics, encode, commander, control law, the rest;
   3. `python -m sitl --speed max --scenario case1` against a minimal answering peer (the
-     simulator alone) and against the real `python -m autopilot` flying the case 1 step
-     (offboard set point sent from this process, as tests/integration/test_case1_lockstep.py
-     does), once placed by the scheduler and once with both on one core (`--cpu 0`); for
-     each, the user and system CPU per frame of both processes (from /proc).
+     simulator alone, through the same FastCodec) and against the real `python -m autopilot`
+     flying the case 1 step (offboard set point (2, 2, 2) ENU from a ground station in this
+     process that only sends, so that this process leaves its core idle: on this VM a busy
+     second core slows the first), once placed by the scheduler and once with both on one
+     core (`--cpu 0`); for each, the user and system CPU per frame of both processes (from
+     /proc) and where the vehicle ended (truth log).
 
 Run: python bench/bench_lockstep.py [--seconds S] [--instance I]
 """
 from __future__ import annotations
 
 import argparse
+import csv
 import logging
 import multiprocessing
 import os
@@ -25,13 +28,15 @@ import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
-from gcs.vehicle import Setpoint
-from qspse.stack import Ports, wait_heartbeat
+from autopilot.modes import Mode
+from gcs.vehicle import SETPOINT_MASK
+from qspse.stack import Ports
 from sitl.core import SimCore
 from sitl.options import SimOptions
 
@@ -218,50 +223,80 @@ def _cpu_s(pid: int) -> tuple[float, float]:
     return int(fields[11]) / tick, int(fields[12]) / tick
 
 
+class _TalkingGcs(threading.Thread):
+    """A ground station that only talks, so that this process leaves its core idle: every 20 ms (wall) a
+    HEARTBEAT and the case 1 set point (2, 2, 2) ENU, and OFFBOARD for the first second, to the API link."""
+
+    def __init__(self, instance: int) -> None:
+        super().__init__(daemon=True)
+        self.stop = threading.Event()
+        self._mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._addr, self._target = ("127.0.0.1", Ports(instance).api), instance + 1
+
+    def run(self) -> None:
+        mav, t0 = self._mav, time.monotonic()
+        while not self.stop.wait(0.02):
+            msgs = [mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3),
+                    mavlink.MAVLink_set_position_target_local_ned_message(
+                        0, self._target, 1, mavlink.MAV_FRAME_LOCAL_NED, SETPOINT_MASK, 2.0, 2.0, -2.0,
+                        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)]
+            if time.monotonic() - t0 < 1.0:
+                msgs.append(mavlink.MAVLink_command_long_message(
+                    self._target, 1, mavlink.MAV_CMD_DO_SET_MODE, 0, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                    *Mode.OFFBOARD.value, 0.0, 0.0, 0.0, 0.0))
+            try:
+                self._sock.sendto(b"".join(m.pack(mav) for m in msgs), self._addr)
+            except OSError:  # the autopilot not up yet
+                pass
+        self._sock.close()
+
+
 def lockstep_run(instance: int, seconds: float, autopilot: bool, cpu: int | None) -> dict:
-    """One `python -m sitl --speed max` run of case 1 against the real autopilot (an offboard step to
-    (2, 2, 2) ENU sent from here, as the integration test does) or the stand-in peer; cpu pins both
-    processes to that core. Returns the speed-up and the CPU each process used per frame (user, sys), us."""
+    """One `python -m sitl --speed max --scenario case1` run against the real autopilot flying the case 1
+    step (set point (2, 2, 2) ENU by offboard, from `_TalkingGcs`) or the stand-in peer; cpu pins both
+    processes to that core. Returns the speed-up, the CPU each process used per frame (user, sys, us,
+    sampled from 1.5 s after the start to the end) and where the vehicle ended (world ENU, m)."""
     pin = ("--cpu", str(cpu)) if cpu is not None else ()
     with tempfile.TemporaryDirectory() as tmp:
+        truth = f"{tmp}/truth.csv"
         sim = subprocess.Popen([sys.executable, "-m", "sitl", "--instance", str(instance), "--speed", "max",
-                                "--scenario", "case1", "--duration", str(seconds), *pin],
+                                "--scenario", "case1", "--duration", str(seconds), "--truth-log", truth,
+                                "--truth-rate", "10", *pin],
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        vehicle = None
+        gcs = None
         if autopilot:
             other = subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", str(instance), "--armed",
                                       "--tlog", f"{tmp}/a.tlog", "--param-file", f"{tmp}/p.json", *pin],
                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-            other_pid = other.pid
-            vehicle = wait_heartbeat(Ports(instance).api_url, 30.0)
-            vehicle.stream(lambda: Setpoint((2.0, 2.0, -2.0)))  # NED of (2, 2, 2) ENU
-            vehicle.pump(0.3)
-            vehicle.set_mode("OFFBOARD")
+            gcs = _TalkingGcs(instance)
+            gcs.start()
         else:
             other = multiprocessing.Process(target=_peer, args=(4560 + instance, cpu), daemon=True)
             other.start()
-            other_pid = other.pid
-            time.sleep(0.3)
         try:
-            first = (_cpu_s(sim.pid), _cpu_s(other_pid), time.monotonic())
-            last = first
+            time.sleep(1.5)
+            if autopilot and other.poll() is not None:
+                return {"speed": None, "why": "autopilot exited: " + other.stderr.read().strip()[-300:]}
+            first = last = (_cpu_s(sim.pid), _cpu_s(other.pid), time.monotonic())
             deadline = time.monotonic() + seconds * 20 + 60
             while sim.poll() is None and time.monotonic() < deadline:
                 try:
-                    last = (_cpu_s(sim.pid), _cpu_s(other_pid), time.monotonic())
+                    last = (_cpu_s(sim.pid), _cpu_s(other.pid), time.monotonic())
                 except (FileNotFoundError, ProcessLookupError):
                     break
-                if vehicle is not None:
-                    vehicle.pump(0.02)
-                else:
-                    time.sleep(0.02)
+                time.sleep(0.02)
             if sim.poll() is None:
                 sim.terminate()
             err = sim.communicate()[1]
         finally:
-            other.terminate()
-            if vehicle is not None:
-                vehicle.close()
+            for proc in (sim, other):
+                if proc.is_alive() if isinstance(proc, multiprocessing.Process) else proc.poll() is None:
+                    proc.terminate()
+            if gcs is not None:
+                gcs.stop.set()
+        with open(truth) as f:
+            rows = list(csv.DictReader(f))
     match = SUMMARY.search(err)
     if not match:
         return {"speed": None, "why": err.strip().splitlines()[-1] if err.strip() else "no summary"}
@@ -270,7 +305,8 @@ def lockstep_run(instance: int, seconds: float, autopilot: bool, cpu: int | None
     per = lambda a, b: 1e6 * (b - a) / frames if frames > 0 else float("nan")  # noqa: E731
     return {"speed": speed, "wall_us": 1e6 * (last[2] - first[2]) / frames if frames > 0 else float("nan"),
             "sim": (per(first[0][0], last[0][0]), per(first[0][1], last[0][1])),
-            "peer": (per(first[1][0], last[1][0]), per(first[1][1], last[1][1]))}
+            "peer": (per(first[1][0], last[1][0]), per(first[1][1], last[1][1])),
+            "end": tuple(float(rows[-1][k]) for k in "xyz") if rows else None}
 
 
 def main() -> None:
@@ -278,7 +314,7 @@ def main() -> None:
     logging.getLogger("sitl").setLevel(logging.ERROR)  # the in-process core's motor warnings
     logging.getLogger("autopilot").setLevel(logging.ERROR)
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per lockstep run (default 10)")
+    ap.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per lockstep run (default 30)")
     ap.add_argument("--instance", type=int, default=199, help="simulator instance to use (default 199)")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, python {sys.version.split()[0]}")
@@ -302,8 +338,9 @@ def main() -> None:
             if r["speed"] is None:
                 print(f"  {label:27} {where:15}: not measured ({r['why']})")
                 continue
+            end = "" if not real or r["end"] is None else " ended at ({:.2f}, {:.2f}, {:.2f})".format(*r["end"])
             print(f"  {label:27} {where:15}: {r['speed']:5.2f}x real time, {r['wall_us']:6.1f} us a frame; "
-                  f"sim {r['sim'][0]:5.1f} + {r['sim'][1]:4.1f}, peer {r['peer'][0]:5.1f} + {r['peer'][1]:4.1f}")
+                  f"sim {r['sim'][0]:5.1f} + {r['sim'][1]:4.1f}, peer {r['peer'][0]:5.1f} + {r['peer'][1]:4.1f}{end}")
 
 
 if __name__ == "__main__":
