@@ -26,7 +26,7 @@ from dataclasses import replace
 import numpy as np
 
 from autopilot.control import Measurement, make_controller
-from qspse.campaign import Axis, Campaign, draws, fly_batch, fly_single, timed_campaign
+from qspse.campaign import Campaign, draws, fly_batch, fly_single, timed_campaign
 from qspse.scenarios import scenario
 from qspse.simulate import make_plant, run
 
