@@ -5,7 +5,7 @@ import argparse
 import math
 from dataclasses import dataclass
 
-BASE_PORT = 4560  #: the simulator listens on 127.0.0.1:(BASE_PORT + instance)
+BASE_PORT = 4560  #: the simulator listens on <bind>:(BASE_PORT + instance), bind 127.0.0.1 by default
 SCENARIOS = ("ground", "hover", "case1", "case2", "case3")
 
 
@@ -39,10 +39,11 @@ class SimOptions:
     truth_log: str | None = None  #: CSV file of ground truth, written at truth_rate
     truth_rate: float = 100.0  #: ground-truth log rate, Hz
     cpu: int | None = None  #: run on this CPU core only (None: wherever the OS puts it)
+    bind: str = "127.0.0.1"  #: local address to listen on (0.0.0.0: autopilots on other machines too)
 
     @property
     def port(self) -> int:
-        """UDP port the simulator binds on 127.0.0.1."""
+        """UDP port the simulator listens on."""
         return BASE_PORT + self.instance
 
     @property
@@ -82,7 +83,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     d = SimOptions()
     link = parser.add_argument_group("link and clock")
     link.add_argument("--instance", "-i", type=int, default=d.instance,
-                      help="instance number: binds UDP 127.0.0.1:(4560 + i), system id 1 + i (default 0)")
+                      help="instance number: listens on UDP port 4560 + i, system id 1 + i (default 0)")
+    link.add_argument("--bind", default=d.bind, metavar="ADDR",
+                      help="local address to listen on (default 127.0.0.1; 0.0.0.0 for an autopilot elsewhere)")
     link.add_argument("--rate", type=_positive, default=d.rate, help="control rate, Hz, at most 1000 (default 1000)")
     link.add_argument("--substeps", type=int, default=d.substeps, help="physics steps per control period (default 1)")
     link.add_argument("--cable-rate", type=_positive, default=d.cable_rate,
@@ -139,7 +142,7 @@ def from_namespace(ns: argparse.Namespace) -> SimOptions:
         ground=ns.ground, wind=tuple(ns.wind), gust=ns.gust, seed=ns.seed,
         force_pulses=tuple(tuple(p) for p in ns.pulse), swing_pulses=tuple(tuple(p) for p in ns.swing_pulse),
         speed=ns.speed, free_run=ns.free_run, duration=ns.duration,
-        truth_log=ns.truth_log, truth_rate=ns.truth_rate, cpu=ns.cpu,
+        truth_log=ns.truth_log, truth_rate=ns.truth_rate, cpu=ns.cpu, bind=ns.bind,
     )
 
 

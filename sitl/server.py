@@ -24,7 +24,7 @@ class SimServer:
         self.opts = opts
         self.core = SimCore(opts)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", opts.port))
+        self.sock.bind((opts.bind, opts.port))
         self.peer: tuple[str, int] | None = None
         self._gate = LockstepGate(RESEND_AFTER_S)
         self.truth = TruthLog(open(opts.truth_log, "w")) if opts.truth_log else None
@@ -53,7 +53,7 @@ class SimServer:
     def wait_for_autopilot(self) -> None:
         """Block until the first datagram from an autopilot arrives (the simulator sends nothing before)."""
         self.sock.settimeout(None)
-        log.info("listening on 127.0.0.1:%d, waiting for an autopilot", self.opts.port)
+        log.info("listening on %s:%d, waiting for an autopilot", self.opts.bind, self.opts.port)
         while self.peer is None:
             self._recv()
 
@@ -153,7 +153,7 @@ def serve(opts: SimOptions) -> int:
     try:
         server = SimServer(opts)
     except OSError as exc:
-        log.error("cannot start: %s (UDP 127.0.0.1:%d taken by another simulator? use --instance)", exc, opts.port)
+        log.error("cannot start: %s (UDP %s:%d taken by another simulator? use --instance)", exc, opts.bind, opts.port)
         return 1
     try:
         (server.run_free if opts.free_run else server.run_lockstep)()

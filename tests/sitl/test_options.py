@@ -29,3 +29,7 @@ def test_bad_options_are_refused(argv, capsys):
         parse(argv)
     assert exc.value.code == 2
     assert "error" in capsys.readouterr().err
+
+
+def test_bind_defaults_to_loopback():
+    assert parse([]).bind == "127.0.0.1" and parse(["--bind", "0.0.0.0"]).bind == "0.0.0.0"

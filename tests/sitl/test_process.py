@@ -133,3 +133,22 @@ def test_a_taken_port_is_a_clear_error_not_a_traceback():
         taken.close()
     assert run.returncode == 1
     assert "cannot start" in run.stderr and "Traceback" not in run.stderr
+
+
+def test_bind_all_interfaces_listens_there_and_still_answers_on_loopback():
+    inst = BASE + 3
+    proc = _start(inst, "--bind", "0.0.0.0")
+    peer = Peer(inst)
+    try:
+        _wait_bound(peer, proc)
+        probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:  # taken on every address, not only on 127.0.0.1 (which would leave 127.0.0.2 free)
+            probe.bind(("127.0.0.2", 4560 + inst))
+            taken = False
+        except OSError:
+            taken = True
+        finally:
+            probe.close()
+    finally:
+        err = _stop(proc)
+    assert taken and f"listening on 0.0.0.0:{4560 + inst}" in err
