@@ -88,7 +88,7 @@ def is_loopback(host: str) -> bool:
 
 
 def link_bind(*remotes: tuple[str, int]) -> str:
-    """Local address for the ground-station links: loopback unless a remote is on another machine."""
+    """Local address for links to these remotes: loopback unless one of them is on another machine."""
     return "127.0.0.1" if all(is_loopback(host) for host, _ in remotes) else "0.0.0.0"
 
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import logging
 import math
-from pathlib import Path
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from autopilot.commander import Commander, Motors, Result, Severity, VehicleState
 from autopilot.commands import Clocks, CommandHandler

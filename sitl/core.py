@@ -28,7 +28,7 @@ class SimCore:
         self.mav = make_mavlink(opts.instance)
         self._codec = FastCodec(self.mav, SIM_LINK_MESSAGES)
         self.motors = MotorInput(params.w_max)
-        self.encoder = FrameEncoder(self.mav, max(1, round(1e6 / opts.cable_rate)))
+        self.encoder = FrameEncoder(self._codec, max(1, round(1e6 / opts.cable_rate)))
         self.answered_us: int | None = None  #: echoed time of the last actuator message, us
         self.rejected = 0  #: messages or datagrams refused (bad data, bad commands)
         self._was_armed = False
@@ -41,14 +41,13 @@ class SimCore:
 
     def receive(self, data: bytes) -> bool:
         """Take one datagram from the autopilot; True when it held an actuator message."""
-        mav, codec = self.mav, self._codec
+        codec = self._codec
         bad = codec.bad
         msgs = codec.parse(data)[0]
         if codec.bad > bad:
             self._reject(f"{codec.bad - bad} undecodable MAVLink packet(s) in a datagram of {len(data)} bytes")
-        if mav.buf_len():
+        if codec.drop_partial():
             self._reject(f"truncated datagram of {len(data)} bytes dropped")
-            mav.buf, mav.buf_index, mav.expected_length = bytearray(), 0, mavlink.HEADER_LEN_V1 + 2
         got = False
         for msg in msgs:
             if msg.id == _HIL_ACTUATOR_CONTROLS:

@@ -10,7 +10,7 @@ from functools import partial
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
+from autopilot.link.fast_codec import FastCodec
 from sitl.physics import frames
 
 SIM_COMPONENT = 51  #: component id of the simulator
@@ -27,8 +27,8 @@ def make_mavlink(instance: int) -> mavlink.MAVLink:
 class FrameEncoder:
     """Encodes a plant's state into the simulator's per-period datagram."""
 
-    def __init__(self, mav: mavlink.MAVLink, cable_period_us: int) -> None:
-        codec = FastCodec(mav, SIM_LINK_MESSAGES)
+    def __init__(self, codec: FastCodec, cable_period_us: int) -> None:
+        """codec: the simulator's, on its MAVLink object (ids, sequence), knowing `SIM_LINK_MESSAGES`."""
         self._attitude = codec.encoder(mavlink.MAVLink_attitude_message)
         self._named = codec.encoder(mavlink.MAVLink_named_value_float_message)
         self._position = codec.encoder(mavlink.MAVLink_local_position_ned_message)

@@ -39,8 +39,7 @@ class MavChannel:
             msgs, raws = codec.parse(data)
         except mavlink.MAVError:
             self.bad_packets += 1
-            mav = self.mav
-            mav.buf, mav.buf_index, mav.expected_length = bytearray(), 0, mavlink.HEADER_LEN_V1 + 2
+            codec.drop_partial()
             return []
         self.bad_packets += codec.bad - bad
         if self.tlog is not None and raws:

@@ -142,6 +142,14 @@ class FastCodec:
             raws.append(packet)
         return msgs, raws
 
+    def drop_partial(self) -> bool:
+        """Forget a packet the last datagram left unfinished in pymavlink's buffer; True if there was one."""
+        mav = self.mav
+        if not mav.buf_len():
+            return False
+        mav.buf, mav.buf_index, mav.expected_length = bytearray(), 0, mavlink.HEADER_LEN_V1 + 2
+        return True
+
     def _slow(self, chunk: bytes, msgs: list, raws: list[bytes]) -> None:
         """Parse chunk with pymavlink, counting what it cannot decode in `bad` (raises MAVError on bad
         data when the MAVLink object is not robust)."""

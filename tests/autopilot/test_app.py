@@ -6,6 +6,7 @@ from pymavlink.dialects.v20 import common as M
 from autopilot.app import Autopilot, AutopilotConfig
 from autopilot.commander import Setpoint
 from autopilot.link.channel import MavChannel
+from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
 from sitl.physics import Plant, PlantParams
 from sitl.frame import FrameEncoder, make_mavlink
 
@@ -42,7 +43,7 @@ def make(armed=False):
                    [MavChannel("gcs", gcs_t, 1, 1)])
     plant = Plant(params=PlantParams())
     plant.reset(pos=(0.0, 0.0, 2.0))
-    return ap, sim_t, gcs_t, plant, FrameEncoder(make_mavlink(0), 20000)
+    return ap, sim_t, gcs_t, plant, FrameEncoder(FastCodec(make_mavlink(0), SIM_LINK_MESSAGES), 20000)
 
 
 def test_one_answer_per_frame_echoing_time_and_resend_is_not_stepped_twice():
