@@ -48,11 +48,7 @@ class MavChannel:
 
     def pack(self, msgs: list[Message]) -> bytes:
         """Encode pymavlink messages into one datagram (each advances the sequence number)."""
-        mav = self.mav
-        bufs = []
-        for m in msgs:
-            bufs.append(m.pack(mav))
-            mav.seq = (mav.seq + 1) & 0xFF
+        bufs = [self.codec.pack_message(m) for m in msgs]
         if self.tlog is not None and bufs:
             self.tlog.write(self.time_us, bufs)
         return b"".join(bufs)

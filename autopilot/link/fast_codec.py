@@ -106,10 +106,14 @@ class FastCodec:
         """One packet of cls from its fields in pymavlink's constructor order (see `encoder`)."""
         return self.encoder(cls)(*values)
 
-    def _pymavlink_packet(self, cls: type, *values: Any) -> bytes:
-        buf = cls(*values).pack(self.mav)
+    def pack_message(self, msg: mavlink.MAVLink_message) -> bytes:
+        """One packet of a pymavlink message object, packed by pymavlink (advances seq, signs if set)."""
+        buf = msg.pack(self.mav)
         self.mav.seq = (self.mav.seq + 1) & 0xFF
         return buf
+
+    def _pymavlink_packet(self, cls: type, *values: Any) -> bytes:
+        return self.pack_message(cls(*values))
 
     def parse(self, data: bytes) -> tuple[list, list[bytes]]:
         """Decodable messages in one datagram and the raw bytes of each; other packets go through pymavlink."""
