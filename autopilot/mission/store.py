@@ -24,10 +24,10 @@ def load_mission(path: Path, home: Home, fence: Fence) -> tuple[list[MissionItem
         return [], why
     try:
         items = [MissionItem(**{k: item[k] for k in _FIELDS}) for item in raw]
-    except (KeyError, TypeError) as e:
+        refusals = [check_item(item, home, fence, is_home_placeholder(item, len(items))) for item in items]
+    except (KeyError, TypeError, ValueError) as e:  # a field missing, or not a number
         return [], f"mission file {path}: bad item ({e}); no mission loaded"
-    for k, item in enumerate(items):
-        refusal = check_item(item, home, fence, is_home_placeholder(item, len(items)))
+    for k, (item, refusal) in enumerate(zip(items, refusals)):
         if item.seq != k or refusal is not None:
             reason = refusal.reason if refusal is not None else f"sequence {item.seq} at position {k}"
             return [], f"saved mission item {k} refused ({reason}); no mission loaded"

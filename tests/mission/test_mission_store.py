@@ -41,3 +41,9 @@ def test_a_corrupt_file_is_moved_aside(tmp_path):
     path.write_text(json.dumps({"items": [{"seq": 0}]}))  # well-formed JSON, not an item
     items, why = load_mission(path, DEFAULT_HOME, NO_FENCE)
     assert items == [] and "bad item" in why
+    save_mission(path, _items())
+    edited = json.loads(path.read_text())
+    edited["items"][1]["x"] = "three"  # a hand-edited value that is not a number
+    path.write_text(json.dumps(edited))
+    items, why = load_mission(path, DEFAULT_HOME, NO_FENCE)
+    assert items == [] and "bad item" in why
