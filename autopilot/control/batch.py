@@ -16,7 +16,7 @@ from autopilot.control.base import Controller
 from autopilot.control.energy import EnergyController
 from autopilot.control.lqr_attitude import LqrAttitude
 from autopilot.control.pid_lqr import PidLqrController
-from autopilot.control.sliding import ChannelGains, linear_channel, nft_channel
+from autopilot.control.sliding import ChannelGains, LinearChannel, NftChannel
 from autopilot.control.sliding_mode import SlidingModeController, steady_swing
 
 
@@ -34,7 +34,7 @@ BatchLaw = Callable[[np.ndarray, np.ndarray, ChannelArrays], tuple[np.ndarray, n
 
 
 def nft_channels(e: np.ndarray, e_dot: np.ndarray, g: ChannelArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Terminal law of C channels at once, (w, s, ds/de_dot) each (C, N), as sliding.nft_channel."""
+    """Terminal law of C channels at once, (w, s, ds/de_dot) each (C, N), as sliding.NftChannel."""
     pe = np.abs(e) ** g.mu1m1
     pd = np.abs(e_dot) ** g.mu2m1
     s = e + g.c1 * (e * pe) + g.c2 * (e_dot * pd)
@@ -45,13 +45,13 @@ def nft_channels(e: np.ndarray, e_dot: np.ndarray, g: ChannelArrays) -> tuple[np
 
 
 def linear_channels(e: np.ndarray, e_dot: np.ndarray, g: ChannelArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Linear law of C channels at once, (w, s, ds/de_dot) each (C, N), as sliding.linear_channel."""
+    """Linear law of C channels at once, (w, s, ds/de_dot) each (C, N), as sliding.LinearChannel."""
     s = e_dot + g.c1 * e
     w = g.c1 * e_dot + g.k * s + g.eps * np.clip(s / g.delta, -1.0, 1.0)
     return w, s, np.ones_like(s)
 
 
-_BATCH_LAWS: dict[Callable, BatchLaw] = {nft_channel: nft_channels, linear_channel: linear_channels}
+_BATCH_LAWS: dict[type, BatchLaw] = {NftChannel: nft_channels, LinearChannel: linear_channels}
 
 
 class BatchObserver:
@@ -80,7 +80,7 @@ class BatchSlidingMode:
     """N SlidingModeControllers (one law, any gains and vehicle parameters each) updated together."""
 
     def __init__(self, controllers: Sequence[SlidingModeController]) -> None:
-        laws = {c._law for c in controllers}
+        laws = {c.law for c in controllers}
         if len(laws) != 1 or not laws <= set(_BATCH_LAWS):
             raise ValueError("a batch needs controllers of one sliding-mode law (nftsmc or lsmc)")
         self.name = controllers[0].name

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 from typing import Callable
-
 from sitl.physics.frames import wrap_pi
 from sitl.physics.params import PlantParams
 
@@ -21,9 +20,8 @@ from autopilot.control.attitude import clip_torque, tilt_from_direction, torque_
 from autopilot.control.base import Command, Controller, Measurement, Reference
 from autopilot.control.gains import LINEAR_FIELDS, NFT_FIELDS, channel_gains, channel_table, merged
 from autopilot.control.observer import RateObserver
-from autopilot.control.sliding import ChannelGains, linear_channel, linear_terms, nft_channel, nft_terms
+from autopilot.control.sliding import ChannelGains, ChannelLaw, LinearChannel, NftChannel
 
-ChannelLaw = Callable[[float, float, tuple], tuple[float, float, float]]  #: (e, e_dot, the law's terms) -> (w, s, ds/de_dot)
 CHANNELS = ("XY", "Z", "ATT", "YAW", "SWA", "SWB")
 
 
@@ -92,24 +90,24 @@ class SlidingModeController(Controller):
     """Adaptive sliding-mode controller with anti-swing coupling (NFTSMC or linear surface)."""
 
     # slots: more than 30 instance attributes would leave CPython's fast (shared-key) attribute path
-    __slots__ = ("_law", "M", "L0", "kc", "g", "Ixx", "Iyy", "Izz", "thrust_max", "gains",
-                 "gx", "gz", "gatt", "gyaw", "ga", "gb", "_tx", "_tz", "_tatt", "_tyaw", "_ta", "_tb",
+    __slots__ = ("law", "M", "L0", "kc", "g", "Ixx", "Iyy", "Izz", "thrust_max", "gains",
+                 "gx", "gz", "gatt", "gyaw", "ga", "gb", "_lx", "_lz", "_latt", "_lyaw", "_la", "_lb",
                  "eta1", "eta2", "v0", "ad_floor", "sw_ff", "tilt_max", "cpl", "tq_rp", "tq_yaw",
                  "_obs_a", "_obs_b", "_obs_l", "_obs_ref", "Tz_hat", "T_hat", "L_hat", "_sw_acc", "_sw_ref")
 
     def __init__(self, params: PlantParams, gains: dict[str, float], prefix: str, fields: dict[str, str],
-                 law: ChannelLaw, terms: Callable[[ChannelGains], tuple], name: str) -> None:
+                 law: Callable[[ChannelGains], ChannelLaw], name: str) -> None:
         self.name = name
-        self._law = law
+        self.law = law
         self.M, self.L0, self.kc, self.g = params.M, params.L0, params.k, params.g
         self.Ixx, self.Iyy, self.Izz = params.Ixx, params.Iyy, params.Izz
         self.thrust_max = params.max_thrust
         self.gains = dict(gains)
         self.gx, self.gz, self.gatt, self.gyaw, self.ga, self.gb = (
             channel_gains(gains, f"{prefix}_{ch}", fields) for ch in CHANNELS)
-        #: the law's constants of each channel, derived once
-        self._tx, self._tz, self._tatt, self._tyaw, self._ta, self._tb = (
-            terms(g) for g in (self.gx, self.gz, self.gatt, self.gyaw, self.ga, self.gb))
+        #: the law of each channel, its constants derived once
+        self._lx, self._lz, self._latt, self._lyaw, self._la, self._lb = (
+            law(g) for g in (self.gx, self.gz, self.gatt, self.gyaw, self.ga, self.gb))
         self.eta1, self.eta2, self.v0 = gains[f"{prefix}_ETA1"], gains[f"{prefix}_ETA2"], gains[f"{prefix}_V0"]
         self.ad_floor = gains[f"{prefix}_AD_FLOOR"]
         self.sw_ff = gains[f"{prefix}_SW_FF"]
@@ -132,7 +130,7 @@ class SlidingModeController(Controller):
         self._obs_l.reset()
         for obs in self._obs_ref:
             obs.reset()
-        self._sw_acc = None  # reference acceleration of the cached swing reference
+        self._sw_acc: tuple[float, float, float] | None = None  # reference acceleration of the cached swing reference
         self._sw_ref = (0.0, 0.0)
 
     def estimates(self) -> dict[str, float]:
@@ -149,7 +147,7 @@ class SlidingModeController(Controller):
 
     def update(self, meas: Measurement, ref: Reference, dt: float) -> Command:
         """One control step: thrust (N) along body z and torques (N m) about body FLU axes."""
-        law, M = self._law, self.M
+        M = self.M
         x, y, z = meas.pos
         vx, vy, vz = meas.vel
         phi, theta, psi = meas.euler
@@ -165,7 +163,7 @@ class SlidingModeController(Controller):
 
         # altitude with the adaptive vertical cable force (MODEL.md 4)
         # (clamps written as conditionals, equal to min/max and several times faster in CPython 3.11)
-        wz, sz, dsz = law(zd - z, vzd - vz, self._tz)
+        wz, sz, dsz = self._lz.evaluate(zd - z, vzd - vz)
         cc = cph * cth
         uz = (M * (azd + self.g + wz) + self.Tz_hat) / (0.5 if cc < 0.5 else cc)
         uz = 0.0 if uz < 0.0 else uz
@@ -190,9 +188,9 @@ class SlidingModeController(Controller):
 
         # horizontal loop: wanted horizontal components of the thrust axis
         uzs = 1e-3 if uz < 1e-3 else uz
-        tx = self._tx
-        wx = law(xd - x, vxd - vx, tx)[0]
-        wy = law(yd - y, vyd - vy, tx)[0]
+        lx = self._lx
+        wx = lx.evaluate(xd - x, vxd - vx)[0]
+        wy = lx.evaluate(yd - y, vyd - vy)[0]
         ux = (M * (axd + wx) + tx_hat) / uzs
         uy = (M * (ayd + wy) + ty_hat) / uzs
 
@@ -206,8 +204,8 @@ class SlidingModeController(Controller):
                 da_d = oa.update(a_d, dt)
                 db_d = ob.update(b_d, dt)
                 dda_d, ddb_d = oa.acc, ob.acc
-            wa = law(a_d - a, da_d - da, self._ta)[0]
-            wb = law(b_d - b, db_d - db, self._tb)[0]
+            wa = self._la.evaluate(a_d - a, da_d - da)[0]
+            wb = self._lb.evaluate(b_d - b, db_d - db)[0]
             f_a = -2.0 * dL * da / L + 2.0 * da * db * sb / cb
             f_b = -2.0 * dL * db / L - da * da * sb * cb
             u_a = (dda_d + wa - f_a) * M * L * cb / uzs
@@ -217,10 +215,10 @@ class SlidingModeController(Controller):
         phi_d, theta_d = tilt_from_direction(ux, uy, psi, self.tilt_max)
 
         # attitude loop (paper Eq. 15 without the unknown rotor-gyro term)
-        tatt, Ixx, Iyy, Izz = self._tatt, self.Ixx, self.Iyy, self.Izz
-        w_phi = law(phi_d - phi, -dphi, tatt)[0]
-        w_theta = law(theta_d - theta, -dtheta, tatt)[0]
-        w_psi = law(wrap_pi(ref.yaw - psi), -dpsi, self._tyaw)[0]
+        latt, Ixx, Iyy, Izz = self._latt, self.Ixx, self.Iyy, self.Izz
+        w_phi = latt.evaluate(phi_d - phi, -dphi)[0]
+        w_theta = latt.evaluate(theta_d - theta, -dtheta)[0]
+        w_psi = self._lyaw.evaluate(wrap_pi(ref.yaw - psi), -dpsi)[0]
         tau_x = Ixx * w_phi - dtheta * dpsi * (Iyy - Izz)
         tau_y = Iyy * w_theta - dphi * dpsi * (Izz - Ixx)
         tau_z = Izz * w_psi - dphi * dtheta * (Ixx - Iyy)
@@ -230,10 +228,10 @@ class SlidingModeController(Controller):
 def make_nftsmc(params: PlantParams, gains: dict[str, float] | None = None) -> SlidingModeController:
     """The paper's nonsingular fast terminal sliding-mode controller."""
     return SlidingModeController(params, merged(nftsmc_defaults(), gains), "NFT", NFT_FIELDS,
-                                 nft_channel, nft_terms, "nftsmc")
+                                 NftChannel, "nftsmc")
 
 
 def make_lsmc(params: PlantParams, gains: dict[str, float] | None = None) -> SlidingModeController:
     """The conventional linear sliding-mode baseline, same structure, s = e_dot + lambda e."""
     return SlidingModeController(params, merged(lsmc_defaults(), gains), "LSM", LINEAR_FIELDS,
-                                 linear_channel, linear_terms, "lsmc")
+                                 LinearChannel, "lsmc")

@@ -32,7 +32,7 @@ def drag(v: float, K0: float, K1: float, K2: float) -> float:
     return 0.0
 
 
-def cable_geometry(y: Sequence[float]) -> tuple[float, float, float, float, float]:
+def cable_geometry(y: list[float]) -> tuple[float, float, float, float, float]:
     """Cable length L (m), unit vector n from load to quadrotor, and L_dot (m/s)."""
     dx, dy, dz = y[0] - y[6], y[1] - y[7], y[2] - y[8]
     length = sqrt(dx * dx + dy * dy + dz * dz)
@@ -68,14 +68,14 @@ class Dynamics:
         self.rotor_cmd: tuple[float, ...] | None = None  # rotor lag active when set (rigid model)
         self.deriv = self._deriv_euler if model == "euler" else self._deriv_rigid
 
-    def thrust_direction(self, y: Sequence[float]) -> Vec3:
+    def thrust_direction(self, y: list[float]) -> Vec3:
         """Body z axis in world ENU for state y."""
         if self.model == "euler":
             return frames.thrust_direction(y[12], y[13], y[14])
         qw, qx, qy, qz = y[12], y[13], y[14], y[15]
         return (2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
 
-    def translational(self, t: float, y: Sequence[float], u1: float, a: Vec3, tension: float | None) -> list[float]:
+    def translational(self, t: float, y: list[float], u1: float, a: Vec3, tension: float | None) -> list[float]:
         """Derivatives of positions and velocities of both masses (12 values); tension None: from the state."""
         p = self.p
         vx, vy, vz, vlx, vly, vlz = y[3], y[4], y[5], y[9], y[10], y[11]
@@ -125,14 +125,14 @@ class Dynamics:
         ny = ny if ny < 1.0 else 1.0  # equal to max(-1, min(1, ny)), faster than the builtins
         return atan2(nx, nz), asin(ny if ny > -1.0 else -1.0)
 
-    def wrench(self, y: Sequence[float]) -> tuple[float, Vec3]:
+    def wrench(self, y: list[float]) -> tuple[float, Vec3]:
         """Thrust (N) and torques (N m) acting now: from the lagged rotors, or the held inputs."""
         if self.rotor_cmd is None:
             return self.thrust, self.torque
         r = self.rotor_index
         return wrench_from_rotors(self.p, y[r : r + 4])
 
-    def rotor_derivative(self, y: Sequence[float]) -> list[float]:
+    def rotor_derivative(self, y: list[float]) -> list[float]:
         """Rotor speed derivatives (rad/s^2): first-order lag towards the commands, or 0."""
         cmd = self.rotor_cmd
         if cmd is None:
@@ -140,7 +140,7 @@ class Dynamics:
         r, tau = self.rotor_index, self.p.tau_motor
         return [(cmd[0] - y[r]) / tau, (cmd[1] - y[r + 1]) / tau, (cmd[2] - y[r + 2]) / tau, (cmd[3] - y[r + 3]) / tau]
 
-    def _deriv_euler(self, t: float, y: Sequence[float], tension: float | None = None) -> list[float]:
+    def _deriv_euler(self, t: float, y: list[float], tension: float | None = None) -> list[float]:
         """Full state derivative, Euler-angle attitude model (paper Eq. 15)."""
         p = self.p
         u1, (tx, ty, tz) = (self.thrust, self.torque) if self.rotor_cmd is None else self.wrench(y)
@@ -158,7 +158,7 @@ class Dynamics:
         out += self.rotor_derivative(y) if self.rotor_cmd is not None else _ZERO4
         return out
 
-    def _deriv_rigid(self, t: float, y: Sequence[float], tension: float | None = None) -> list[float]:
+    def _deriv_rigid(self, t: float, y: list[float], tension: float | None = None) -> list[float]:
         """Full state derivative, rigid-body (quaternion) attitude model with rotor gyroscopic torque."""
         p = self.p
         u1, (tx, ty, tz) = (self.thrust, self.torque) if self.rotor_cmd is None else self.wrench(y)

@@ -217,8 +217,8 @@ class Plant:
     @property
     def rotor_speeds(self) -> tuple[float, float, float, float]:
         """Rotor speeds in PX4 quad-X order, rad/s."""
-        r = self._dyn.rotor_index
-        return tuple(self.y[r : r + 4])
+        r, y = self._dyn.rotor_index, self.y
+        return (y[r], y[r + 1], y[r + 2], y[r + 3])
 
     @property
     def thrust_direction(self) -> Vec3:

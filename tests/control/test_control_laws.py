@@ -9,7 +9,7 @@ import pytest
 from autopilot.control.attitude import tilt_from_direction
 from autopilot.control.lqr_attitude import lqr_axis_gain
 from autopilot.control.observer import RateObserver
-from autopilot.control.sliding import ChannelGains, linear_channel, nft_channel, nft_terms, sat, sig
+from autopilot.control.sliding import ChannelGains, LinearChannel, NftChannel, sat, sig
 from sitl.physics.frames import thrust_direction
 
 GAINS = ChannelGains(c1=0.5, c2=0.85, k=4.0, eps=0.1, mu1=9 / 7, mu2=11 / 7, delta=0.05)
@@ -31,9 +31,9 @@ def _s_nft(e, ed, g):
 
 
 @pytest.mark.parametrize("e, ed", [(0.4, -0.2), (-0.3, 0.5), (0.05, 0.01), (-1.2, -0.7)])
-def test_nft_channel_gives_the_reaching_law(e, ed):
+def test_nft_law_gives_the_reaching_law(e, ed):
     """With xi_ddot = xi_ddot_d + w (so e_ddot = -w), s_dot = -c2 mu2 |e_dot|^(mu2-1) (k s + eps sat(s/D))."""
-    w, s, ds = nft_channel(e, ed, nft_terms(GAINS))
+    w, s, ds = NftChannel(GAINS).evaluate(e, ed)
     assert s == pytest.approx(_s_nft(e, ed, GAINS))
     h = 1e-7
     s_dot = (_s_nft(e + ed * h, ed - w * h, GAINS) - s) / h
@@ -43,24 +43,24 @@ def test_nft_channel_gives_the_reaching_law(e, ed):
 
 
 @pytest.mark.parametrize("e", [0.4, -0.3, 0.0])
-def test_nft_channel_is_the_textbook_formula_and_continuous_at_zero_error_rate(e):
+def test_nft_law_is_the_textbook_formula_and_continuous_at_zero_error_rate(e):
     """The two-power form equals the five-power textbook form; at e_dot = 0 the equivalent term vanishes."""
-    t = nft_terms(GAINS)
+    law = NftChannel(GAINS)
     for ed in (0.37, -1.2, 1e-9, -1e-9):
-        w, s, ds = nft_channel(e, ed, t)
+        w, s, ds = law.evaluate(e, ed)
         eq = sig(ed, 2 - GAINS.mu2) * (1 + GAINS.c1 * GAINS.mu1 * abs(e) ** (GAINS.mu1 - 1)) / (GAINS.c2 * GAINS.mu2)
         want_w = eq + GAINS.k * s + GAINS.eps * sat(s / GAINS.delta)
         assert s == pytest.approx(_s_nft(e, ed, GAINS), rel=1e-14, abs=1e-15)
         assert w == pytest.approx(want_w, rel=1e-13, abs=1e-15)
-    w0, s0, ds0 = nft_channel(e, 0.0, t)
+    w0, s0, ds0 = law.evaluate(e, 0.0)
     assert ds0 == 0.0 and s0 == pytest.approx(_s_nft(e, 0.0, GAINS))
-    assert w0 == pytest.approx(nft_channel(e, 1e-15, t)[0], abs=1e-5)  # e_dot^(3/7) -> 0
+    assert w0 == pytest.approx(law.evaluate(e, 1e-15)[0], abs=1e-5)  # e_dot^(3/7) -> 0
 
 
-def test_linear_channel_gives_the_reaching_law():
+def test_linear_law_gives_the_reaching_law():
     g = ChannelGains(c1=1.5, c2=1.0, k=2.0, eps=0.1, mu1=1.0, mu2=1.0, delta=0.05)
     e, ed = 0.3, -0.1
-    w, s, ds = linear_channel(e, ed, g)
+    w, s, ds = LinearChannel(g).evaluate(e, ed)
     assert s == pytest.approx(ed + 1.5 * e)
     s_dot = -w + 1.5 * ed  # e_ddot = -w
     assert s_dot == pytest.approx(-(2.0 * s + 0.1 * sat(s / 0.05)))

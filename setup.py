@@ -1,0 +1,18 @@
+"""Build hook: the hot physics and control modules are compiled with mypyc (same source, C speed).
+
+QSPSE_PURE=1 at install time skips the compilation; the package then runs as plain Python.
+The list of compiled modules is sitl/compiled.py's COMPILED (one place, also read at run time).
+"""
+import os
+import runpy
+
+from setuptools import setup
+
+compiled = runpy.run_path(os.path.join("sitl", "compiled.py"))
+ext_modules = []
+if os.environ.get("QSPSE_PURE", "") != "1":
+    from mypyc.build import mypycify
+
+    sources = [m.replace(".", "/") + ".py" for m in compiled["COMPILED"]]
+    ext_modules = mypycify(["--ignore-missing-imports", *sources], opt_level="3")
+setup(ext_modules=ext_modules)

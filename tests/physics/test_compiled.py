@@ -1,0 +1,65 @@
+"""The mypyc build: the compiled modules fly exactly as their source, and stale ones are kept out."""
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from importlib.machinery import EXTENSION_SUFFIXES
+
+import numpy as np
+import pytest
+
+import sitl.physics.plant
+from qspse.scenarios import scenario
+from qspse.simulate import run
+from sitl.compiled import COMPILED, STALE_AFTER_S, compiled, unusable_extensions
+
+# flies case 2 (the adaptive force estimate at work) for 1.5 s; prints where the modules came from and the final row
+FLY = """
+import json, sys
+from dataclasses import replace
+from qspse.scenarios import scenario
+from qspse.simulate import run
+import sitl.physics.plant, autopilot.control.sliding_mode
+from sitl.compiled import compiled
+for law in ("nftsmc", "lsmc", "pid-lqr", "energy"):
+    tr = run(replace(scenario("2"), duration=1.5), law)
+    print(json.dumps([law, compiled(), sitl.physics.plant.__file__, autopilot.control.sliding_mode.__file__,
+                      tr.data[-1].tolist()]))
+"""
+
+
+def test_missing_and_stale_extensions_are_found(tmp_path):
+    ext = EXTENSION_SUFFIXES[0]
+    fresh, bare, edited = (str(tmp_path / f"{n}.py") for n in ("fresh", "bare", "edited"))
+    for src in (fresh, bare, edited):
+        open(src, "w").close()
+    for src in (fresh, edited):
+        open(src[:-3] + ext, "w").close()
+    t = os.path.getmtime(fresh)
+    os.utime(fresh, (t + 0.5 * STALE_AFTER_S, t + 0.5 * STALE_AFTER_S))  # written just after: a wheel's order
+    os.utime(edited, (t + 10.0, t + 10.0))
+    assert unusable_extensions([fresh, bare, edited]) == ([bare], [edited])
+
+
+def test_the_compiled_build_flies_every_law_exactly_as_the_source():
+    if not compiled():
+        pytest.skip("installed with QSPSE_PURE=1 (or edited since): nothing compiled to compare with")
+    assert sitl.physics.plant.__file__.endswith(tuple(EXTENSION_SUFFIXES))
+    env = dict(os.environ, QSPSE_PURE="1")
+    out = subprocess.run([sys.executable, "-c", FLY], env=env, capture_output=True, text=True, check=True).stdout
+    for line in out.splitlines():
+        law, was_compiled, plant_file, law_file, last = json.loads(line)
+        assert not was_compiled and plant_file.endswith("plant.py") and law_file.endswith("sliding_mode.py")
+        here = run(replace(scenario("2"), duration=1.5), law).data[-1].tolist()
+        assert np.array_equal(here, last, equal_nan=True), law  # bit for bit: the same C double arithmetic and libm
+
+
+def test_every_listed_module_runs_compiled():
+    if not compiled():
+        pytest.skip("installed with QSPSE_PURE=1: nothing compiled")
+    for name in COMPILED:
+        assert importlib.import_module(name).__file__.endswith(tuple(EXTENSION_SUFFIXES)), name
