@@ -72,7 +72,7 @@ class TrajectoryGenerator:
     def set_target(self, pos: Vec3, yaw: float | None = None, speed_xy: float | None = None,
                    speed_down: float | None = None) -> None:
         """Go to pos (m) and yaw (rad, None keeps it); speeds (m/s) capped at the limits, None: the limit."""
-        self.target = tuple(map(float, pos))
+        self.target = (float(pos[0]), float(pos[1]), float(pos[2]))
         if yaw is not None:
             self.target_yaw = wrap_pi(float(yaw))
         self.speed_xy = _capped(speed_xy, self.limits.speed_xy)

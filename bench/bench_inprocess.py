@@ -11,6 +11,7 @@
 4. With --profile: where the time goes (cProfile, top functions) in 1 and 2.
 
 Run: python bench/bench_inprocess.py [--runs 1000] [--seconds 15] [--check 3] [--profile]
+(QSPSE_PURE=1 in front: the same figures of the Python source, without the mypyc build)
 """
 from __future__ import annotations
 
@@ -29,6 +30,7 @@ from autopilot.control import Measurement, make_controller
 from qspse.campaign import Campaign, draws, fly_batch, fly_single, timed_campaign
 from qspse.scenarios import scenario
 from qspse.simulate import make_plant, run
+from sitl.compiled import compiled
 
 
 def single_path_rate(seconds: float) -> float:
@@ -102,7 +104,8 @@ def main() -> None:
     ap.add_argument("--check", type=int, default=3, help="campaign draws re-flown on the single path (default 3)")
     ap.add_argument("--profile", action="store_true", help="cProfile the single loop and a batch")
     args = ap.parse_args()
-    print(f"machine: {os.cpu_count()} cores; numpy {np.__version__}")
+    print(f"machine: {os.cpu_count()} cores; numpy {np.__version__}; "
+          f"{'compiled with mypyc' if compiled() else 'pure Python (QSPSE_PURE=1 or not compiled)'}")
 
     single = single_path_rate(args.seconds)
     bare = bare_loop(args.seconds)

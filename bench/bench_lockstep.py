@@ -111,16 +111,38 @@ class _Memory:
         pass
 
 
-def _timed(obj, name: str, totals: dict[str, float], label: str) -> None:
-    """Wrap obj.name so that its wall time adds up in totals[label]."""
-    fn, clock = getattr(obj, name), time.perf_counter
+def _timed(owner, attr: str, labels: dict[str, str], totals: dict[str, float]) -> None:
+    """Make the methods named in labels of owner.<attr> add their wall time to totals[label]: wrapped on
+    the object itself, or, for a compiled class (which takes no new attributes), on a stand-in for it."""
+    obj, clock = getattr(owner, attr), time.perf_counter
+    wrapped = {}
+    for name, label in labels.items():
+        def wrapper(*args, fn=getattr(obj, name), label=label):
+            t0 = clock()
+            out = fn(*args)
+            totals[label] += clock() - t0
+            return out
+        wrapped[name] = wrapper
+    try:
+        for name, fn in wrapped.items():
+            setattr(obj, name, fn)
+    except AttributeError:
+        setattr(owner, attr, _StandIn(obj, wrapped))
 
-    def wrapper(*args):
-        t0 = clock()
-        out = fn(*args)
-        totals[label] += clock() - t0
-        return out
-    setattr(obj, name, wrapper)
+
+class _StandIn:
+    """obj with some methods replaced; every other attribute read or written is obj's."""
+
+    def __init__(self, obj, methods: dict) -> None:
+        object.__setattr__(self, "_obj", obj)
+        for name, fn in methods.items():
+            object.__setattr__(self, name, fn)
+
+    def __getattr__(self, name: str):
+        return getattr(self._obj, name)
+
+    def __setattr__(self, name: str, value) -> None:
+        setattr(self._obj, name, value)
 
 
 def piece_costs_us(frames: int = 6000) -> dict[str, float]:
@@ -143,17 +165,16 @@ def piece_costs_us(frames: int = 6000) -> dict[str, float]:
                             "autopilot: decode frame + measurement", "autopilot: commander + reference",
                             "autopilot: control law (nftsmc)", "autopilot: allocation, encode, telemetry, log"), 0.0)
     keys = list(totals)
-    _timed(ap.assembler, "measurements", totals, keys[3])
-    _timed(ap.sim, "parse", totals, keys[3])
-    _timed(ap.commander, "update", totals, keys[4])
-    _timed(ap.commander, "on_frame", totals, keys[4])
-    clock, wall_ap = time.perf_counter, 0.0
+    _timed(ap, "assembler", {"measurements": keys[3]}, totals)
+    _timed(ap, "commander", {"update": keys[4], "on_frame": keys[4]}, totals)
+    clock, wall_ap, recent = time.perf_counter, 0.0, []
 
     def step() -> None:
         nonlocal wall_ap
         t0 = clock()
         frame = core.frame()
         t1 = clock()
+        recent.append(frame)
         ap.on_sim_datagram(frame, time.monotonic())
         t2 = clock()
         answer = sim.transport.sent[-1]
@@ -176,15 +197,21 @@ def piece_costs_us(frames: int = 6000) -> dict[str, float]:
     for _ in range(200):
         ap.commander.offboard_setpoint(Sp(pos=(2.0, 2.0, 2.0)), time.monotonic())
         step()
-    ctrl = ap.controller
-    _timed(ctrl, "update", totals, keys[5])
+    _timed(ap, "controller", {"update": keys[5]}, totals)
     for k in totals:
         totals[k] = 0.0
     wall_ap = 0.0
+    recent.clear()
     for i in range(frames):
         if i % 20 == 0:
             ap.commander.offboard_setpoint(Sp(pos=(2.0, 2.0, 2.0)), time.monotonic())
         step()
+    # the channel's parse, timed apart (a compiled channel cannot be wrapped): the last 100 frames, 10 times
+    t0 = clock()
+    for frame in recent[-100:] * 10:
+        sim.parse(frame)
+    parse = (clock() - t0) / 1000 * frames
+    totals[keys[3]] += parse
     totals[keys[6]] = wall_ap - totals[keys[3]] - totals[keys[4]] - totals[keys[5]]
     return {k: v / frames * 1e6 for k, v in totals.items()}
 
@@ -314,7 +341,7 @@ def main() -> None:
     logging.getLogger("sitl").setLevel(logging.ERROR)  # the in-process core's motor warnings
     logging.getLogger("autopilot").setLevel(logging.ERROR)
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per lockstep run (default 30)")
+    ap.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per lockstep run (default 60)")
     ap.add_argument("--instance", type=int, default=199, help="simulator instance to use (default 199)")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, python {sys.version.split()[0]}")

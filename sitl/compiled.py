@@ -19,6 +19,9 @@ COMPILED = (
     "autopilot.control.base", "autopilot.control.gains", "autopilot.control.sliding",
     "autopilot.control.observer", "autopilot.control.attitude", "autopilot.control.sliding_mode",
     "autopilot.control.lqr_attitude", "autopilot.control.pid_lqr", "autopilot.control.energy",
+    "sitl.actuators", "sitl.clock", "sitl.frame", "sitl.core",
+    "autopilot.sim_link", "autopilot.trajectory", "autopilot.link.fast_codec", "autopilot.link.tlog",
+    "autopilot.link.channel",
 )
 #: a source this much newer than its extension is an edit, not the order a wheel's files were written in
 STALE_AFTER_S = 2.0

@@ -138,7 +138,7 @@ def from_namespace(ns: argparse.Namespace) -> SimOptions:
         model=ns.model, integrator=ns.integrator, load_mass=ns.load_mass, cable_k=ns.cable_k,
         cable_c=ns.cable_c, cable_l0=ns.cable_l0, scenario=ns.scenario,
         pos=tuple(ns.pos) if ns.pos is not None else None, yaw=math.radians(ns.yaw),
-        swing=tuple(math.radians(a) for a in ns.swing) if ns.swing is not None else None,
+        swing=(math.radians(ns.swing[0]), math.radians(ns.swing[1])) if ns.swing is not None else None,
         ground=ns.ground, wind=tuple(ns.wind), gust=ns.gust, seed=ns.seed,
         force_pulses=tuple(tuple(p) for p in ns.pulse), swing_pulses=tuple(tuple(p) for p in ns.swing_pulse),
         speed=ns.speed, free_run=ns.free_run, duration=ns.duration,

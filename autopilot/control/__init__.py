@@ -7,10 +7,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from sitl.compiled import compiled
-
-compiled()  # before the first compiled module: stale extensions are kept out
-from sitl.physics.params import PlantParams  # noqa: E402
+from sitl.physics.params import PlantParams
 from autopilot.control.base import Command, Controller, Measurement, Reference
 from autopilot.control.energy import energy_defaults, make_energy
 from autopilot.control.pid_lqr import make_pid_lqr, pid_lqr_defaults

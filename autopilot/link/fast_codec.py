@@ -28,15 +28,19 @@ SIGNATURE_LEN = 13
 Encoder = Callable[..., bytes]
 
 
-def _light_type(cls: type) -> type:
+MessageClass = Any  #: a pymavlink message class (MAVLink_attitude_message, ...)
+_named_tuple: Any = namedtuple  # called with names known only at run time (mypy checks only literal ones)
+
+
+def _light_type(cls: MessageClass) -> type:
     """A tuple type holding a decoded message: pymavlink's field names (wire order), get_type() and id."""
-    base = namedtuple(cls.msgname, cls.ordered_fieldnames)
+    base = _named_tuple(cls.msgname, cls.ordered_fieldnames)
     name = cls.msgname
     return type(name, (base,), {"__slots__": (), "id": cls.id, "msgname": name,
                                  "get_type": lambda self: name})
 
 
-def _compile(cls: type) -> tuple[Callable[..., bytes], Callable[[bytes, int], tuple]]:
+def _compile(cls: MessageClass) -> tuple[Callable[..., bytes], Callable[[bytes, int], tuple]]:
     """An encoder (mav, *constructor fields) -> packet and a decoder (packet, payload length) -> light
     tuple for cls, written out from pymavlink's definition of it and compiled."""
     declared = [f"a{j}" for j in range(len(cls.fieldnames))]
@@ -77,7 +81,7 @@ def decode(packet, plen):
         f = unpack_from(packet, {HEADER_LEN})
     return new(light, {"f" if plain else "(" + ", ".join(fields) + ",)"})
 """
-    scope = {"cls": cls, "pack": packer.pack, "unpack": packer.unpack, "unpack_from": packer.unpack_from,
+    scope: dict[str, Any] = {"cls": cls, "pack": packer.pack, "unpack": packer.unpack, "unpack_from": packer.unpack_from,
              "header": _HEADER.pack, "mcrf4xx": mcrf4xx, "extra": bytes([cls.crc_extra]), "text": _text,
              "new": tuple.__new__, "light": _light_type(cls)}
     exec(compile(src, f"<fast_codec {cls.msgname}>", "exec"), scope)
@@ -87,7 +91,7 @@ def decode(packet, plen):
 class FastCodec:
     """Encodes and parses the given message types of one pymavlink MAVLink object (its ids and sequence)."""
 
-    def __init__(self, mav: mavlink.MAVLink, classes: Iterable[type]) -> None:
+    def __init__(self, mav: mavlink.MAVLink, classes: Iterable[MessageClass]) -> None:
         self.mav = mav
         self.bad = 0  #: packets that could not be decoded (bad checksum, unknown id, garbage)
         self._encoders: dict[type, Encoder] = {}
@@ -97,12 +101,12 @@ class FastCodec:
             self._encoders[cls] = partial(encode, mav)
             self._decoders[cls.id] = (bytes([cls.crc_extra]), decode)
 
-    def encoder(self, cls: type) -> Encoder:
+    def encoder(self, cls: MessageClass) -> Encoder:
         """The function making one packet of cls from its fields in pymavlink's constructor order, char
         fields as bytes (each call advances seq); pymavlink packs types not given to the codec."""
         return self._encoders.get(cls) or partial(self._pymavlink_packet, cls)
 
-    def encode(self, cls: type, *values: Any) -> bytes:
+    def encode(self, cls: MessageClass, *values: Any) -> bytes:
         """One packet of cls from its fields in pymavlink's constructor order (see `encoder`)."""
         return self.encoder(cls)(*values)
 
@@ -112,7 +116,7 @@ class FastCodec:
         self.mav.seq = (self.mav.seq + 1) & 0xFF
         return buf
 
-    def _pymavlink_packet(self, cls: type, *values: Any) -> bytes:
+    def _pymavlink_packet(self, cls: MessageClass, *values: Any) -> bytes:
         return self.pack_message(cls(*values))
 
     def parse(self, data: bytes) -> tuple[list, list[bytes]]:

@@ -50,7 +50,7 @@ class UdpTransport:
 
     def recv(self, limit: int = 0) -> list[tuple[bytes, Address]]:
         """Drain the socket (at most limit datagrams, 0: all); the last sender becomes the peer."""
-        out = []
+        out: list[tuple[bytes, Address]] = []
         while not limit or len(out) < limit:
             try:
                 data, addr = self.sock.recvfrom(65535)
