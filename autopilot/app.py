@@ -54,7 +54,7 @@ class AutopilotConfig:
 class OffboardHandler:
     """SET_POSITION_TARGET_LOCAL_NED -> commander setpoints; refusals said once per second (wall)."""
 
-    msg_types = ("SET_POSITION_TARGET_LOCAL_NED",)
+    msg_types: tuple[str, ...] = ("SET_POSITION_TARGET_LOCAL_NED",)
 
     def __init__(self, ap: "Autopilot") -> None:
         self.ap = ap
@@ -81,7 +81,7 @@ class OffboardHandler:
 class GcsHeartbeatHandler:
     """Ground-station HEARTBEATs feed the commander's link-loss failsafe."""
 
-    msg_types = ("HEARTBEAT",)
+    msg_types: tuple[str, ...] = ("HEARTBEAT",)
 
     def __init__(self, ap: "Autopilot") -> None:
         self.ap = ap
@@ -273,6 +273,7 @@ class Autopilot:
         if out.motors == Motors.FLY:
             if out.reset_controller:
                 self.controller.reset()
+            assert out.ref is not None  # the commander gives a reference with FLY
             c = self.controller.update(meas, out.ref, self._period)
             tx, ty, tz = c.torque
             if math.isfinite(c.thrust + tx + ty + tz):  # a sum is finite only if every term is

@@ -14,6 +14,8 @@ from enum import IntEnum
 
 from autopilot.control.base import Reference, Vec3
 from autopilot.mission import Action
+from autopilot.mission.executor import MissionExecutor
+from autopilot.mission.geo import Home
 from autopilot.modes import Mode
 from autopilot.trajectory import TrajectoryGenerator, TrajectoryLimits, wrap_pi
 
@@ -117,7 +119,11 @@ class Commander:
     """Vehicle state machine; commands return (Result, reason) and queue STATUSTEXT events."""
 
     def __init__(self, config: CommanderConfig | None = None, mode: Mode = Mode.POSCTL) -> None:
-        self.config = config or CommanderConfig()
+        self._start(config or CommanderConfig(), mode)
+
+    def _start(self, config: CommanderConfig, mode: Mode) -> None:
+        """The state of a fresh commander."""
+        self.config = config
         self.mode = mode
         self.armed = False
         self.landed = Landed.ON_GROUND
@@ -126,8 +132,8 @@ class Commander:
         self.home_on_ground = False
         self.events: list[tuple[Severity, str]] = []
         self.gen = TrajectoryGenerator(self.config.limits)
-        self.mission = None  #: a mission executor (autopilot.mission.MissionExecutor), when wired
-        self.mission_origin = None  #: the mission.geo.Home the executor's positions are about
+        self.mission: MissionExecutor | None = None  #: the mission executor, when wired
+        self.mission_origin: Home | None = None  #: the point the executor's positions are about
         self.mission_messages: list = []  #: MISSION_CURRENT / MISSION_ITEM_REACHED to send
         self._last_frame_wall = -math.inf
         self._sp: Setpoint | None = None
@@ -146,7 +152,8 @@ class Commander:
         self._landed_at: float | None = None
         self._idle_since: float | None = None
         self._hold_pending = False
-        self._gcs_t = self._gcs_wall = None  # last GCS HEARTBEAT, simulated / wall s
+        self._gcs_t: float | None = None  # last GCS HEARTBEAT, simulated s
+        self._gcs_wall = -math.inf  # and wall s
         self._gcs_lost = False
         self._breached = False
 
@@ -154,8 +161,22 @@ class Commander:
         """Forget the vehicle (a restarted simulator): disarmed, on the ground, no home, no setpoint;
         the configuration, the mission and the queued events are kept."""
         keep = (self.mission, self.mission_origin, self.events, self.mission_messages)
-        self.__init__(self.config)
+        self._start(self.config, Mode.POSCTL)
         self.mission, self.mission_origin, self.events, self.mission_messages = keep
+
+    @property
+    def _s(self) -> VehicleState:
+        """The last frame's state (asked for only once a frame has arrived)."""
+        s = self.state
+        assert s is not None, "no simulator frame yet"
+        return s
+
+    @property
+    def _home(self) -> Vec3:
+        """Home (asked for only once it is set: at the first frame)."""
+        h = self.home
+        assert h is not None, "no home yet"
+        return h
 
     # ---------------------------------------------------------------- inputs
     def on_frame(self, state: VehicleState, wall: float) -> None:
@@ -223,7 +244,7 @@ class Commander:
         self._motors = Motors.OFF
         self._idle_since = None
         self._landed_at = None
-        if at_rest:
+        if s is not None and at_rest:
             self.landed = Landed.ON_GROUND
             self.home, self.home_on_ground = s.pos, True
         else:
@@ -341,7 +362,7 @@ class Commander:
     def _start_return(self) -> None:
         self._rtl_phase = "climb"
         p = self._stop_or_pos()
-        self._goto((p[0], p[1], max(p[2], self.home[2] + self.config.rtl_alt)))
+        self._goto((p[0], p[1], max(p[2], self._home[2] + self.config.rtl_alt)))
 
     def reposition(self, pos: Vec3, yaw: float | None = None, speed: float | None = None) -> tuple[Result, str]:
         """DO_REPOSITION: fly to pos (m, ENU; NaN components keep the current target) and hold there."""
@@ -350,7 +371,8 @@ class Commander:
         if yaw is not None and not math.isfinite(yaw):
             yaw = None
         cur = self.gen.target if self._gen_live else self._stop_or_pos()
-        tgt = tuple(p if math.isfinite(p) else c for p, c in zip(pos, cur))
+        tgt = (pos[0] if math.isfinite(pos[0]) else cur[0], pos[1] if math.isfinite(pos[1]) else cur[1],
+               pos[2] if math.isfinite(pos[2]) else cur[2])
         self._cancel_auto()
         self._set_mode(Mode.LOITER)
         self._goto(tgt, yaw=yaw, speed=speed)
@@ -392,10 +414,11 @@ class Commander:
                 and now - self._gcs_t > c.gcs_timeout and wall - self._gcs_wall > c.gcs_timeout):
             self._gcs_lost = True
             self._failsafe(c.gcs_loss_action, "GCS link lost")
-        if self.home is None or not self._airborne():
+        home = self.home
+        if home is None or s is None or not self._airborne():
             return
-        out = ((c.fence_xy > 0 and math.hypot(s.pos[0] - self.home[0], s.pos[1] - self.home[1]) > c.fence_xy)
-               or (c.fence_z > 0 and s.pos[2] - self.home[2] > c.fence_z))
+        out = ((c.fence_xy > 0 and math.hypot(s.pos[0] - home[0], s.pos[1] - home[1]) > c.fence_xy)
+               or (c.fence_z > 0 and s.pos[2] - home[2] > c.fence_z))
         if out and not self._breached and c.fence_action != "none":
             self._breached = True
             self._failsafe(c.fence_action, "geofence breached")
@@ -415,7 +438,7 @@ class Commander:
     def _ensure_gen(self) -> None:
         """Make the generator the live reference source, starting from the measured state if it wasn't."""
         if not self._gen_live:
-            s = self.state
+            s = self._s
             self.gen.reset(s.pos, s.vel, s.euler[2])
             self._gen_live = True
 
@@ -496,14 +519,16 @@ class Commander:
         offboard = self.mode == Mode.OFFBOARD
         if takeoff or offboard:
             self.landed = Landed.TAKEOFF
-            self._takeoff_start_z = self.state.pos[2]
+            self._takeoff_start_z = self._s.pos[2]
             self._idle_since = None
             self._landed_at = None
             if offboard:
                 return Output(Motors.FLY, self._offboard_ref(now, dt))
             self._gen_live = False
-            self._goto((self.state.pos[0], self.state.pos[1], self._takeoff_z))
-            self.say(Severity.INFO, f"Takeoff to {self._takeoff_z - self.home[2]:.1f} m above home")
+            z = self._takeoff_z
+            assert z is not None  # takeoff holds it
+            self._goto((self._s.pos[0], self._s.pos[1], z))
+            self.say(Severity.INFO, f"Takeoff to {z - self._home[2]:.1f} m above home")
             return Output(Motors.FLY, self.gen.step(dt))
         if self._landed_at is not None and 0 <= c.disarm_land_delay <= now - self._landed_at:
             self._landed_at = None
@@ -523,7 +548,7 @@ class Commander:
         self._ensure_gen()
         ref = self.gen.step(dt)
         if self.mode == Mode.TAKEOFF and self._takeoff_z is not None:
-            if self.gen.at_target(0.05) and abs(self.state.pos[2] - self._takeoff_z) < 0.2:
+            if self.gen.at_target(0.05) and abs(self._s.pos[2] - self._takeoff_z) < 0.2:
                 self._takeoff_z = None
                 self.say(Severity.INFO, "Takeoff complete")
                 self._set_mode(Mode.LOITER)
@@ -531,7 +556,7 @@ class Commander:
                     self.landed = Landed.IN_AIR
         elif self._rtl_phase == "climb" and self.gen.at_target(0.1):
             self._rtl_phase = "return"
-            self.gen.set_target((self.home[0], self.home[1], self.gen.target[2]))
+            self.gen.set_target((self._home[0], self._home[1], self.gen.target[2]))
         elif self._rtl_phase == "return" and self.gen.at_target(0.1):
             self._rtl_phase = "land"
             self._start_descent()
@@ -541,13 +566,14 @@ class Commander:
 
     def _mission_step(self, now: float) -> None:
         """Ask the mission executor what to fly and steer the generator (or a takeoff) toward it."""
-        s = self.state
-        step = self.mission.update(s.pos, self.mission_origin, now, self.landed == Landed.ON_GROUND)
+        mission, origin = self.mission, self.mission_origin
+        assert mission is not None and origin is not None  # MISSION mode is entered only with both wired
+        step = mission.update(self._s.pos, origin, now, self.landed == Landed.ON_GROUND)
         self.mission_messages.extend(step.messages)
         tg = step.target
         if self.landed == Landed.ON_GROUND:
             if tg.action in (Action.GOTO, Action.TAKEOFF) and self._takeoff_z is None:
-                self._takeoff_z = max(tg.position[2], self.home[2] + self.config.min_takeoff_alt)
+                self._takeoff_z = max(tg.position[2], self._home[2] + self.config.min_takeoff_alt)
             return
         self._takeoff_z = None
         if tg.action == Action.RTL:
@@ -569,7 +595,8 @@ class Commander:
 
     def _offboard_ref(self, now: float, dt: float) -> Reference:
         """The offboard setpoint, extrapolated with its velocity/acceleration since it arrived; yaw slewed."""
-        sp, s = self._sp, self.state
+        sp, s = self._sp, self._s
+        assert sp is not None  # OFFBOARD is entered and kept only with fresh setpoints
         self._gen_live = False
         age = min(max(0.0, now - self._sp_t), self.config.offboard_timeout)
         vel = sp.vel or (0.0, 0.0, 0.0)
@@ -581,21 +608,21 @@ class Commander:
             self._off_pos = pos
         else:
             base = self._off_pos if self._off_pos is not None else s.pos
-            pos = tuple(base[i] + vel[i] * dt for i in range(3))
+            pos = (base[0] + vel[0] * dt, base[1] + vel[1] * dt, base[2] + vel[2] * dt)
             self._off_pos = pos
-        base = self._off_yaw if self._off_yaw is not None else s.euler[2]
+        yaw0 = self._off_yaw if self._off_yaw is not None else s.euler[2]
         if sp.yaw is not None:  # slewed at the yaw-rate limit: a yaw step would saturate the motors
             step = self.config.limits.yaw_rate * dt
-            yaw = wrap_pi(base + max(-step, min(step, wrap_pi(sp.yaw - base))))
+            yaw = wrap_pi(yaw0 + max(-step, min(step, wrap_pi(sp.yaw - yaw0))))
         else:
-            yaw = wrap_pi(base + (sp.yaw_rate or 0.0) * dt)
+            yaw = wrap_pi(yaw0 + (sp.yaw_rate or 0.0) * dt)
         self._off_yaw = yaw
         return Reference(pos=pos, vel=vel, acc=acc, yaw=yaw)
 
     def _detect_landing(self, now: float, ref: Reference) -> bool:
         """Landed: not descending while the reference is well below, for land_detect_time."""
-        s, c = self.state, self.config
-        near_ground = not self.home_on_ground or s.pos[2] < self.home[2] + 0.5
+        s, c = self._s, self.config
+        near_ground = not self.home_on_ground or s.pos[2] < self._home[2] + 0.5
         if near_ground and abs(s.vel[2]) < 0.1 and ref.pos[2] < s.pos[2] - 0.4:
             if self._land_since is None:
                 self._land_since = now

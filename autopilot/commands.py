@@ -58,7 +58,7 @@ def cmd_from_message(msg) -> Cmd:
 class CommandHandler:
     """Answers every command for this system with one COMMAND_ACK; STATUSTEXT comes from the commander."""
 
-    msg_types = ("COMMAND_LONG", "COMMAND_INT")
+    msg_types: tuple[str, ...] = ("COMMAND_LONG", "COMMAND_INT")
 
     def __init__(self, commander: Commander, scheduler: TelemetryScheduler, origin: Callable[[], Home],
                  clocks: Clocks, sysid: int, compid: int,
@@ -97,10 +97,7 @@ class CommandHandler:
             return []
         c = cmd_from_message(msg)
         fn = self._table.get(c.command)
-        if fn is None:
-            result, extra = Result.UNSUPPORTED, []
-        else:
-            result, extra = fn(c)
+        result, extra = fn(c) if fn is not None else (Result.UNSUPPORTED, [])
         ack = M.MAVLink_command_ack_message(c.command, int(result), 0, 0,
                                             msg.get_srcSystem(), msg.get_srcComponent())
         return [ack, *extra]

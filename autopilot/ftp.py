@@ -32,7 +32,7 @@ def ftp_reply(payload: bytes) -> bytes:
 class FtpHandler:
     """Router handler: FILE_TRANSFER_PROTOCOL for this system -> the reply to its sender."""
 
-    msg_types = ("FILE_TRANSFER_PROTOCOL",)
+    msg_types: tuple[str, ...] = ("FILE_TRANSFER_PROTOCOL",)
 
     def __init__(self, sysid: int) -> None:
         self.sysid = sysid

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import math
 
+from pymavlink.dialects.v20.common import MAVLink_message
+
 from autopilot.commander import Commander
 from autopilot.control.base import Measurement, Reference
 from autopilot.mission.geo import Home, local_to_global
@@ -52,7 +54,7 @@ def base_mode(mode: Mode, armed: bool) -> int:
     return flags
 
 
-def heartbeat(cmd: Commander) -> M.MAVLink_message:
+def heartbeat(cmd: Commander) -> MAVLink_message:
     """HEARTBEAT: quadrotor, PX4 autopilot type, mode in PX4's custom_mode encoding."""
     status = (M.MAV_STATE_BOOT if cmd.state is None
               else M.MAV_STATE_ACTIVE if cmd.armed else M.MAV_STATE_STANDBY)
@@ -60,7 +62,7 @@ def heartbeat(cmd: Commander) -> M.MAVLink_message:
                                        base_mode(cmd.mode, cmd.armed), cmd.mode.custom_mode, status, 3)
 
 
-def sys_status(sensors_healthy: bool, prearm_ok: bool, fence_enabled: bool, fence_ok: bool) -> M.MAVLink_message:
+def sys_status(sensors_healthy: bool, prearm_ok: bool, fence_enabled: bool, fence_ok: bool) -> MAVLink_message:
     """SYS_STATUS: sensors present/enabled, their health, the pre-arm check bit and the geofence
     (present; enabled when a limit is set; healthy while not breached)."""
     present = _SENSORS | _CONTROL | _PREARM | _FENCE
@@ -70,21 +72,21 @@ def sys_status(sensors_healthy: bool, prearm_ok: bool, fence_enabled: bool, fenc
     return M.MAVLink_sys_status_message(present, enabled, health, 0, 16800, -1, -1, 0, 0, 0, 0, 0, 0)
 
 
-def attitude(meas: Measurement) -> M.MAVLink_message:
+def attitude(meas: Measurement) -> MAVLink_message:
     """ATTITUDE (FRD body in NED)."""
     roll, pitch, yaw = frames.euler_to_frd(*meas.euler)
     p, q, r = frames.rates_flu_to_frd(meas.rates)
     return M.MAVLink_attitude_message(_ms(meas.t), roll, pitch, yaw, p, q, r)
 
 
-def local_position_ned(meas: Measurement) -> M.MAVLink_message:
+def local_position_ned(meas: Measurement) -> MAVLink_message:
     """LOCAL_POSITION_NED (m, m/s)."""
     x, y, z = frames.enu_to_ned(meas.pos)
     vx, vy, vz = frames.enu_to_ned(meas.vel)
     return M.MAVLink_local_position_ned_message(_ms(meas.t), x, y, z, vx, vy, vz)
 
 
-def position_target_local_ned(t: float, ref: Reference) -> M.MAVLink_message:
+def position_target_local_ned(t: float, ref: Reference) -> MAVLink_message:
     """POSITION_TARGET_LOCAL_NED: the reference the controller tracks at t (s): m, m/s, m/s^2, yaw rad (NED)."""
     x, y, z = frames.enu_to_ned(ref.pos)
     vx, vy, vz = frames.enu_to_ned(ref.vel)
@@ -94,7 +96,7 @@ def position_target_local_ned(t: float, ref: Reference) -> M.MAVLink_message:
                                                        vx, vy, vz, ax, ay, az, yaw, 0.0)
 
 
-def global_position_int(meas: Measurement, origin: Home, home_z: float) -> M.MAVLink_message:
+def global_position_int(meas: Measurement, origin: Home, home_z: float) -> MAVLink_message:
     """GLOBAL_POSITION_INT: lat/lon 1e7 deg, alt mm AMSL, relative_alt mm above home, cm/s NED, cdeg."""
     lat, lon, alt = local_to_global(*meas.pos, origin)
     vn, ve, vd = frames.enu_to_ned(meas.vel)
@@ -104,7 +106,7 @@ def global_position_int(meas: Measurement, origin: Home, home_z: float) -> M.MAV
         _cm(vn), _cm(ve), _cm(vd), hdg)
 
 
-def home_position(home_enu: tuple[float, float, float], origin: Home, t: float) -> M.MAVLink_message:
+def home_position(home_enu: tuple[float, float, float], origin: Home, t: float) -> MAVLink_message:
     """HOME_POSITION: global and local (NED) home."""
     lat, lon, alt = local_to_global(*home_enu, origin)
     x, y, z = frames.enu_to_ned(home_enu)
@@ -112,25 +114,25 @@ def home_position(home_enu: tuple[float, float, float], origin: Home, t: float) 
                                            [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, round(t * 1e6))
 
 
-def gps_global_origin(origin: Home, t: float) -> M.MAVLink_message:
+def gps_global_origin(origin: Home, t: float) -> MAVLink_message:
     """GPS_GLOBAL_ORIGIN: the global position of the local frame's origin."""
     return M.MAVLink_gps_global_origin_message(round(origin.lat_deg * 1e7), round(origin.lon_deg * 1e7),
                                                round(origin.alt_m * 1000), round(t * 1e6))
 
 
-def extended_sys_state(landed: int) -> M.MAVLink_message:
+def extended_sys_state(landed: int) -> MAVLink_message:
     """EXTENDED_SYS_STATE: landed state (MAV_LANDED_STATE)."""
     return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED, int(landed))
 
 
-def autopilot_version(sysid: int) -> M.MAVLink_message:
+def autopilot_version(sysid: int) -> MAVLink_message:
     """AUTOPILOT_VERSION with the MISSION_INT, COMMAND_INT, PARAM_ENCODE_BYTEWISE, SET_POSITION_TARGET_LOCAL_NED
     and MAVLINK2 capabilities."""
     return M.MAVLink_autopilot_version_message(CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8,
                                                0, 0, sysid)
 
 
-def named_values(meas: Measurement, estimates: dict[str, float]) -> list[M.MAVLink_message]:
+def named_values(meas: Measurement, estimates: dict[str, float]) -> list[MAVLink_message]:
     """NAMED_VALUE_FLOAT SWING_A, SWING_B (rad, with a load sensor), EST_T (N), EST_L (m) (when estimated)."""
     ms, out = _ms(meas.t), []
     if meas.swing is not None:

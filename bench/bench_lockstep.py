@@ -111,62 +111,31 @@ class _Memory:
         pass
 
 
-def _timed(owner, attr: str, labels: dict[str, str], totals: dict[str, float]) -> None:
-    """Make the methods named in labels of owner.<attr> add their wall time to totals[label]: wrapped on
-    the object itself, or, for a compiled class (which takes no new attributes), on a stand-in for it."""
-    obj, clock = getattr(owner, attr), time.perf_counter
-    wrapped = {}
-    for name, label in labels.items():
-        def wrapper(*args, fn=getattr(obj, name), label=label):
-            t0 = clock()
-            out = fn(*args)
-            totals[label] += clock() - t0
-            return out
-        wrapped[name] = wrapper
-    try:
-        for name, fn in wrapped.items():
-            setattr(obj, name, fn)
-    except AttributeError:
-        setattr(owner, attr, _StandIn(obj, wrapped))
-
-
-class _StandIn:
-    """obj with some methods replaced; every other attribute read or written is obj's."""
-
-    def __init__(self, obj, methods: dict) -> None:
-        object.__setattr__(self, "_obj", obj)
-        for name, fn in methods.items():
-            object.__setattr__(self, name, fn)
-
-    def __getattr__(self, name: str):
-        return getattr(self._obj, name)
-
-    def __setattr__(self, name: str, value) -> None:
-        setattr(self._obj, name, value)
-
-
 def piece_costs_us(frames: int = 6000) -> dict[str, float]:
     """Per-frame wall time of each piece of the lockstep path, us: the real SimCore (case 1 start) and the
-    real Autopilot (armed, then an offboard step to (2, 2, 2) ENU) in this process, frames handed over in memory."""
+    real Autopilot (armed, then an offboard step to (2, 2, 2) ENU) in this process, frames handed over in
+    memory. The simulator's pieces and the autopilot's whole frame are timed as they run; the autopilot's
+    decode, measurement and control law again apart on the last 1000 frames (compiled objects cannot be
+    wrapped), the rest of its frame is the difference."""
     from autopilot.app import COMPONENT, Autopilot, AutopilotConfig
     from autopilot.commander import Setpoint as Sp
+    from autopilot.control import make_controller
     from autopilot.link.channel import MavChannel
     from autopilot.link.fast_codec import SIM_LINK_MESSAGES
     from autopilot.link.tlog import TlogWriter
     from autopilot.modes import Mode
+    from autopilot.sim_link import FrameAssembler
 
     core = SimCore(SimOptions(scenario="case1"))
     tlog = TlogWriter(open(os.devnull, "wb"), flush_each=False)
     sim = MavChannel("sim", _Memory(), 1, COMPONENT, tlog, robust=False, fast=SIM_LINK_MESSAGES)
     links = [MavChannel(n, _Memory(), 1, COMPONENT, tlog) for n in ("gcs", "api")]
     ap = Autopilot(AutopilotConfig(start_armed=True), sim, links)
-    totals = dict.fromkeys(("sim: decode HIL_ACTUATOR_CONTROLS + motor input", "sim: physics step (rigid, rotors)",
-                            "sim: encode frame (4 messages, 6 every 20 ms)",
-                            "autopilot: decode frame + measurement", "autopilot: commander + reference",
-                            "autopilot: control law (nftsmc)", "autopilot: allocation, encode, telemetry, log"), 0.0)
-    keys = list(totals)
-    _timed(ap, "assembler", {"measurements": keys[3]}, totals)
-    _timed(ap, "commander", {"update": keys[4], "on_frame": keys[4]}, totals)
+    keys = ("sim: decode HIL_ACTUATOR_CONTROLS + motor input", "sim: physics step (rigid, rotors)",
+            "sim: encode frame (4 messages, 6 every 20 ms)", "autopilot: decode frame",
+            "autopilot: measurement from the messages", "autopilot: control law (nftsmc)",
+            "autopilot: commander, encode, telemetry, log")
+    totals = dict.fromkeys(keys, 0.0)
     clock, wall_ap, recent = time.perf_counter, 0.0, []
 
     def step() -> None:
@@ -174,9 +143,9 @@ def piece_costs_us(frames: int = 6000) -> dict[str, float]:
         t0 = clock()
         frame = core.frame()
         t1 = clock()
-        recent.append(frame)
         ap.on_sim_datagram(frame, time.monotonic())
         t2 = clock()
+        recent.append(frame)
         answer = sim.transport.sent[-1]
         sim.transport.sent.clear()
         for ch in links:
@@ -197,7 +166,6 @@ def piece_costs_us(frames: int = 6000) -> dict[str, float]:
     for _ in range(200):
         ap.commander.offboard_setpoint(Sp(pos=(2.0, 2.0, 2.0)), time.monotonic())
         step()
-    _timed(ap, "controller", {"update": keys[5]}, totals)
     for k in totals:
         totals[k] = 0.0
     wall_ap = 0.0
@@ -206,12 +174,19 @@ def piece_costs_us(frames: int = 6000) -> dict[str, float]:
         if i % 20 == 0:
             ap.commander.offboard_setpoint(Sp(pos=(2.0, 2.0, 2.0)), time.monotonic())
         step()
-    # the channel's parse, timed apart (a compiled channel cannot be wrapped): the last 100 frames, 10 times
+    # apart, on the last 1000 frames: parse, assemble, and a fresh law of the same kind flying them
+    last, ref, scale = recent[-1000:], ap.ref, frames / 1000
     t0 = clock()
-    for frame in recent[-100:] * 10:
-        sim.parse(frame)
-    parse = (clock() - t0) / 1000 * frames
-    totals[keys[3]] += parse
+    parsed = [sim.parse(f) for f in last]
+    t1 = clock()
+    assembler = FrameAssembler()
+    measurements = [m for msgs in parsed for m in assembler.measurements(msgs)]
+    t2 = clock()
+    law = make_controller("nftsmc", ap.cfg.plant)
+    for meas in measurements:
+        law.update(meas, ref, 0.001)
+    t3 = clock()
+    totals[keys[3]], totals[keys[4]], totals[keys[5]] = (t1 - t0) * scale, (t2 - t1) * scale, (t3 - t2) * scale
     totals[keys[6]] = wall_ap - totals[keys[3]] - totals[keys[4]] - totals[keys[5]]
     return {k: v / frames * 1e6 for k, v in totals.items()}
 

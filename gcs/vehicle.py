@@ -290,7 +290,7 @@ class Vehicle:
                        yaw: float | None = None, lead_in: float = 0.5,
                        on_progress: Callable[[float], None] | None = None) -> None:
         """Fly shape_fn(t, shape) for duration s of vehicle time in OFFBOARD (setpoints streamed first for
-        lead_in wall s, as PX4 requires); afterwards the end point keeps being streamed (call stream(None))."""
+        lead_in s of vehicle time, as PX4 requires); afterwards the end point keeps being streamed (call stream(None))."""
         clock = {"t0": math.nan}
 
         def current() -> Setpoint:
@@ -299,7 +299,7 @@ class Vehicle:
             return Setpoint.from_enu(shape_fn(t, shape), yaw)
 
         self.stream(current)
-        self.pump(lead_in)
+        self.wait_until(lambda _t: False, lead_in)  # vehicle time: a fast lockstep does not lengthen it
         self.set_mode(Mode.OFFBOARD)
         clock["t0"] = self.telemetry.time_boot
         heard = self.clock()

@@ -21,7 +21,7 @@ COMPILED = (
     "autopilot.control.lqr_attitude", "autopilot.control.pid_lqr", "autopilot.control.energy",
     "sitl.actuators", "sitl.clock", "sitl.frame", "sitl.core",
     "autopilot.sim_link", "autopilot.trajectory", "autopilot.link.fast_codec", "autopilot.link.tlog",
-    "autopilot.link.channel",
+    "autopilot.link.channel", "autopilot.telemetry", "autopilot.offboard", "autopilot.commander", "autopilot.app",
 )
 #: a source this much newer than its extension is an edit, not the order a wheel's files were written in
 STALE_AFTER_S = 2.0

@@ -8,6 +8,8 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
+from mypy_extensions import mypyc_attr
+
 Vec3 = tuple[float, float, float]
 
 
@@ -41,6 +43,7 @@ class Command:
     torque: Vec3
 
 
+@mypyc_attr(allow_interpreted_subclasses=True)  # a law of one's own need not be compiled
 class Controller(ABC):
     """A flight controller: measurement and reference in, thrust and torques out."""
 

@@ -145,7 +145,7 @@ class MissionExecutor:
         """Advance on the vehicle's ENU position (m) at time now (s); returns target and messages."""
         if self.state != mav.MISSION_STATE_ACTIVE:
             return Step(self._idle_target(pos))
-        step = Step(Target(Action.HOLD, tuple(pos)))  # replaced below
+        step = Step(Target(Action.HOLD, pos))  # replaced below
         self.current = max(self.current, self._first)
         while self.current < len(self.items):
             item = self.items[self.current]
@@ -175,7 +175,7 @@ class MissionExecutor:
             action = Action.LAND if last.action in (Action.LAND, Action.RTL) else Action.HOLD
             return Target(action, last.position, last.yaw, seq=last.seq)
         if self._hold_pos is None:
-            self._hold_pos = tuple(pos)
+            self._hold_pos = pos
         return Target(Action.HOLD, self._hold_pos)
 
     def _item_step(self, item: MissionItem, pos: Vec3, home: Home, now: float,
@@ -186,16 +186,18 @@ class MissionExecutor:
             key = ("xy", "xy", "up", "down")[int(item.param1)]
             if item.param2 != SPEED_NO_CHANGE:
                 speeds[key] = None if item.param2 == SPEED_DEFAULT else item.param2
-            return Target(Action.HOLD, tuple(pos), seq=item.seq), True
+            return Target(Action.HOLD, pos, seq=item.seq), True
         if item.command == NAV_RETURN_TO_LAUNCH:
             return self._target(Action.RTL, (0.0, 0.0, pos[2]), None, item), landed
         if self._anchor is None:
             self._anchor = (pos[0], pos[1])
             self._started_at = now
-            self._entry = self._last_target.position if self._last_target else tuple(pos)
+            self._entry = self._last_target.position if self._last_target else pos
         if item.command == NAV_DELAY:
             return self._target(Action.HOLD, self._entry, None, item), now - self._started_at >= item.param1
-        x, y, z = item_position(item, home)
+        position = item_position(item, home)
+        assert position is not None  # every other command the executor flies has a position
+        x, y, z = position
         if isnan(x):
             x, y = self._anchor
         yaw = None if item.command == NAV_LOITER_TIME else _yaw_enu(item.param4)

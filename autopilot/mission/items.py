@@ -221,7 +221,9 @@ def check_item(item: MissionItem, home: Home, fence: Fence, placeholder: bool = 
     refusal = _check_numbers(item) or _check_params(item)
     if refusal or placeholder:
         return refusal
-    x, y, z = item_position(item, home)
+    position = item_position(item, home)
+    assert position is not None  # a position command
+    x, y, z = position
     if item.command != NAV_LAND and z < 0.0:
         return Refusal(mav.MAV_MISSION_INVALID_PARAM7, f"altitude {z:.1f} m is below home")
     if fence.max_hor_m > 0.0 and isfinite(x) and hypot(x, y) > fence.max_hor_m:

@@ -85,6 +85,7 @@ class MissionServer:
     def _request(self, now: float) -> list:
         """MISSION_REQUEST_INT for the item the upload awaits."""
         up = self._upload
+        assert up is not None  # requests are made only during an upload
         up.sent_at = now
         return [mav.MAVLink_mission_request_int_message(up.partner[0], up.partner[1], len(up.items), MISSION)]
 

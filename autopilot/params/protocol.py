@@ -60,7 +60,7 @@ class ParamServer:
 
     def poll(self, now: float) -> list:
         """Next PARAM_VALUEs of the list stream that are due at time now (s)."""
-        out = []
+        out: list = []
         self._next_at = max(self._next_at, now - 1.0 / self.rate)
         while self._queue and self._next_at <= now and len(out) < self.burst:
             out.append(self.value_msg(self.store.name_at(self._queue.popleft())))
@@ -82,7 +82,7 @@ class ParamServer:
         if name not in self.store:
             return statustext(mav.MAV_SEVERITY_WARNING, f"Parameter {name} unknown: not set")
         if msg.param_type not in INT_TYPES and msg.param_type != REAL32:
-            why = f"{name}: MAV_PARAM_TYPE {msg.param_type} not supported"
+            why: str | None = f"{name}: MAV_PARAM_TYPE {msg.param_type} not supported"
         else:
             why = self.store.set(name, from_wire(msg.param_value, msg.param_type))
         if why is None:

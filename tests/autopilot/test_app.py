@@ -5,6 +5,7 @@ from pymavlink.dialects.v20 import common as M
 
 from autopilot.app import Autopilot, AutopilotConfig
 from autopilot.commander import Setpoint
+from autopilot.control import Command, Controller
 from autopilot.link.channel import MavChannel
 from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
 from sitl.physics import Plant, PlantParams
@@ -82,13 +83,21 @@ def test_simulator_time_going_back_is_reported():
     assert any("went back" in t for t in texts)
 
 
-def test_non_finite_controller_output_keeps_the_last_command_and_says_so_once():
-    from autopilot.control import Command
+class NanOutput(Controller):
+    """A law (written in Python, beside the compiled ones) whose thrust is not finite."""
 
+    def reset(self) -> None:
+        pass
+
+    def update(self, meas, ref, dt):
+        return Command(float("nan"), (0.0, 0.0, 0.0))
+
+
+def test_non_finite_controller_output_keeps_the_last_command_and_says_so_once():
     ap, sim_t, gcs_t, plant, enc = make(armed=True)
     ap.on_sim_datagram(enc.encode(1000, plant), 0.0)
     good = actuator_msgs(sim_t)[-1].controls[:4]
-    ap.controller.update = lambda meas, ref, dt: Command(float("nan"), (0.0, 0.0, 0.0))
+    ap.controller = NanOutput()
     for k in range(2, 50):
         ap.on_sim_datagram(enc.encode(k * 1000, plant), k * 0.001)
     assert all(m.controls[:4] == good for m in actuator_msgs(sim_t))

@@ -3,7 +3,7 @@ import math
 
 from pymavlink.dialects.v20 import common as M
 
-from autopilot.commander import Commander, VehicleState
+from autopilot.commander import Commander, Landed, VehicleState
 from autopilot.commands import Clocks, CommandHandler
 from autopilot.mission.geo import DEFAULT_HOME, local_to_global
 from autopilot.modes import Mode
@@ -66,7 +66,7 @@ def test_arm_takeoff_amsl_and_modes():
 def test_reposition_command_int_global_frame():
     cmd, sched, h = setup()
     cmd.arm(50.0, force=True)
-    cmd.landed = 2  # in air
+    cmd.landed = Landed.IN_AIR
     lat, lon, alt = local_to_global(10.0, -5.0, 3.0, DEFAULT_HOME)  # 10 m east, 5 m south, 3 m up
     m = M.MAVLink_command_int_message(SYS, 1, M.MAV_FRAME_GLOBAL_INT, M.MAV_CMD_DO_REPOSITION, 0, 0,
                                       -1.0, 1.0, 0.0, math.nan, round(lat * 1e7), round(lon * 1e7), alt)

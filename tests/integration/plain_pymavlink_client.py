@@ -79,8 +79,8 @@ until("home", lambda: state["home"] is not None and state["pos"] is not None, 30
 lat0, lon0, alt0 = state["home"]
 command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
 until("armed", lambda: state["armed"])
+home_down = state["pos"][2]  # on the ground: read before the takeoff, which a fast stack flies at once
 command(mav.MAV_CMD_NAV_TAKEOFF, 0.0, 0.0, 0.0, math.nan, math.nan, math.nan, alt0 + 2.0)
-home_down = state["pos"][2]
 until("at 2 m", lambda: abs(state["pos"][2] - (home_down - 2.0)) < 0.15)
 lat = lat0 + math.degrees(north / EARTH_RADIUS)
 lon = lon0 + math.degrees(east / (EARTH_RADIUS * math.cos(math.radians(lat0))))
