@@ -5,7 +5,8 @@ Measured in one run:
      placed by the scheduler, on two cores, and on one core;
   2. the wall time per frame of each piece on the path, in one process: the real SimCore
      (case 1 start) and the real Autopilot (armed, then an offboard step to (2, 2, 2) ENU)
-     handing frames over in memory: decode, physics, encode, commander, control law, the rest;
+     handing frames over in memory: decode, physics, encode, and the autopilot's decode,
+     measurement, control law (timed apart on the last 1000 frames) and the rest;
   3. `python -m sitl --speed max --scenario case1` against a minimal answering peer (the
      simulator alone, through the same FastCodec) and against the real `python -m autopilot`
      flying the case 1 step (offboard set point (2, 2, 2) ENU from a ground station in this
