@@ -1,4 +1,4 @@
-"""Build hook: the hot physics and control modules are compiled with mypyc (same source, C speed).
+"""Build hook: the hot modules (physics, control laws, link layer, both frame paths) are compiled with mypyc.
 
 QSPSE_PURE=1 at install time skips the compilation; the package then runs as plain Python.
 The list of compiled modules is sitl/compiled.py's COMPILED (one place, also read at run time).
