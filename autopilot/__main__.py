@@ -24,6 +24,7 @@ from autopilot.link.fast_codec import SIM_LINK_MESSAGES
 from autopilot.link.tlog import TlogWriter
 from autopilot.link.transport import UdpTransport
 from autopilot.params import CONTROLLERS
+from sitl.compiled import build_name
 from sitl.cpu import pin_to_cpu
 from sitl.physics import PlantParams
 
@@ -187,9 +188,9 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"python -m autopilot: cannot open the links ({e}); "
                          f"is another autopilot running as instance {args.instance}?") from None
     logging.getLogger("autopilot").info(
-        "system %d: simulator 127.0.0.1:%d, GCS %d, API %d, controller %s",
+        "system %d: simulator 127.0.0.1:%d, GCS %d, API %d, controller %s (%s)",
         ap.cfg.sysid, SIM_BASE_PORT + args.instance, GCS_LOCAL_BASE + args.instance,
-        API_LOCAL_BASE + args.instance, ap.controller.name)
+        API_LOCAL_BASE + args.instance, ap.controller.name, build_name())
     try:
         run(ap, channels)
     except KeyboardInterrupt:

@@ -73,3 +73,8 @@ def compiled() -> bool:
                               RuntimeWarning, stacklevel=2)
             _run_from_source({os.path.dirname(s) for s in sources})
     return _state
+
+
+def build_name() -> str:
+    """What this process runs, for its start-up log: 'compiled' or 'Python source'."""
+    return "compiled" if compiled() else "Python source"

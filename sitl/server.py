@@ -8,6 +8,7 @@ import struct
 import time
 
 from sitl.clock import LockstepGate, Pacer
+from sitl.compiled import build_name
 from sitl.core import SimCore
 from sitl.options import SimOptions
 from sitl.truth_log import TruthLog
@@ -53,7 +54,7 @@ class SimServer:
     def wait_for_autopilot(self) -> None:
         """Block until the first datagram from an autopilot arrives (the simulator sends nothing before)."""
         self.sock.settimeout(None)
-        log.info("listening on %s:%d, waiting for an autopilot", self.opts.bind, self.opts.port)
+        log.info("listening on %s:%d (%s), waiting for an autopilot", self.opts.bind, self.opts.port, build_name())
         while self.peer is None:
             self._recv()
 

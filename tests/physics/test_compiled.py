@@ -63,3 +63,15 @@ def test_every_listed_module_runs_compiled():
         pytest.skip("installed with QSPSE_PURE=1: nothing compiled")
     for name in COMPILED:
         assert importlib.import_module(name).__file__.endswith(tuple(EXTENSION_SUFFIXES)), name
+
+
+def test_the_autopilot_says_at_start_which_build_it_runs(tmp_path):
+    want = "(compiled)" if compiled() else "(Python source)"
+    proc = subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", "191"], stderr=subprocess.PIPE,
+                            text=True, env=dict(os.environ, QSPSE_DATA_DIR=str(tmp_path)))
+    try:
+        line = next(line for line in proc.stderr if "controller" in line)
+    finally:
+        proc.terminate()
+        proc.wait(10)
+    assert want in line, line
