@@ -3,9 +3,9 @@
 pymavlink parses byte by byte and builds an object per message (about 7 us a message here),
 and the simulator link carries four to six messages each way every millisecond. `FastCodec`
 encodes and decodes the message types it is given straight from pymavlink's own definitions
-of them (wire field order, struct format, CRC_EXTRA), with one small function per type
-compiled at start-up, and hands every other packet (other ids, signed, MAVLink 1, damaged)
-to the pymavlink parser of the same MAVLink object. The bytes on the wire are the ones
+of them (wire field order, struct format, CRC_EXTRA), one `MessageCodec` per type set up at
+start (compiled with the rest, README), and hands every other packet (other ids, signed,
+MAVLink 1, damaged) to the pymavlink parser of the same MAVLink object. The bytes on the wire are the ones
 pymavlink makes (tested); decoded messages are light tuples with pymavlink's field names,
 `get_type()` and `id`.
 """
@@ -40,52 +40,68 @@ def _light_type(cls: MessageClass) -> type:
                                  "get_type": lambda self: name})
 
 
-def _compile(cls: MessageClass) -> tuple[Callable[..., bytes], Callable[[bytes, int], tuple]]:
-    """An encoder (mav, *constructor fields) -> packet and a decoder (packet, payload length) -> light
-    tuple for cls, written out from pymavlink's definition of it and compiled."""
-    declared = [f"a{j}" for j in range(len(cls.fieldnames))]
-    wire_args, fields, k = [], [], 0
-    for name, n in zip(cls.ordered_fieldnames, cls.array_lengths):  # array_lengths is in wire order
-        j = cls.fieldnames.index(name)
-        if cls.fieldtypes[j] == "char":  # one struct item: bytes in, str out (up to the first NUL)
-            wire_args.append(declared[j])
-            fields.append(f"text(f[{k}])")
-            k += 1
-        elif n:
-            wire_args.append(f"*{declared[j]}[:{n}]")
-            fields.append(f"list(f[{k}:{k + n}])")
-            k += n
-        else:
-            wire_args.append(declared[j])
-            fields.append(f"f[{k}]")
-            k += 1
-    packer = struct.Struct(cls.unpacker.format)
-    plain = all(f == f"f[{i}]" for i, f in enumerate(fields))
-    src = f"""
-def encode(mav, {", ".join(declared)}):
-    if mav.signing.sign_outgoing:  # pymavlink owns the signing keys and timestamps
-        buf = cls({", ".join(declared)}).pack(mav)
-    else:
-        payload = pack({", ".join(wire_args)}).rstrip(b"\\0") or b"\\0"  # MAVLink 2 drops trailing zeros
-        body = (header(len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent, {cls.id & 0xFFFF}, {cls.id >> 16})
-                + payload)
-        crc = mcrf4xx(extra, mcrf4xx(body, 0xFFFF))
-        buf = b"\\xfd" + body + bytes((crc & 0xFF, crc >> 8))
-    mav.seq = (mav.seq + 1) & 0xFF
-    return buf
+_tuple_new: Any = tuple.__new__  # makes a light tuple from the decoded fields without a copy
 
-def decode(packet, plen):
-    if plen < {packer.size}:
-        f = unpack(packet[{HEADER_LEN}:-2] + bytes({packer.size} - plen))
-    else:
-        f = unpack_from(packet, {HEADER_LEN})
-    return new(light, {"f" if plain else "(" + ", ".join(fields) + ",)"})
-"""
-    scope: dict[str, Any] = {"cls": cls, "pack": packer.pack, "unpack": packer.unpack, "unpack_from": packer.unpack_from,
-             "header": _HEADER.pack, "mcrf4xx": mcrf4xx, "extra": bytes([cls.crc_extra]), "text": _text,
-             "new": tuple.__new__, "light": _light_type(cls)}
-    exec(compile(src, f"<fast_codec {cls.msgname}>", "exec"), scope)
-    return scope["encode"], scope["decode"]
+
+class MessageCodec:
+    """Encoder and decoder of one message type, set up once from pymavlink's definition of it."""
+
+    def __init__(self, cls: MessageClass) -> None:
+        self.cls = cls
+        self.id_lo, self.id_hi = cls.id & 0xFFFF, cls.id >> 16
+        self.extra = bytes([cls.crc_extra])
+        packer = struct.Struct(cls.unpacker.format)
+        self.size, self.pack, self.unpack, self.unpack_from = packer.size, packer.pack, packer.unpack, packer.unpack_from
+        #: per wire field (array_lengths is in wire order): constructor index, array length (0: one item), char
+        wire = []
+        for name, n in zip(cls.ordered_fieldnames, cls.array_lengths):
+            j = cls.fieldnames.index(name)
+            char = cls.fieldtypes[j] == "char"  # one struct item: bytes in, str out (up to the first NUL)
+            wire.append((j, 0 if char else n, char))
+        self.wire: tuple[tuple[int, int, bool], ...] = tuple(wire)
+        self.plain = all(n == 0 and not char for _, n, char in wire)  #: the struct's items are the fields
+        self.light = _light_type(cls)
+
+    def encode(self, mav: mavlink.MAVLink, *values: Any) -> bytes:
+        """One packet from the fields in pymavlink's constructor order, char fields as bytes (advances seq)."""
+        if mav.signing.sign_outgoing:  # pymavlink owns the signing keys and timestamps
+            buf = self.cls(*values).pack(mav)
+        else:
+            items: list[Any] = []
+            for j, n, _ in self.wire:
+                if n:
+                    items.extend(values[j][:n])
+                else:
+                    items.append(values[j])
+            payload = self.pack(*items).rstrip(b"\0") or b"\0"  # MAVLink 2 drops trailing zeros
+            body = _HEADER.pack(len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
+                                self.id_lo, self.id_hi) + payload
+            crc = mcrf4xx(self.extra, mcrf4xx(body, 0xFFFF))
+            buf = b"\xfd" + body + bytes((crc & 0xFF, crc >> 8))
+        mav.seq = (mav.seq + 1) & 0xFF
+        return buf
+
+    def decode(self, packet: bytes, plen: int) -> tuple:
+        """The light tuple of one checked packet whose payload is plen bytes (zero-truncated or not)."""
+        if plen < self.size:
+            f = self.unpack(packet[HEADER_LEN:-2] + bytes(self.size - plen))
+        else:
+            f = self.unpack_from(packet, HEADER_LEN)
+        if self.plain:
+            return _tuple_new(self.light, f)
+        fields: list[Any] = []
+        k = 0
+        for _, n, char in self.wire:
+            if char:
+                fields.append(_text(f[k]))
+                k += 1
+            elif n:
+                fields.append(list(f[k:k + n]))
+                k += n
+            else:
+                fields.append(f[k])
+                k += 1
+        return _tuple_new(self.light, fields)
 
 
 class FastCodec:
@@ -95,11 +111,11 @@ class FastCodec:
         self.mav = mav
         self.bad = 0  #: packets that could not be decoded (bad checksum, unknown id, garbage)
         self._encoders: dict[type, Encoder] = {}
-        self._decoders: dict[int, tuple[bytes, Callable[[bytes, int], tuple]]] = {}
+        self._decoders: dict[int, MessageCodec] = {}
         for cls in classes:
-            encode, decode = _compile(cls)
-            self._encoders[cls] = partial(encode, mav)
-            self._decoders[cls.id] = (bytes([cls.crc_extra]), decode)
+            codec = MessageCodec(cls)
+            self._encoders[cls] = partial(codec.encode, mav)
+            self._decoders[cls.id] = codec
 
     def encoder(self, cls: MessageClass) -> Encoder:
         """The function making one packet of cls from its fields in pymavlink's constructor order, char
@@ -142,11 +158,10 @@ class FastCodec:
                 continue
             packet = data[i:end]
             i = end
-            extra, decode = known
-            if mcrf4xx(packet[1:-2] + extra) != packet[-2] | packet[-1] << 8:
+            if mcrf4xx(packet[1:-2] + known.extra) != packet[-2] | packet[-1] << 8:
                 self._slow(packet, msgs, raws)  # pymavlink reports the bad checksum its way
                 continue
-            msgs.append(decode(packet, plen))
+            msgs.append(known.decode(packet, plen))
             raws.append(packet)
         return msgs, raws
 
