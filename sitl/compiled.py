@@ -1,9 +1,9 @@
 """The modules mypyc compiles at install (setup.py), and whether this process runs them compiled.
 
 An extension module older than its source (the source edited or checked out after the build)
-would run stale code: then every module listed here runs from its source, with a warning, until
-`pip install -e .` compiles again. QSPSE_PURE=1 in the environment picks the source too (at
-install time it skips the compilation).
+would run stale code: then, as when a listed module has no extension, every module listed here
+runs from its source, with a warning, until `pip install -e .` compiles again. QSPSE_PURE=1 in
+the environment picks the source too (at install time it skips the compilation).
 """
 from __future__ import annotations
 
@@ -67,10 +67,11 @@ def compiled() -> bool:
         pure = os.environ.get("QSPSE_PURE", "") == "1"
         _state = not missing and not stale and not pure
         if not _state and len(missing) < len(sources):  # some extensions exist: keep them out
-            if stale and not pure:
-                warnings.warn(f"{os.path.relpath(stale[0], _ROOT)} changed after it was compiled: running the "
-                              "Python source of the compiled modules (`pip install -e .` compiles again)",
-                              RuntimeWarning, stacklevel=2)
+            if (stale or missing) and not pure:
+                why = (f"{os.path.relpath(stale[0], _ROOT)} changed after it was compiled" if stale
+                       else f"{os.path.relpath(missing[0], _ROOT)} was not compiled")
+                warnings.warn(f"{why}: running the Python source of the compiled modules "
+                              "(`pip install -e .` compiles again)", RuntimeWarning, stacklevel=2)
             _run_from_source({os.path.dirname(s) for s in sources})
     return _state
 
