@@ -4,10 +4,12 @@ from __future__ import annotations
 import importlib
 import json
 import os
+import shutil
 import subprocess
 import sys
 from dataclasses import replace
 from importlib.machinery import EXTENSION_SUFFIXES
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +17,7 @@ import pytest
 import sitl.physics.plant
 from qspse.scenarios import scenario
 from qspse.simulate import run
-from sitl.compiled import COMPILED, STALE_AFTER_S, compiled, unusable_extensions
+from sitl.compiled import COMPILED, STALE_AFTER_S, compiled, extension_of, unusable_extensions
 
 # flies case 2 (the adaptive force estimate at work) for 1.5 s; prints where the modules came from and the final row
 FLY = """
@@ -75,3 +77,30 @@ def test_the_autopilot_says_at_start_which_build_it_runs(tmp_path):
         proc.terminate()
         proc.wait(10)
     assert want in line, line
+
+
+@pytest.mark.parametrize("change, said", [("edit", "sitl/physics/frames.py changed after it was compiled"),
+                                          ("remove", "sitl/physics/frames.py was not compiled")])
+def test_a_stale_or_missing_extension_sends_every_module_to_its_source_with_a_warning(tmp_path, change, said):
+    """A copy of the compiled packages, one source edited after its build (or its extension gone)."""
+    if not compiled():
+        pytest.skip("installed with QSPSE_PURE=1: nothing compiled")
+    root = Path(sitl.__file__).parent.parent
+    for pkg in ("sitl", "autopilot"):
+        shutil.copytree(root / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns("__pycache__"))  # keeps mtimes
+    for group in root.glob("*__mypyc*"):
+        shutil.copy2(group, tmp_path)
+    source = tmp_path / "sitl" / "physics" / "frames.py"
+    ext = Path(extension_of(str(source)))
+    if change == "edit":
+        later = ext.stat().st_mtime + 10.0
+        os.utime(source, (later, later))
+    else:
+        ext.unlink()
+    code = "import sitl.physics.plant as p, autopilot.app as a; print(p.__file__, a.__file__)"
+    run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True,
+                         env=dict(os.environ, PYTHONPATH=str(tmp_path)))
+    plant_file, app_file = run.stdout.split()
+    assert plant_file == str(tmp_path / "sitl" / "physics" / "plant.py")
+    assert app_file == str(tmp_path / "autopilot" / "app.py")
+    assert said in run.stderr and run.stderr.count("RuntimeWarning") == 1
