@@ -5,8 +5,8 @@ and the simulator link carries four to six messages each way every millisecond. 
 encodes and decodes the message types it is given straight from pymavlink's own definitions
 of them (wire field order, struct format, CRC_EXTRA), one `MessageCodec` per type set up at
 start (compiled with the rest, README), and hands every other packet (other ids, signed,
-MAVLink 1, damaged) to the pymavlink parser of the same MAVLink object. The bytes on the wire are the ones
-pymavlink makes (tested); decoded messages are light tuples with pymavlink's field names,
+MAVLink 1, damaged) to the pymavlink parser of the same MAVLink object. The bytes on the wire
+are the ones pymavlink makes (tested); decoded messages are light tuples with pymavlink's field names,
 `get_type()` and `id`.
 """
 from __future__ import annotations
@@ -43,6 +43,13 @@ def _light_type(cls: MessageClass) -> type:
 _tuple_new: Any = tuple.__new__  # makes a light tuple from the decoded fields without a copy
 
 
+def pymavlink_packet(mav: mavlink.MAVLink, msg: mavlink.MAVLink_message) -> bytes:
+    """One packet of a pymavlink message object, packed by pymavlink (advances seq, signs if set)."""
+    buf = msg.pack(mav)
+    mav.seq = (mav.seq + 1) & 0xFF
+    return buf
+
+
 class MessageCodec:
     """Encoder and decoder of one message type, set up once from pymavlink's definition of it."""
 
@@ -65,21 +72,19 @@ class MessageCodec:
     def encode(self, mav: mavlink.MAVLink, *values: Any) -> bytes:
         """One packet from the fields in pymavlink's constructor order, char fields as bytes (advances seq)."""
         if mav.signing.sign_outgoing:  # pymavlink owns the signing keys and timestamps
-            buf = self.cls(*values).pack(mav)
-        else:
-            items: list[Any] = []
-            for j, n, _ in self.wire:
-                if n:
-                    items.extend(values[j][:n])
-                else:
-                    items.append(values[j])
-            payload = self.pack(*items).rstrip(b"\0") or b"\0"  # MAVLink 2 drops trailing zeros
-            body = _HEADER.pack(len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
-                                self.id_lo, self.id_hi) + payload
-            crc = mcrf4xx(self.extra, mcrf4xx(body, 0xFFFF))
-            buf = b"\xfd" + body + bytes((crc & 0xFF, crc >> 8))
+            return pymavlink_packet(mav, self.cls(*values))
+        items: list[Any] = []
+        for j, n, _ in self.wire:
+            if n:
+                items.extend(values[j][:n])
+            else:
+                items.append(values[j])
+        payload = self.pack(*items).rstrip(b"\0") or b"\0"  # MAVLink 2 drops trailing zeros
+        body = _HEADER.pack(len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
+                            self.id_lo, self.id_hi) + payload
+        crc = mcrf4xx(self.extra, mcrf4xx(body, 0xFFFF))
         mav.seq = (mav.seq + 1) & 0xFF
-        return buf
+        return b"\xfd" + body + bytes((crc & 0xFF, crc >> 8))
 
     def decode(self, packet: bytes, plen: int) -> tuple:
         """The light tuple of one checked packet whose payload is plen bytes (zero-truncated or not)."""
@@ -128,9 +133,7 @@ class FastCodec:
 
     def pack_message(self, msg: mavlink.MAVLink_message) -> bytes:
         """One packet of a pymavlink message object, packed by pymavlink (advances seq, signs if set)."""
-        buf = msg.pack(self.mav)
-        self.mav.seq = (self.mav.seq + 1) & 0xFF
-        return buf
+        return pymavlink_packet(self.mav, msg)
 
     def _pymavlink_packet(self, cls: MessageClass, *values: Any) -> bytes:
         return self.pack_message(cls(*values))

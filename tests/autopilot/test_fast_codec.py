@@ -1,6 +1,7 @@
 """FastCodec: the same bytes as pymavlink, the same decoded fields, everything else left to pymavlink."""
 import random
 
+import pytest
 from pymavlink.dialects.v20 import common as M
 
 from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
@@ -71,3 +72,17 @@ def test_types_not_given_are_packed_by_pymavlink():
     a, b = M.MAVLink(None, 3, 1), M.MAVLink(None, 3, 1)
     got = FastCodec(a, ()).encode(M.MAVLink_ping_message, 1, 2, 3, 4)
     assert got == M.MAVLink_ping_message(1, 2, 3, 4).pack(b) and a.seq == 1
+
+
+def test_a_signing_link_sends_signed_packets_a_keyed_receiver_accepts():
+    key = bytes(range(32))
+    tx, rx = M.MAVLink(None, 5, 1), M.MAVLink(None, 9, 1)
+    tx.signing.secret_key, tx.signing.sign_outgoing, tx.signing.timestamp = key, True, 1
+    rx.signing.secret_key = key
+    got = FastCodec(tx, SIM_LINK_MESSAGES).encode(M.MAVLink_attitude_message, 7, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0)
+    assert got[2] & M.MAVLINK_IFLAG_SIGNED and tx.seq == 1
+    (msg,) = rx.parse_buffer(got)
+    assert msg.get_type() == "ATTITUDE" and msg._signed and msg.time_boot_ms == 7
+    unsigned = FastCodec(M.MAVLink(None, 5, 1), SIM_LINK_MESSAGES).encode(M.MAVLink_attitude_message, 8, *[0.0] * 6)
+    with pytest.raises(M.MAVError, match="signature"):  # the key's holder refuses what is not signed with it
+        rx.parse_buffer(unsigned)
