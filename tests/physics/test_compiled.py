@@ -19,6 +19,8 @@ from qspse.scenarios import scenario
 from qspse.simulate import run
 from sitl.compiled import COMPILED, STALE_AFTER_S, compiled, extension_of, unusable_extensions
 
+needs_build = pytest.mark.skipif(not compiled(), reason="running the source (QSPSE_PURE=1, or edited since the build)")
+
 # flies case 2 (the adaptive force estimate at work) for 1.5 s; prints where the modules came from and the final row
 FLY = """
 import json, sys
@@ -47,9 +49,8 @@ def test_missing_and_stale_extensions_are_found(tmp_path):
     assert unusable_extensions([fresh, bare, edited]) == ([bare], [edited])
 
 
+@needs_build
 def test_the_compiled_build_flies_every_law_exactly_as_the_source():
-    if not compiled():
-        pytest.skip("installed with QSPSE_PURE=1 (or edited since): nothing compiled to compare with")
     assert sitl.physics.plant.__file__.endswith(tuple(EXTENSION_SUFFIXES))
     env = dict(os.environ, QSPSE_PURE="1")
     out = subprocess.run([sys.executable, "-c", FLY], env=env, capture_output=True, text=True, check=True).stdout
@@ -60,9 +61,8 @@ def test_the_compiled_build_flies_every_law_exactly_as_the_source():
         assert np.array_equal(here, last, equal_nan=True), law  # bit for bit: the same C double arithmetic and libm
 
 
+@needs_build
 def test_every_listed_module_runs_compiled():
-    if not compiled():
-        pytest.skip("installed with QSPSE_PURE=1: nothing compiled")
     for name in COMPILED:
         assert importlib.import_module(name).__file__.endswith(tuple(EXTENSION_SUFFIXES)), name
 
@@ -79,12 +79,11 @@ def test_the_autopilot_says_at_start_which_build_it_runs(tmp_path):
     assert want in line, line
 
 
+@needs_build
 @pytest.mark.parametrize("change, said", [("edit", "sitl/physics/frames.py changed after it was compiled"),
                                           ("remove", "sitl/physics/frames.py was not compiled")])
 def test_a_stale_or_missing_extension_sends_every_module_to_its_source_with_a_warning(tmp_path, change, said):
     """A copy of the compiled packages, one source edited after its build (or its extension gone)."""
-    if not compiled():
-        pytest.skip("installed with QSPSE_PURE=1: nothing compiled")
     root = Path(sitl.__file__).parent.parent
     for pkg in ("sitl", "autopilot"):
         shutil.copytree(root / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns("__pycache__"))  # keeps mtimes
