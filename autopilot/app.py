@@ -17,6 +17,7 @@ from autopilot.ftp import FtpHandler
 from autopilot.control import Controller, Measurement, Reference, gain_defaults, make_controller
 from autopilot.link.channel import MavChannel, mavlink
 from autopilot.mission import MissionExecutor, MissionServer
+from autopilot.mission.statustext import statustext
 from autopilot.mission.store import load_mission, save_mission
 from autopilot.offboard import setpoint_from_local_ned
 from autopilot.param_binding import (COMMANDER_PARAMS, HOME_PARAMS, commander_config, controller_gains,
@@ -348,6 +349,6 @@ class Autopilot:
         events, self.commander.events = self.commander.events, []
         for severity, text in events:
             log.log(logging.WARNING if severity <= Severity.WARNING else logging.INFO, "%s", text)
-            msgs = tm.statustext(int(severity), text)
+            msgs = statustext(int(severity), text)
             for ch, _ in self.links:
                 ch.send(msgs)

@@ -8,7 +8,6 @@ from pymavlink.dialects.v20.common import MAVLink_message
 from autopilot.commander import Commander
 from autopilot.control.base import Measurement, Reference
 from autopilot.mission.geo import Home, local_to_global
-from autopilot.mission.statustext import statustext
 from autopilot.link.channel import mavlink
 from autopilot.modes import Mode
 from sitl.physics import frames

@@ -25,7 +25,7 @@ def ports_text(instance: int) -> str:
 
     p = Ports(instance)
     return "\n".join([
-        f"  QGroundControl / MAVProxy: the autopilot streams to udp 127.0.0.1:14550 (mavproxy.py --master=udpin:0.0.0.0:14550),",
+        "  QGroundControl / MAVProxy: the autopilot streams to udp 127.0.0.1:14550 (mavproxy.py --master=udpin:0.0.0.0:14550),",
         f"                             or talk first to it: udpout:127.0.0.1:{p.gcs}",
         f"  MAVSDK / API / offboard:   it streams to udp 127.0.0.1:{p.api_remote} (udpin://0.0.0.0:{p.api_remote}),",
         f"                             or talk first to it: udpout:127.0.0.1:{p.api}",
