@@ -21,11 +21,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def ports_text(instance: int) -> str:
     """How to connect to instance i, one line per client."""
-    from qspse.stack import Ports
+    from qspse.stack import GCS_REMOTE, Ports
 
     p = Ports(instance)
     return "\n".join([
-        "  QGroundControl / MAVProxy: the autopilot streams to udp 127.0.0.1:14550 (mavproxy.py --master=udpin:0.0.0.0:14550),",
+        f"  QGroundControl / MAVProxy: the autopilot streams to udp 127.0.0.1:{GCS_REMOTE} (mavproxy.py --master=udpin:0.0.0.0:{GCS_REMOTE}),",
         f"                             or talk first to it: udpout:127.0.0.1:{p.gcs}",
         f"  MAVSDK / API / offboard:   it streams to udp 127.0.0.1:{p.api_remote} (udpin://0.0.0.0:{p.api_remote}),",
         f"                             or talk first to it: udpout:127.0.0.1:{p.api}",
