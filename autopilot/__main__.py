@@ -19,14 +19,14 @@ from pathlib import Path
 
 from autopilot.app import COMPONENT, Autopilot, AutopilotConfig
 from autopilot.control import CONTROLLER_NAMES
-from autopilot.link.channel import MavChannel
-from autopilot.link.fast_codec import SIM_LINK_MESSAGES
-from autopilot.link.tlog import TlogWriter
-from autopilot.link.transport import UdpTransport
+from common.link.channel import MavChannel
+from common.link.sim_link import SIM_LINK_MESSAGES
+from common.link.tlog import TlogWriter
+from common.link.transport import UdpTransport
 from autopilot.params import CONTROLLERS
-from sitl.compiled import build_name
-from sitl.cpu import pin_to_cpu
-from sitl.physics import PlantParams
+from common.build import build_name
+from common.cpu import pin_to_cpu
+from common.airframe import Airframe, Payload, VehicleModel
 
 SIM_BASE_PORT = 4560
 GCS_LOCAL_BASE, GCS_REMOTE = 18570, 14550
@@ -43,7 +43,7 @@ def data_dir() -> Path:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The autopilot's command-line options."""
-    d, pp = AutopilotConfig(), PlantParams()
+    d, af, pl = AutopilotConfig(), Airframe(), Payload()
     p.add_argument("--instance", "-i", type=int, default=0, help="instance i: ports + i, system id 1 + i (default 0)")
     p.add_argument("--host", default="127.0.0.1", help="address of the simulator (default 127.0.0.1)")
     p.add_argument("--bind", default=None, metavar="ADDR",
@@ -64,11 +64,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="load parameters from and save changes to this file "
                         "(default: <data dir>/params/instance-<i>.json)")
     v = p.add_argument_group("vehicle as the user configures it (the load mass is unknown to nftsmc)")
-    v.add_argument("--mass", type=float, default=pp.M, help=f"quadrotor mass M, kg (default {pp.M})")
-    v.add_argument("--cable-l0", type=float, default=pp.L0, help=f"nominal cable length L0, m (default {pp.L0})")
-    v.add_argument("--cable-k", type=float, default=pp.k, help=f"nominal cable stiffness k, N/m (default {pp.k})")
-    v.add_argument("--load-mass", type=float, default=pp.m,
-                   help=f"load mass, kg, for the laws that are given it (pid-lqr, energy; default {pp.m})")
+    v.add_argument("--mass", type=float, default=af.M, help=f"quadrotor mass M, kg (default {af.M})")
+    v.add_argument("--cable-l0", type=float, default=pl.L0, help=f"nominal cable length L0, m (default {pl.L0})")
+    v.add_argument("--cable-k", type=float, default=pl.k, help=f"nominal cable stiffness k, N/m (default {pl.k})")
+    v.add_argument("--load-mass", type=float, default=pl.m,
+                   help=f"load mass, kg, for the laws that are given it (pid-lqr, energy; default {pl.m})")
     p.add_argument("--idle", type=float, default=d.idle, help=f"armed idle rotor speed, fraction of w_max (default {d.idle})")
     p.add_argument("--armed", action="store_true",
                    help="boot armed, holding the first frame's position (for airborne scenarios such as case1)")
@@ -123,7 +123,7 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
     for path in (param_file, tlog_path):
         path.parent.mkdir(parents=True, exist_ok=True)
     cfg = AutopilotConfig(
-        instance=i, plant=PlantParams(M=args.mass, m=args.load_mass, L0=args.cable_l0, k=args.cable_k),
+        instance=i, model=VehicleModel(Airframe(M=args.mass), Payload(m=args.load_mass, L0=args.cable_l0, k=args.cable_k)),
         params=_params(args.param, args.controller), param_file=str(param_file), mission_file=str(mission_file),
         idle=args.idle, start_armed=args.armed)
     tlog = TlogWriter(open(tlog_path, "wb", buffering=TLOG_BUFFER), flush_each=False)  # run() flushes

@@ -15,19 +15,20 @@ from autopilot.commander import Commander, Motors, Result, Severity, VehicleStat
 from autopilot.commands import Clocks, CommandHandler
 from autopilot.ftp import FtpHandler
 from autopilot.control import Controller, Measurement, Reference, gain_defaults, make_controller
-from autopilot.link.channel import MavChannel, mavlink
+from common.link.channel import MavChannel, mavlink
 from autopilot.mission import MissionExecutor, MissionServer
-from autopilot.mission.statustext import statustext
+from common.link.statustext import statustext
 from autopilot.mission.store import load_mission, save_mission
 from autopilot.offboard import setpoint_from_local_ned
 from autopilot.param_binding import (COMMANDER_PARAMS, HOME_PARAMS, commander_config, controller_gains,
                                      controller_name, register_gains)
 from autopilot.params import ParamServer, ParamStore
-from autopilot.modes import Mode
-from autopilot.sim_link import FrameAssembler, actuator_packet
+from common.modes import Mode
+from common.link.sim_link import FrameAssembler, actuator_packet
 from autopilot.telemetry import TelemetryScheduler
 from autopilot import telemetry_messages as tm
-from sitl.physics import PlantParams, allocation
+from common import allocation
+from common.airframe import VehicleModel
 
 log = logging.getLogger("autopilot")
 COMPONENT = 1  #: MAV_COMP_ID_AUTOPILOT1
@@ -39,7 +40,7 @@ class AutopilotConfig:
     """What a user configures about the autopilot (SI units)."""
 
     instance: int = 0
-    plant: PlantParams = field(default_factory=PlantParams)  #: as the user knows it (M, L0, k; m for baselines)
+    model: VehicleModel = field(default_factory=VehicleModel)  #: the airframe and the payload as declared
     params: dict[str, float] = field(default_factory=dict)  #: parameter values set at boot (over the file)
     param_file: str | None = None  #: where parameters persist (None: not saved)
     mission_file: str | None = None  #: where the mission persists (None: not saved)
@@ -149,7 +150,7 @@ class Autopilot:
         self.sim_schedule = TelemetryScheduler({tm.HEARTBEAT: 1.0})
         self.links: list[tuple[MavChannel, TelemetryScheduler]] = []
         self.frames = 0
-        self._w_max = cfg.plant.w_max
+        self._w_max = cfg.model.airframe.w_max
         self._idle = (cfg.idle,) * 4
         self._controls = (0.0, 0.0, 0.0, 0.0)
         self._bad_output = False
@@ -226,7 +227,7 @@ class Autopilot:
     # ---------------------------------------------------------------- parameters
     def _make_controller(self) -> Controller:
         name = controller_name(self.params)
-        return make_controller(name, self.cfg.plant, controller_gains(self.params, name))
+        return make_controller(name, self.cfg.model, controller_gains(self.params, name))
 
     def _on_param(self, name: str, value: float) -> None:
         """A parameter changed: apply it (a new control law or gain from the next frame, in flight too)."""
@@ -279,7 +280,7 @@ class Autopilot:
             tx, ty, tz = c.torque
             if math.isfinite(c.thrust + tx + ty + tz):  # a sum is finite only if every term is
                 k = 1.0 / self._w_max
-                w = allocation.rotors_from_wrench(self.cfg.plant, c.thrust, c.torque)
+                w = allocation.rotors_from_wrench(self.cfg.model.airframe, c.thrust, c.torque)
                 self._controls = (w[0] * k, w[1] * k, w[2] * k, w[3] * k)
                 self._bad_output = False
             elif not self._bad_output:  # said once per episode, not every frame

@@ -15,8 +15,8 @@ from enum import IntEnum
 from autopilot.control.base import Reference, Vec3
 from autopilot.mission import Action
 from autopilot.mission.executor import MissionExecutor
-from autopilot.mission.geo import Home
-from autopilot.modes import Mode
+from common.geo import Home
+from common.modes import Mode
 from autopilot.trajectory import TrajectoryGenerator, TrajectoryLimits, wrap_pi
 
 

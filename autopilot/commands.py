@@ -6,9 +6,9 @@ from dataclasses import dataclass
 from typing import Callable
 
 from autopilot.commander import Commander, Result
-from autopilot.mission.geo import Home, global_to_local
-from autopilot.link.channel import mavlink as M
-from autopilot.modes import Mode, mode_from_px4
+from common.geo import Home, global_to_local
+from common.link.channel import mavlink as M
+from common.modes import Mode, mode_from_px4
 from autopilot.telemetry import TelemetryScheduler
 
 FORCE_MAGIC = 21196  #: ARM_DISARM param2 that forces arming/disarming

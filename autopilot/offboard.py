@@ -4,8 +4,8 @@ from __future__ import annotations
 import math
 
 from autopilot.commander import Setpoint
-from autopilot.link.channel import mavlink
-from sitl.physics import frames
+from common.link.channel import mavlink
+from common import frames
 
 IGNORE_POS = 0b111  #: POSITION_TARGET_TYPEMASK_X/Y/Z_IGNORE
 IGNORE_VEL = 0b111 << 3

@@ -7,10 +7,10 @@ from pymavlink.dialects.v20.common import MAVLink_message
 
 from autopilot.commander import Commander
 from autopilot.control.base import Measurement, Reference
-from autopilot.mission.geo import Home, local_to_global
-from autopilot.link.channel import mavlink
-from autopilot.modes import Mode
-from sitl.physics import frames
+from common.geo import Home, local_to_global
+from common.link.channel import mavlink
+from common.modes import Mode
+from common import frames
 
 M = mavlink
 HEARTBEAT, SYS_STATUS, ATTITUDE, LOCAL_POSITION_NED = 0, 1, 30, 32

@@ -20,7 +20,7 @@ def controller_rate(name: str, case: str, steps: int) -> float:
     plant = make_plant(sc)
     meas = [Measurement(i * sc.dt, plant.pos, plant.vel, plant.euler, plant.body_rates, plant.swing) for i in range(100)]
     ref = sc.reference(0.0)
-    ctrl = make_controller(name, sc.params)
+    ctrl = make_controller(name, sc.params.vehicle_model)
     t0 = time.perf_counter()
     for i in range(steps):
         ctrl.update(meas[i % 100], ref, sc.dt)

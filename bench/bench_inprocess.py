@@ -30,7 +30,7 @@ from autopilot.control import Measurement, make_controller
 from qspse.campaign import Campaign, draws, fly_batch, fly_single, timed_campaign
 from qspse.scenarios import scenario
 from qspse.simulate import make_plant, run
-from sitl.compiled import compiled
+from common.build import compiled
 
 
 def single_path_rate(seconds: float) -> float:
@@ -44,7 +44,7 @@ def single_path_rate(seconds: float) -> float:
 def bare_loop(seconds: float) -> float:
     """Steps/s of the closed loop alone (plant step, measurement from Plant.sensors, NFTSMC update), case 1."""
     sc = replace(scenario("1"), duration=seconds)
-    plant, ctrl = make_plant(sc), make_controller("nftsmc", sc.params)
+    plant, ctrl = make_plant(sc), make_controller("nftsmc", sc.params.vehicle_model)
     ref, dt, steps = sc.reference(0.0), sc.dt, round(seconds / sc.dt)
     t0 = time.perf_counter()
     for i in range(steps):

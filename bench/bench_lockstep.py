@@ -34,8 +34,9 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
-from autopilot.modes import Mode
+from common.link.fast_codec import FastCodec
+from common.link.sim_link import SIM_LINK_MESSAGES
+from common.modes import Mode
 from gcs.vehicle import SETPOINT_MASK
 from qspse.stack import Ports
 from sitl.core import SimCore
@@ -121,11 +122,11 @@ def piece_costs_us(frames: int = 6000) -> dict[str, float]:
     from autopilot.app import COMPONENT, Autopilot, AutopilotConfig
     from autopilot.commander import Setpoint as Sp
     from autopilot.control import make_controller
-    from autopilot.link.channel import MavChannel
-    from autopilot.link.fast_codec import SIM_LINK_MESSAGES
-    from autopilot.link.tlog import TlogWriter
-    from autopilot.modes import Mode
-    from autopilot.sim_link import FrameAssembler
+    from common.link.channel import MavChannel
+    from common.link.sim_link import SIM_LINK_MESSAGES
+    from common.link.tlog import TlogWriter
+    from common.modes import Mode
+    from common.link.sim_link import FrameAssembler
 
     core = SimCore(SimOptions(scenario="case1"))
     tlog = TlogWriter(open(os.devnull, "wb"), flush_each=False)
@@ -183,7 +184,7 @@ def piece_costs_us(frames: int = 6000) -> dict[str, float]:
     assembler = FrameAssembler()
     measurements = [m for msgs in parsed for m in assembler.measurements(msgs)]
     t2 = clock()
-    law = make_controller("nftsmc", ap.cfg.plant)
+    law = make_controller("nftsmc", ap.cfg.model)
     for meas in measurements:
         law.update(meas, ref, 0.001)
     t3 = clock()

@@ -6,7 +6,7 @@ import math
 import sys
 import time
 
-from autopilot.link.tlog import TlogWriter
+from common.link.tlog import TlogWriter
 from gcs.commands import CommandTimeout
 from gcs.display import status_report, watch_line
 from gcs.mission_client import MissionClient, MissionError

@@ -20,8 +20,8 @@ import numpy as np
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
-from autopilot.modes import mode_from_custom  # noqa: E402
-from sitl.physics import frames  # noqa: E402
+from common.modes import mode_from_custom  # noqa: E402
+from common import frames  # noqa: E402
 
 SIM_COMPONENT = 51
 _STAMP = struct.Struct(">Q")

@@ -20,7 +20,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.mission.items import MissionItem
+from common.mission_items import MissionItem
 
 MISSION = mav.MAV_MISSION_TYPE_MISSION
 

@@ -27,8 +27,8 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.mission.geo import DEFAULT_HOME, Home
-from autopilot.mission.items import (DO_CHANGE_SPEED, FRAME_LOCAL_NED, FRAME_MISSION, FRAMES_GLOBAL,
+from common.geo import DEFAULT_HOME, Home
+from common.mission_items import (DO_CHANGE_SPEED, FRAME_LOCAL_NED, FRAME_MISSION, FRAMES_GLOBAL,
                                      FRAMES_RELATIVE, NAV_DELAY, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH,
                                      NAV_TAKEOFF, NAV_WAYPOINT, MissionItem, is_home_placeholder,
                                      item_position, uses_current_xy)

@@ -9,7 +9,7 @@ Results: ``values`` {name: value}, ``types`` {name: MAV_PARAM_TYPE}.
 
 Shell: ``ParamClient(conn, target_system=1, target_component=1)`` with ``fetch_all()``,
 ``get(name)``, ``set(name, value)``; raises ``ParamError``. Values are decoded PX4-style
-(INT32 bytewise in the float field, ``autopilot.params.encoding``).
+(INT32 bytewise in the float field, ``common.param_encoding``).
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.params.encoding import INT_TYPES, REAL32, float32, from_wire, to_wire
+from common.param_encoding import INT_TYPES, REAL32, float32, from_wire, to_wire
 
 from .mission_client import Exchange, run_exchange
 

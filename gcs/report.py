@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 
 from gcs.commands import command_name  # noqa: E402
 from gcs.flight_log import FlightLog, read_tlog  # noqa: E402
-from sitl.physics import PlantParams  # noqa: E402
+from common.airframe import DEFAULT_AIRFRAME, DEFAULT_PAYLOAD  # noqa: E402
 
 FIGURES = ("position", "path", "attitude", "swing", "cable", "energy")  #: PNG names, in page order
 
@@ -185,12 +185,11 @@ def write_report(log: FlightLog, tlog_path: Path, out: Path, mass: float, load_m
 
 def main(argv: list[str] | None = None) -> int:
     """`report LOG [--out DIR] [--mass M] [--load-mass m]`: write the report; 1 on an unreadable log."""
-    pp = PlantParams()
     p = argparse.ArgumentParser(prog="python -m gcs report", description=__doc__)
     p.add_argument("log", type=Path, help="the autopilot's .tlog")
     p.add_argument("--out", type=Path, default=None, help="folder for the PNGs and index.html (default: LOG's name + _report)")
-    p.add_argument("--mass", type=float, default=pp.M, help=f"quadrotor mass for the kinetic energy, kg (default {pp.M})")
-    p.add_argument("--load-mass", type=float, default=pp.m, help=f"load mass for the kinetic energy, kg (default {pp.m})")
+    p.add_argument("--mass", type=float, default=DEFAULT_AIRFRAME.M, help=f"quadrotor mass for the kinetic energy, kg (default {DEFAULT_AIRFRAME.M})")
+    p.add_argument("--load-mass", type=float, default=DEFAULT_PAYLOAD.m, help=f"load mass for the kinetic energy, kg (default {DEFAULT_PAYLOAD.m})")
     args = p.parse_args(argv)
     try:
         log = read_tlog(args.log)

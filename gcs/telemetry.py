@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.modes import mode_from_custom
+from common.modes import mode_from_custom
 
 Vec3 = tuple[float, float, float]
 _NAN3 = (math.nan, math.nan, math.nan)

@@ -310,7 +310,7 @@ def fly_batch(base: Scenario, batch: Sequence[Draw], gains: dict | None = None,
     model, integrator = SETUPS[setup]
     scenarios = [d.scenario(base) for d in batch]
     params = [sc.params for sc in scenarios]
-    ctrl = batch_controller([make_controller(d.controller, p, gains) for d, p in zip(batch, params)])
+    ctrl = batch_controller([make_controller(d.controller, p.vehicle_model, gains) for d, p in zip(batch, params)])
     plant = BatchPlant(params, model=model, integrator=integrator, dt=base.dt, winds=[d.wind() for d in batch],
                        pulses=base.pulses)
     plant.reset(**_initial(scenarios))
@@ -373,7 +373,7 @@ def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | N
     jobs = []
     for name in sorted({d.controller for d in all_draws}):
         # ValueError for an unknown law or gain, or a law without a batched form, before any work
-        batch_controller([make_controller(name, base.params, c.gains)])
+        batch_controller([make_controller(name, base.params.vehicle_model, c.gains)])
         group = [d for d in all_draws if d.controller == name]
         # about `workers` jobs in all: a batch's cost is mostly per step, not per vehicle
         chunks = max(1, round(workers * len(group) / len(all_draws)))

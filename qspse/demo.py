@@ -18,7 +18,7 @@ from gcs.flight_log import FlightLog
 from gcs.telemetry import Telemetry
 from gcs.trajectories import Shape, spiral
 from gcs.vehicle import Vehicle
-from sitl.physics import frames
+from common import frames
 
 Vec3 = tuple[float, float, float]
 TAKEOFF_ALT = 2.0  #: m above home

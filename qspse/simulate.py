@@ -21,7 +21,7 @@ import numpy as np
 from autopilot.control import Controller, Measurement, make_controller
 from qspse.scenarios import Scenario
 from sitl.physics import Plant
-from sitl.physics.allocation import rotors_from_wrench
+from common.allocation import rotors_from_wrench
 from sitl.physics.batch import (BatchParams, body_rates_from_euler_rates, cable_geometry, cable_tension,
                                 euler_from_quaternion, kinetic_energy, swing_of)
 
@@ -60,17 +60,17 @@ def make_plant(sc: Scenario, setup: str = "paper") -> Plant:
 def run(sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, float] | None = None,
         setup: str = "paper") -> Trace:
     """Fly scenario sc with a controller (a name or an instance) on a plant setup; record every step."""
-    ctrl = make_controller(controller, sc.params, gains) if isinstance(controller, str) else controller
+    ctrl = make_controller(controller, sc.params.vehicle_model, gains) if isinstance(controller, str) else controller
     ctrl.reset()
     plant = make_plant(sc, setup)
-    params = sc.params
+    airframe = sc.params.airframe
     if setup == "paper":
         step = plant.step_wrench
     else:
         step_rotors = plant.step_rotors
 
         def step(thrust: float, torque: tuple[float, float, float]) -> None:
-            step_rotors(rotors_from_wrench(params, thrust, torque))
+            step_rotors(rotors_from_wrench(airframe, thrust, torque))
     dt, ref_at, update, sensors, estimates = sc.dt, sc.reference, ctrl.update, plant.sensors, ctrl.estimates
     steps = int(round(sc.duration / dt))
     # the loop records only the raw state and the reference point (packed into bytes: no Python

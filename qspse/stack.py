@@ -16,7 +16,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from sitl.cpu import allowed_cpus, cpu_for_instance
+from common.cpu import allowed_cpus, cpu_for_instance
 
 SIM_BASE, GCS_LOCAL_BASE, GCS_REMOTE, API_LOCAL_BASE, API_REMOTE_BASE = 4560, 18570, 14550, 14580, 14540
 STOP_GRACE_S = 10.0  #: wall seconds a child gets to exit after SIGTERM before SIGKILL

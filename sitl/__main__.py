@@ -5,7 +5,7 @@ import logging
 import signal
 import sys
 
-from sitl.cpu import pin_to_cpu
+from common.cpu import pin_to_cpu
 from sitl.options import parse
 from sitl.server import serve
 

@@ -5,9 +5,10 @@ import logging
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
+from common.link.fast_codec import FastCodec
+from common.link.sim_link import SIM_LINK_MESSAGES
 from sitl.actuators import MotorInput
-from sitl.frame import FrameEncoder, make_mavlink
+from common.link.sim_link import FrameEncoder, make_mavlink
 from sitl.options import SimOptions
 from sitl.scenario import build_plant
 

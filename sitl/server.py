@@ -8,7 +8,7 @@ import struct
 import time
 
 from sitl.clock import LockstepGate, Pacer
-from sitl.compiled import build_name
+from common.build import build_name
 from sitl.core import SimCore
 from sitl.options import SimOptions
 from sitl.truth_log import TruthLog

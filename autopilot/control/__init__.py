@@ -1,13 +1,13 @@
 """Control laws of the autopilot (pure code): one Controller interface, several laws.
 
-`make_controller(name, params, gains)` builds a law by name; `gain_defaults(name)` lists its
+`make_controller(name, model, gains)` builds a law by name; `gain_defaults(name)` lists its
 tunable gains keyed by MAVLink parameter name, the keys `gains` accepts.
 """
 from __future__ import annotations
 
 from typing import Callable
 
-from sitl.physics.params import PlantParams
+from common.airframe import VehicleModel
 from autopilot.control.base import Command, Controller, Measurement, Reference
 from autopilot.control.energy import energy_defaults, make_energy
 from autopilot.control.pid_lqr import make_pid_lqr, pid_lqr_defaults
@@ -31,10 +31,10 @@ def _law(name: str) -> tuple[Callable, Callable[[], dict[str, float]]]:
         raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLER_NAMES)}") from None
 
 
-def make_controller(name: str, params: PlantParams, gains: dict[str, float] | None = None) -> Controller:
-    """Build controller `name` for a vehicle described by `params` (a PlantParams; load mass unused
+def make_controller(name: str, model: VehicleModel, gains: dict[str, float] | None = None) -> Controller:
+    """Build controller `name` for a vehicle described by `model` (airframe and declared payload; load mass unused
     except by 'pid-lqr' and 'energy', which the paper gives the mass), gains overriding defaults."""
-    return _law(name)[0](params, gains)
+    return _law(name)[0](model, gains)
 
 
 def gain_defaults(name: str) -> dict[str, float]:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from sitl.physics.params import PlantParams
+from common.airframe import Airframe
 
 
 def tilt_from_direction(vx: float, vy: float, psi: float, max_tilt: float) -> tuple[float, float]:
@@ -27,12 +27,12 @@ def tilt_from_direction(vx: float, vy: float, psi: float, max_tilt: float) -> tu
     return phi_d, math.asin(st if st > -1.0 else -1.0)
 
 
-def torque_limits(params: PlantParams, frac_rp: float, frac_yaw: float) -> tuple[float, float]:
+def torque_limits(airframe: Airframe, frac_rp: float, frac_yaw: float) -> tuple[float, float]:
     """Roll/pitch and yaw torque limits (N m): fractions of what the four rotors can give about
     each axis from half thrust (differential c_T w_max^2 / 2 per rotor), quad X of arm d."""
-    f_half = 0.5 * params.c_T * params.w_max ** 2
-    arm = params.d * math.sqrt(0.5)
-    return frac_rp * 4.0 * arm * f_half, frac_yaw * 4.0 * (params.c_M / params.c_T) * f_half
+    f_half = 0.5 * airframe.c_T * airframe.w_max ** 2
+    arm = airframe.d * math.sqrt(0.5)
+    return frac_rp * 4.0 * arm * f_half, frac_yaw * 4.0 * (airframe.c_M / airframe.c_T) * f_half
 
 
 def clip_torque(tau_x: float, tau_y: float, tau_z: float, rp_max: float, yaw_max: float) -> tuple[float, float, float]:

@@ -10,20 +10,7 @@ from dataclasses import dataclass
 
 from mypy_extensions import mypyc_attr
 
-Vec3 = tuple[float, float, float]
-
-
-@dataclass(slots=True)
-class Measurement:
-    """What the autopilot's sensors give, world ENU / body FLU, SI units."""
-
-    t: float  #: s
-    pos: Vec3  #: quadrotor position, m
-    vel: Vec3  #: quadrotor velocity, m/s
-    euler: Vec3  #: (phi, theta, psi), rad
-    rates: Vec3  #: body angular rates (p, q, r) about FLU axes, rad/s (a gyro's reading)
-    swing: tuple[float, float] | None  #: cable angles (alpha, beta), rad; None without a load sensor
-
+from common.sensors import Measurement, Vec3
 
 @dataclass(slots=True)
 class Reference:

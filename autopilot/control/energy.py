@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 
-from sitl.physics.params import PlantParams
+from common.airframe import VehicleModel
 
 from autopilot.control.attitude import tilt_from_direction
 from autopilot.control.base import Command, Controller, Measurement, Reference
@@ -45,14 +45,14 @@ class EnergyController(Controller):
 
     name = "energy"
 
-    def __init__(self, params: PlantParams, gains: dict[str, float] | None = None) -> None:
+    def __init__(self, model: VehicleModel, gains: dict[str, float] | None = None) -> None:
         g = self.gains = merged(energy_defaults(), gains)
-        self.M, self.L0, self.kc, self.grav = params.M, params.L0, params.k, params.g
-        self.thrust_max = params.max_thrust
+        self.M, self.L0, self.kc, self.grav = model.airframe.M, model.payload.L0, model.payload.k, model.airframe.g
+        self.thrust_max = model.airframe.max_thrust
         self.kp, self.kd, self.lam = g["ENG_KP"], g["ENG_KD"], g["ENG_LAMBDA"]
         self.lz, self.kz, self.gamma = g["ENG_Z_LAM"], g["ENG_Z_K"], g["ENG_GAMMA"]
         self.tilt_max = g["ENG_TILT_MAX"]
-        self.att = LqrAttitude(params, g, g["ENG_TQ_RP"], g["ENG_TQ_YAW"])
+        self.att = LqrAttitude(model.airframe, g, g["ENG_TQ_RP"], g["ENG_TQ_YAW"])
         self._obs_a, self._obs_b = RateObserver(g["ENG_OBS_W0"]), RateObserver(g["ENG_OBS_W0"])
         self.reset()
 
@@ -98,6 +98,6 @@ class EnergyController(Controller):
         return Command(uz, self.att.torque(meas.euler, meas.rates, phi_d, theta_d, ref.yaw))
 
 
-def make_energy(params: PlantParams, gains: dict[str, float] | None = None) -> EnergyController:
+def make_energy(model: VehicleModel, gains: dict[str, float] | None = None) -> EnergyController:
     """The energy-based baseline."""
-    return EnergyController(params, gains)
+    return EnergyController(model, gains)

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.linalg import solve_continuous_are
-from sitl.physics.frames import euler_rates_from_body_rates, wrap_pi
-from sitl.physics.params import PlantParams
+from common.frames import euler_rates_from_body_rates, wrap_pi
+from common.airframe import Airframe
 
 from autopilot.control.attitude import clip_torque, torque_limits
 from autopilot.control.base import Vec3
@@ -41,12 +41,12 @@ def lqr_axis_gain(inertia: float, q_ang: float, q_rate: float, r: float) -> tupl
 class LqrAttitude:
     """Torques (N m, body FLU) that hold a desired (phi, theta, psi) by per-axis LQR."""
 
-    def __init__(self, params: PlantParams, gains: dict[str, float], frac_rp: float, frac_yaw: float) -> None:
+    def __init__(self, airframe: Airframe, gains: dict[str, float], frac_rp: float, frac_yaw: float) -> None:
         """gains: the LQR_* weights of lqr_defaults(); torque limits as fractions of the rotors' authority."""
-        self.I = (params.Ixx, params.Iyy, params.Izz)
-        self.rp_max, self.yaw_max = torque_limits(params, frac_rp, frac_yaw)
+        self.I = (airframe.Ixx, airframe.Iyy, airframe.Izz)
+        self.rp_max, self.yaw_max = torque_limits(airframe, frac_rp, frac_yaw)
         q, qy, r = (gains["LQR_Q_ANG"], gains["LQR_Q_RATE"]), (gains["LQR_YAW_Q_ANG"], gains["LQR_YAW_Q_RATE"]), gains["LQR_R"]
-        self.k = (lqr_axis_gain(params.Ixx, *q, r), lqr_axis_gain(params.Iyy, *q, r), lqr_axis_gain(params.Izz, *qy, r))
+        self.k = (lqr_axis_gain(airframe.Ixx, *q, r), lqr_axis_gain(airframe.Iyy, *q, r), lqr_axis_gain(airframe.Izz, *qy, r))
 
     def torque(self, euler: Vec3, rates: Vec3, phi_d: float, theta_d: float, psi_d: float) -> Vec3:
         """LQR torque for the attitude error plus cancellation of the Euler cross-coupling, clipped."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from sitl.physics.params import PlantParams
+from common.airframe import VehicleModel
 
 from autopilot.control.attitude import tilt_from_direction
 from autopilot.control.base import Command, Controller, Measurement, Reference
@@ -41,14 +41,14 @@ class PidLqrController(Controller):
 
     name = "pid-lqr"
 
-    def __init__(self, params: PlantParams, gains: dict[str, float] | None = None) -> None:
+    def __init__(self, model: VehicleModel, gains: dict[str, float] | None = None) -> None:
         g = self.gains = merged(pid_lqr_defaults(), gains)
-        self.mass, self.grav = params.M + params.m, params.g
-        self.thrust_max = params.max_thrust
+        self.mass, self.grav = model.airframe.M + model.payload.m, model.airframe.g
+        self.thrust_max = model.airframe.max_thrust
         self.kxy = (g["PID_XY_P"], g["PID_XY_I"], g["PID_XY_D"])
         self.kz = (g["PID_Z_P"], g["PID_Z_I"], g["PID_Z_D"])
         self.i_max, self.tilt_max = g["PID_I_MAX"], g["PID_TILT_MAX"]
-        self.att = LqrAttitude(params, g, g["PID_TQ_RP"], g["PID_TQ_YAW"])
+        self.att = LqrAttitude(model.airframe, g, g["PID_TQ_RP"], g["PID_TQ_YAW"])
         self.reset()
 
     def reset(self) -> None:
@@ -74,6 +74,6 @@ class PidLqrController(Controller):
         return Command(uz, self.att.torque(meas.euler, meas.rates, phi_d, theta_d, ref.yaw))
 
 
-def make_pid_lqr(params: PlantParams, gains: dict[str, float] | None = None) -> PidLqrController:
+def make_pid_lqr(model: VehicleModel, gains: dict[str, float] | None = None) -> PidLqrController:
     """The PID-LQR baseline."""
-    return PidLqrController(params, gains)
+    return PidLqrController(model, gains)

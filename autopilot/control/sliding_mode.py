@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import math
 from typing import Callable
-from sitl.physics.frames import wrap_pi
-from sitl.physics.params import PlantParams
+from common.frames import wrap_pi
+from common.airframe import VehicleModel
 
 from autopilot.control.attitude import clip_torque, tilt_from_direction, torque_limits
 from autopilot.control.base import Command, Controller, Measurement, Reference
@@ -95,13 +95,13 @@ class SlidingModeController(Controller):
                  "eta1", "eta2", "v0", "ad_floor", "sw_ff", "tilt_max", "cpl", "tq_rp", "tq_yaw",
                  "_obs_a", "_obs_b", "_obs_l", "_obs_ref", "Tz_hat", "T_hat", "L_hat", "_sw_acc", "_sw_ref")
 
-    def __init__(self, params: PlantParams, gains: dict[str, float], prefix: str, fields: dict[str, str],
+    def __init__(self, model: VehicleModel, gains: dict[str, float], prefix: str, fields: dict[str, str],
                  law: Callable[[ChannelGains], ChannelLaw], name: str) -> None:
         self.name = name
         self.law = law
-        self.M, self.L0, self.kc, self.g = params.M, params.L0, params.k, params.g
-        self.Ixx, self.Iyy, self.Izz = params.Ixx, params.Iyy, params.Izz
-        self.thrust_max = params.max_thrust
+        self.M, self.L0, self.kc, self.g = model.airframe.M, model.payload.L0, model.payload.k, model.airframe.g
+        self.Ixx, self.Iyy, self.Izz = model.airframe.Ixx, model.airframe.Iyy, model.airframe.Izz
+        self.thrust_max = model.airframe.max_thrust
         self.gains = dict(gains)
         self.gx, self.gz, self.gatt, self.gyaw, self.ga, self.gb = (
             channel_gains(gains, f"{prefix}_{ch}", fields) for ch in CHANNELS)
@@ -112,7 +112,7 @@ class SlidingModeController(Controller):
         self.ad_floor = gains[f"{prefix}_AD_FLOOR"]
         self.sw_ff = gains[f"{prefix}_SW_FF"]
         self.tilt_max, self.cpl = gains[f"{prefix}_TILT_MAX"], gains[f"{prefix}_SW_CPL"]
-        self.tq_rp, self.tq_yaw = torque_limits(params, gains[f"{prefix}_TQ_RP"], gains[f"{prefix}_TQ_YAW"])
+        self.tq_rp, self.tq_yaw = torque_limits(model.airframe, gains[f"{prefix}_TQ_RP"], gains[f"{prefix}_TQ_YAW"])
         w0 = gains[f"{prefix}_OBS_W0"]
         self._obs_a, self._obs_b, self._obs_l = RateObserver(w0), RateObserver(w0), RateObserver(w0)
         #: rates and accelerations of the swing reference (used when NFT_SW_FF != 0)
@@ -225,13 +225,13 @@ class SlidingModeController(Controller):
         return Command(uz, clip_torque(tau_x, tau_y, tau_z, self.tq_rp, self.tq_yaw))
 
 
-def make_nftsmc(params: PlantParams, gains: dict[str, float] | None = None) -> SlidingModeController:
+def make_nftsmc(model: VehicleModel, gains: dict[str, float] | None = None) -> SlidingModeController:
     """The paper's nonsingular fast terminal sliding-mode controller."""
-    return SlidingModeController(params, merged(nftsmc_defaults(), gains), "NFT", NFT_FIELDS,
+    return SlidingModeController(model, merged(nftsmc_defaults(), gains), "NFT", NFT_FIELDS,
                                  NftChannel, "nftsmc")
 
 
-def make_lsmc(params: PlantParams, gains: dict[str, float] | None = None) -> SlidingModeController:
+def make_lsmc(model: VehicleModel, gains: dict[str, float] | None = None) -> SlidingModeController:
     """The conventional linear sliding-mode baseline, same structure, s = e_dot + lambda e."""
-    return SlidingModeController(params, merged(lsmc_defaults(), gains), "LSM", LINEAR_FIELDS,
+    return SlidingModeController(model, merged(lsmc_defaults(), gains), "LSM", LINEAR_FIELDS,
                                  LinearChannel, "lsmc")

@@ -6,8 +6,8 @@ loop, sending what they return; in AUTO.MISSION call ``ex.start()`` then
 ``ex.update(pos_enu, home, now, landed)`` each control step and fly ``step.target``.
 """
 from .executor import Action, MissionExecutor, Step, Target
-from .geo import DEFAULT_HOME, Home, global_to_local, local_to_global
-from .items import Fence, MissionItem, Refusal, check_item, item_position
+from common.geo import DEFAULT_HOME, Home, global_to_local, local_to_global
+from common.mission_items import Fence, MissionItem, Refusal, check_item, item_position
 from .protocol import MissionServer
 
 __all__ = ["Action", "MissionExecutor", "Step", "Target", "DEFAULT_HOME", "Home",

@@ -32,10 +32,10 @@ from math import hypot, isnan, radians
 
 from pymavlink.dialects.v20 import common as mav
 
-from sitl.physics.frames import frd_to_euler
+from common.frames import frd_to_euler
 
-from .geo import Home
-from .items import (DO_CHANGE_SPEED, NAV_DELAY, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH,
+from common.geo import Home
+from common.mission_items import (DO_CHANGE_SPEED, NAV_DELAY, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH,
                     NAV_TAKEOFF, NAV_WAYPOINT, SPEED_DEFAULT, SPEED_NO_CHANGE, MissionItem,
                     is_home_placeholder, item_position)
 

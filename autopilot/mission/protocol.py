@@ -33,9 +33,9 @@ from dataclasses import dataclass, field, replace
 from pymavlink.dialects.v20 import common as mav
 
 from .executor import MissionExecutor
-from .geo import DEFAULT_HOME, Home
-from .items import Fence, MissionItem, check_item, is_home_placeholder
-from .statustext import statustext
+from common.geo import DEFAULT_HOME, Home
+from common.mission_items import Fence, MissionItem, check_item, is_home_placeholder
+from common.link.statustext import statustext
 
 MISSION = mav.MAV_MISSION_TYPE_MISSION
 

@@ -6,8 +6,8 @@ from pathlib import Path
 
 from autopilot.persist import read_json, write_json_atomically
 
-from .geo import Home
-from .items import Fence, MissionItem, check_item, is_home_placeholder
+from common.geo import Home
+from common.mission_items import Fence, MissionItem, check_item, is_home_placeholder
 
 _FIELDS = tuple(f.name for f in fields(MissionItem))
 

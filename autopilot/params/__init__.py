@@ -7,7 +7,7 @@ controller gains with ``store.register_float``; ``store.load()`` (log the warnin
 react to changes with ``store.subscribe(fn)``.
 """
 from .definitions import CONTROLLERS, DEFINITIONS, ParamDef
-from .encoding import INT32, REAL32, from_wire, to_wire
+from common.param_encoding import INT32, REAL32, from_wire, to_wire
 from .protocol import ParamServer
 from .store import ParamStore
 

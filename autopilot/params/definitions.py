@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from math import isfinite
 
-from .encoding import INT32, REAL32
+from common.param_encoding import INT32, REAL32
 
 NAME_LEN = 16
 

@@ -19,9 +19,9 @@ from collections import deque
 
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.mission.statustext import statustext
+from common.link.statustext import statustext
 
-from .encoding import INT_TYPES, REAL32, from_wire, to_wire
+from common.param_encoding import INT_TYPES, REAL32, from_wire, to_wire
 from .store import ParamStore
 
 

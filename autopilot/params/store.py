@@ -19,12 +19,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from autopilot.mission.geo import Home
-from autopilot.mission.items import Fence
+from common.geo import Home
+from common.mission_items import Fence
 from autopilot.persist import read_json, write_json_atomically
 
 from .definitions import DEFINITIONS, ParamDef
-from .encoding import INT32, REAL32, float32
+from common.param_encoding import INT32, REAL32, float32
 
 
 def _typed(d: ParamDef, value: float) -> float:

@@ -12,8 +12,8 @@ from __future__ import annotations
 from math import asin, atan2, cos, sin, sqrt
 from typing import Sequence
 
-from sitl.physics import frames
-from sitl.physics.allocation import wrench_from_rotors
+from common import frames
+from common.allocation import wrench_from_rotors
 from sitl.physics.disturbances import Pulse, Wind
 from sitl.physics.params import PlantParams
 
@@ -57,6 +57,7 @@ class Dynamics:
         if model not in ATT_SIZE:
             raise ValueError(f"unknown attitude model {model!r}; choose 'euler' or 'rigid'")
         self.p = params
+        self.airframe = params.airframe
         self.model = model
         self.rotor_index = ATT + ATT_SIZE[model]
         self.size = self.rotor_index + 4
@@ -130,7 +131,7 @@ class Dynamics:
         if self.rotor_cmd is None:
             return self.thrust, self.torque
         r = self.rotor_index
-        return wrench_from_rotors(self.p, y[r : r + 4])
+        return wrench_from_rotors(self.airframe, y[r : r + 4])
 
     def rotor_derivative(self, y: list[float]) -> list[float]:
         """Rotor speed derivatives (rad/s^2): first-order lag towards the commands, or 0."""

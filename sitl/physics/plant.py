@@ -4,8 +4,8 @@ from __future__ import annotations
 from math import cos, sin, sqrt
 from typing import Sequence
 
-from sitl.physics import frames
-from sitl.physics.allocation import rotors_from_wrench, wrench_from_rotors
+from common import frames
+from common.allocation import rotors_from_wrench, wrench_from_rotors
 from sitl.physics.disturbances import Pulse, Wind
 from sitl.physics.dynamics import ATT, Dynamics, cable_geometry, cable_tension
 from sitl.physics.integrators import rk4_substeps, stepper
@@ -28,6 +28,7 @@ class Plant:
         pulses: Sequence[Pulse] = (),
     ) -> None:
         self.params = params
+        self.airframe = params.airframe
         self.dt = dt
         self.ground = ground
         self.integrator = integrator
@@ -98,7 +99,7 @@ class Plant:
         dyn.rotor_cmd = None
         dyn.thrust, dyn.torque = thrust, torque
         r = dyn.rotor_index
-        self.y[r : r + 4] = rotors_from_wrench(self.params, thrust, torque)
+        self.y[r : r + 4] = rotors_from_wrench(self.airframe, thrust, torque)
         self._advance()
 
     def step_rotors(self, speeds: Sequence[float]) -> None:
@@ -114,7 +115,7 @@ class Plant:
             dyn.rotor_cmd = None
             r = dyn.rotor_index
             self.y[r : r + 4] = cmd
-            dyn.thrust, dyn.torque = wrench_from_rotors(self.params, cmd)
+            dyn.thrust, dyn.torque = wrench_from_rotors(self.airframe, cmd)
         self._advance()
 
     def _advance(self) -> None:

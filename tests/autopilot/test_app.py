@@ -6,10 +6,11 @@ from pymavlink.dialects.v20 import common as M
 from autopilot.app import Autopilot, AutopilotConfig
 from autopilot.commander import Setpoint
 from autopilot.control import Command, Controller
-from autopilot.link.channel import MavChannel
-from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
+from common.link.channel import MavChannel
+from common.link.fast_codec import FastCodec
+from common.link.sim_link import SIM_LINK_MESSAGES
 from sitl.physics import Plant, PlantParams
-from sitl.frame import FrameEncoder, make_mavlink
+from common.link.sim_link import FrameEncoder, make_mavlink
 
 
 class Memory:

@@ -2,7 +2,7 @@
 import math
 
 from autopilot.commander import Commander, CommanderConfig, Landed, Motors, Result, Setpoint, VehicleState
-from autopilot.modes import Mode
+from common.modes import Mode
 
 DT = 0.001
 GROUND = 0.15  # quadrotor CoM height on the ground, m

@@ -5,8 +5,8 @@ from pymavlink.dialects.v20 import common as M
 
 from autopilot.commander import Commander, Landed, VehicleState
 from autopilot.commands import Clocks, CommandHandler
-from autopilot.mission.geo import DEFAULT_HOME, local_to_global
-from autopilot.modes import Mode
+from common.geo import DEFAULT_HOME, local_to_global
+from common.modes import Mode
 from autopilot.telemetry import TelemetryScheduler
 
 SYS = 3

@@ -4,7 +4,8 @@ import random
 import pytest
 from pymavlink.dialects.v20 import common as M
 
-from autopilot.link.fast_codec import SIM_LINK_MESSAGES, FastCodec
+from common.link.fast_codec import FastCodec
+from common.link.sim_link import SIM_LINK_MESSAGES
 
 
 def _values(cls, rng):

@@ -2,9 +2,9 @@
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as M
 
-from autopilot.link.channel import MavChannel
-from autopilot.link.tlog import TlogWriter
-from autopilot.link.transport import UdpTransport
+from common.link.channel import MavChannel
+from common.link.tlog import TlogWriter
+from common.link.transport import UdpTransport
 
 
 class Echo:

@@ -1,4 +1,4 @@
-from autopilot.modes import Mode, mode_from_custom, mode_from_label, mode_from_px4
+from common.modes import Mode, mode_from_custom, mode_from_label, mode_from_px4
 
 
 def test_custom_mode_words_are_px4s():

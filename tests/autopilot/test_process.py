@@ -3,7 +3,7 @@ import math
 
 from pymavlink.dialects.v20 import common as M
 
-from autopilot.modes import Mode
+from common.modes import Mode
 
 NAN = math.nan
 ATTITUDE, AUTOPILOT_VERSION, HOME_POSITION = 30, 148, 242
@@ -118,7 +118,7 @@ def upload_mission(c, items):
 
 
 def test_parameters_and_mission(stack):
-    from autopilot.mission.geo import DEFAULT_HOME, local_to_global
+    from common.geo import DEFAULT_HOME, local_to_global
 
     c = stack
     c.send(M.MAVLink_param_request_list_message(c.sysid, 1))

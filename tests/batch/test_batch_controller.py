@@ -18,8 +18,8 @@ GAINS = {"nftsmc": [None, {"NFT_XY_K": 2.5, "NFT_SW_FF": 0.0}, None, {"NFT_TILT_
 
 @pytest.mark.parametrize("law", ["nftsmc", "lsmc", "pid-lqr", "energy"])
 def test_batch_controller_matches_single_controllers(law):
-    singles = [make_controller(law, p, g) for p, g in zip(PARAMS, GAINS[law])]
-    batch = batch_controller([make_controller(law, p, g) for p, g in zip(PARAMS, GAINS[law])])
+    singles = [make_controller(law, p.vehicle_model, g) for p, g in zip(PARAMS, GAINS[law])]
+    batch = batch_controller([make_controller(law, p.vehicle_model, g) for p, g in zip(PARAMS, GAINS[law])])
     has_swing = np.array([p.has_load for p in PARAMS])
     rng = np.random.default_rng(1)
     dt = 0.001
@@ -52,6 +52,6 @@ def test_batch_controller_matches_single_controllers(law):
 def test_mixed_laws_in_one_batch_are_refused():
     p = PlantParams()
     with pytest.raises(ValueError, match="one sliding-mode law"):
-        BatchSlidingMode([make_controller("nftsmc", p), make_controller("lsmc", p)])
+        BatchSlidingMode([make_controller("nftsmc", p.vehicle_model), make_controller("lsmc", p.vehicle_model)])
     with pytest.raises(ValueError, match="no batched form"):
-        batch_controller([make_controller("nftsmc", p), make_controller("pid-lqr", p)])
+        batch_controller([make_controller("nftsmc", p.vehicle_model), make_controller("pid-lqr", p.vehicle_model)])

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from sitl.physics import ForcePulse, Plant, PlantParams, SwingPulse, Wind
-from sitl.physics.allocation import rotors_from_wrench
+from common.allocation import rotors_from_wrench
 from sitl.physics.batch import BatchPlant
 
 PARAMS = [PlantParams(), PlantParams(m=0.2, k=9.0, c=3.5), PlantParams(m=0.0), PlantParams(m=1.0, k=24.0, K0=0.05, K1=0.1)]
@@ -48,7 +48,7 @@ def test_batch_plant_matches_single_plants(model, integrator, inputs):
                 plant.step_wrench(thrust, torque)
             batch.step_wrench(np.array([c[0] for c in cmds]), np.array([c[1] for c in cmds]).T)
         else:
-            speeds = [rotors_from_wrench(p, *c) for p, c in zip(PARAMS, cmds)]
+            speeds = [rotors_from_wrench(p.airframe, *c) for p, c in zip(PARAMS, cmds)]
             for plant, w in zip(singles, speeds):
                 plant.step_rotors(w)
             batch.step_rotors(np.array(speeds).T)

@@ -10,7 +10,7 @@ from autopilot.control.attitude import tilt_from_direction
 from autopilot.control.lqr_attitude import lqr_axis_gain
 from autopilot.control.observer import RateObserver
 from autopilot.control.sliding import ChannelGains, LinearChannel, NftChannel, sat, sig
-from sitl.physics.frames import thrust_direction
+from common.frames import thrust_direction
 
 GAINS = ChannelGains(c1=0.5, c2=0.85, k=4.0, eps=0.1, mu1=9 / 7, mu2=11 / 7, delta=0.05)
 

@@ -16,7 +16,7 @@ REF = Reference(pos=(0.0, 0.0, 2.0))
 def test_every_named_law_is_built_and_flies_a_step():
     assert set(CONTROLLER_NAMES) == {"nftsmc", "pid-lqr", "energy", "lsmc"}
     for name in CONTROLLER_NAMES:
-        ctrl = make_controller(name, PlantParams())
+        ctrl = make_controller(name, PlantParams().vehicle_model)
         cmd = ctrl.update(MEAS, REF, 0.001)
         assert 0.0 < cmd.thrust < 4 * PlantParams().c_T * PlantParams().w_max ** 2
         assert all(math.isfinite(v) for v in cmd.torque)
@@ -24,7 +24,7 @@ def test_every_named_law_is_built_and_flies_a_step():
 
 def test_unknown_name_is_refused_with_the_known_names():
     with pytest.raises(ValueError, match="nftsmc"):
-        make_controller("pid", PlantParams())
+        make_controller("pid", PlantParams().vehicle_model)
 
 
 @pytest.mark.parametrize("name", ["nftsmc", "pid-lqr", "energy", "lsmc"])
@@ -46,31 +46,31 @@ def test_paper_table_2_and_3_gains_are_the_nftsmc_defaults():
 
 
 def test_gain_overrides_change_the_command_and_bad_ones_are_refused():
-    base = make_controller("nftsmc", PlantParams()).update(MEAS, REF, 0.001)
-    stiffer = make_controller("nftsmc", PlantParams(), {"NFT_Z_K": 8.0}).update(MEAS, REF, 0.001)
+    base = make_controller("nftsmc", PlantParams().vehicle_model).update(MEAS, REF, 0.001)
+    stiffer = make_controller("nftsmc", PlantParams().vehicle_model, {"NFT_Z_K": 8.0}).update(MEAS, REF, 0.001)
     assert stiffer.thrust != base.thrust
     with pytest.raises(ValueError, match="unknown gain"):
-        make_controller("nftsmc", PlantParams(), {"NFT_NOPE": 1.0})
+        make_controller("nftsmc", PlantParams().vehicle_model, {"NFT_NOPE": 1.0})
     with pytest.raises(ValueError, match="finite"):
-        make_controller("pid-lqr", PlantParams(), {"PID_XY_P": float("nan")})
+        make_controller("pid-lqr", PlantParams().vehicle_model, {"PID_XY_P": float("nan")})
 
 
 def test_nftsmc_does_not_use_the_load_mass():
-    light = make_controller("nftsmc", PlantParams(m=0.1))
-    heavy = make_controller("nftsmc", PlantParams(m=2.0))
+    light = make_controller("nftsmc", PlantParams(m=0.1).vehicle_model)
+    heavy = make_controller("nftsmc", PlantParams(m=2.0).vehicle_model)
     for _ in range(50):
         a, b = light.update(MEAS, REF, 0.001), heavy.update(MEAS, REF, 0.001)
         assert a == b
 
 
 def test_pid_lqr_uses_the_known_load_mass():
-    light = make_controller("pid-lqr", PlantParams(m=0.1)).update(MEAS, REF, 0.001)
-    heavy = make_controller("pid-lqr", PlantParams(m=2.0)).update(MEAS, REF, 0.001)
+    light = make_controller("pid-lqr", PlantParams(m=0.1).vehicle_model).update(MEAS, REF, 0.001)
+    heavy = make_controller("pid-lqr", PlantParams(m=2.0).vehicle_model).update(MEAS, REF, 0.001)
     assert heavy.thrust > light.thrust
 
 
 def test_reset_forgets_the_adaptive_estimate():
-    ctrl = make_controller("nftsmc", PlantParams())
+    ctrl = make_controller("nftsmc", PlantParams().vehicle_model)
     first = ctrl.update(MEAS, REF, 0.001)
     for _ in range(200):
         ctrl.update(MEAS, REF, 0.001)
@@ -82,5 +82,5 @@ def test_reset_forgets_the_adaptive_estimate():
 def test_laws_fly_without_a_swing_sensor():
     meas = Measurement(MEAS.t, MEAS.pos, MEAS.vel, MEAS.euler, MEAS.rates, None)
     for name in CONTROLLER_NAMES:
-        cmd = make_controller(name, PlantParams(m=0.0)).update(meas, REF, 0.001)
+        cmd = make_controller(name, PlantParams(m=0.0).vehicle_model).update(meas, REF, 0.001)
         assert math.isfinite(cmd.thrust)

@@ -13,8 +13,9 @@ import math
 import pytest
 
 from autopilot.control import Measurement, Reference, make_controller
-from sitl.physics import Plant, PlantParams, allocation
-from sitl.physics.frames import wrap_pi
+from common import allocation
+from sitl.physics import Plant, PlantParams
+from common.frames import wrap_pi
 
 PARAMS = PlantParams()
 START = (0.0, 0.0, 2.0)
@@ -36,14 +37,14 @@ def _fly(law: str, model: str, yaw_ref: float, target: tuple[float, float, float
     rigid = model == "rigid"
     plant = Plant(params=PARAMS, model=model, integrator="semi-implicit" if rigid else "euler", ground=False)
     plant.reset(pos=START)
-    ctrl = make_controller(law, PARAMS)
+    ctrl = make_controller(law, PARAMS.vehicle_model)
     ref, dt = Reference(target, yaw=yaw_ref), 0.001
     worst_yaw = worst_pos = 0.0
     lowest = START[2]
     for i in range(int(FLIGHT_S / dt)):
         cmd = ctrl.update(Measurement(plant.t, plant.pos, plant.vel, plant.euler, plant.body_rates, plant.swing), ref, dt)
         if rigid:
-            plant.step_rotors(allocation.rotors_from_wrench(PARAMS, cmd.thrust, cmd.torque))
+            plant.step_rotors(allocation.rotors_from_wrench(PARAMS.airframe, cmd.thrust, cmd.torque))
         else:
             plant.step_wrench(cmd.thrust, cmd.torque)
         lowest = min(lowest, plant.pos[2])

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from autopilot.mission.geo import DEFAULT_HOME, local_to_global
+from common.geo import DEFAULT_HOME, local_to_global
 from autopilot.param_binding import register_gains
 from autopilot.params import ParamStore
 

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from autopilot.mission.geo import DEFAULT_HOME, global_to_local, local_to_global
+from common.geo import DEFAULT_HOME, global_to_local, local_to_global
 
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="mavsdk 4.x (pip install 'mavsdk>=4,<5') is not installed")
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk  # noqa: E402

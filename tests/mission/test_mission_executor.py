@@ -5,7 +5,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.mission import DEFAULT_HOME, Action, MissionExecutor, MissionItem
-from autopilot.mission.geo import local_to_global
+from common.geo import local_to_global
 
 REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 DT = 0.05

@@ -5,7 +5,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.mission import DEFAULT_HOME, Fence, MissionExecutor, MissionItem, MissionServer
-from autopilot.mission.geo import local_to_global
+from common.geo import local_to_global
 from gcs.mission_client import (MissionClient, MissionDownload, MissionError, MissionUpload,
                                 StatusTextJoiner, run_exchange)
 from loopback import FakeClock, Loopback, wire
@@ -285,7 +285,7 @@ def test_empty_count_clears_the_mission():
 
 
 def test_long_statustext_is_chunked_and_joined():
-    from autopilot.mission.statustext import statustext
+    from common.link.statustext import statustext
     text = "x" * 49 + "y" * 51  # 100 bytes: two full chunks and an empty closing one
     msgs = [wire(m, (1, 1)) for m in statustext(4, text)]
     assert [len(m.text) for m in msgs] == [50, 50, 0] and len({m.id for m in msgs}) == 1 and msgs[0].id != 0

@@ -3,7 +3,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.params import INT32, REAL32, ParamServer, ParamStore, from_wire, to_wire
-from autopilot.params.encoding import float32
+from common.param_encoding import float32
 from gcs.param_client import ParamClient, ParamError, ParamFetch
 from gcs.mission_client import run_exchange
 from loopback import FakeClock, Loopback, wire

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from autopilot.params import CONTROLLERS, DEFINITIONS, INT32, REAL32, ParamStore
-from autopilot.params.encoding import float32
+from common.param_encoding import float32
 
 
 def test_definitions_are_wire_ready():

@@ -6,8 +6,9 @@ import random
 
 import pytest
 
-from sitl.physics import Plant, PlantParams, frames
-from sitl.physics.allocation import rotors_from_wrench, wrench_from_rotors
+from common import frames
+from sitl.physics import Plant, PlantParams
+from common.allocation import rotors_from_wrench, wrench_from_rotors
 from tests.physics.conftest import hover_thrust
 
 
@@ -34,11 +35,11 @@ def test_allocation_round_trips() -> None:
     rng = random.Random(3)
     for _ in range(200):
         w = tuple(rng.uniform(300.0, 1100.0) for _ in range(4))
-        thrust, torque = wrench_from_rotors(p, w)
-        assert rotors_from_wrench(p, thrust, torque) == pytest.approx(w, rel=1e-12)
+        thrust, torque = wrench_from_rotors(p.airframe, w)
+        assert rotors_from_wrench(p.airframe, thrust, torque) == pytest.approx(w, rel=1e-12)
     assert p.hover_speed == pytest.approx(746.6, abs=0.1)
-    assert rotors_from_wrench(p, 1e4, (0.0, 0.0, 0.0)) == (p.w_max,) * 4  # clamped high
-    assert rotors_from_wrench(p, -5.0, (0.0, 0.0, 0.0)) == (0.0,) * 4  # clamped low
+    assert rotors_from_wrench(p.airframe, 1e4, (0.0, 0.0, 0.0)) == (p.w_max,) * 4  # clamped high
+    assert rotors_from_wrench(p.airframe, -5.0, (0.0, 0.0, 0.0)) == (0.0,) * 4  # clamped low
 
 
 def test_rotor_layout_signs_are_px4_quad_x() -> None:
@@ -46,7 +47,7 @@ def test_rotor_layout_signs_are_px4_quad_x() -> None:
     h = p.hover_speed
 
     def torque(*w):
-        return wrench_from_rotors(p, w)[1]
+        return wrench_from_rotors(p.airframe, w)[1]
 
     # rear rotors (2, 4) faster: nose down, which is +theta in FLU
     assert torque(h, h + 10, h, h + 10)[1] > 0 and abs(torque(h, h + 10, h, h + 10)[0]) < 1e-12

@@ -17,7 +17,7 @@ import pytest
 import sitl.physics.plant
 from qspse.scenarios import scenario
 from qspse.simulate import run
-from sitl.compiled import COMPILED, STALE_AFTER_S, compiled, extension_of, unusable_extensions
+from common.build import STALE_AFTER_S, compiled, compiled_modules, extension_of, unusable_extensions
 
 needs_build = pytest.mark.skipif(not compiled(), reason="running the source (QSPSE_PURE=1, or edited since the build)")
 
@@ -28,7 +28,7 @@ from dataclasses import replace
 from qspse.scenarios import scenario
 from qspse.simulate import run
 import sitl.physics.plant, autopilot.control.sliding_mode
-from sitl.compiled import compiled
+from common.build import compiled
 for law in ("nftsmc", "lsmc", "pid-lqr", "energy"):
     tr = run(replace(scenario("2"), duration=1.5), law)
     print(json.dumps([law, compiled(), sitl.physics.plant.__file__, autopilot.control.sliding_mode.__file__,
@@ -63,7 +63,7 @@ def test_the_compiled_build_flies_every_law_exactly_as_the_source():
 
 @needs_build
 def test_every_listed_module_runs_compiled():
-    for name in COMPILED:
+    for name in compiled_modules():
         assert importlib.import_module(name).__file__.endswith(tuple(EXTENSION_SUFFIXES)), name
 
 
@@ -80,8 +80,8 @@ def test_the_autopilot_says_at_start_which_build_it_runs(tmp_path):
 
 
 @needs_build
-@pytest.mark.parametrize("change, said", [("edit", "sitl/physics/frames.py changed after it was compiled"),
-                                          ("remove", "sitl/physics/frames.py was not compiled")])
+@pytest.mark.parametrize("change, said", [("edit", "common/frames.py changed after it was compiled"),
+                                          ("remove", "common/frames.py was not compiled")])
 def test_a_stale_or_missing_extension_sends_every_module_to_its_source_with_a_warning(tmp_path, change, said):
     """A copy of the compiled packages, one source edited after its build (or its extension gone)."""
     root = Path(sitl.__file__).parent.parent

@@ -9,13 +9,13 @@ import pytest
 from autopilot.control import Measurement, make_controller
 from qspse.scenarios import scenario
 from qspse.simulate import COLUMNS, make_plant, run
-from sitl.physics.allocation import rotors_from_wrench
+from common.allocation import rotors_from_wrench
 
 
 def stepwise(key: str, controller: str, setup: str, seconds: float) -> np.ndarray:
     """The Trace table built the direct way: every column read from Plant properties each step."""
     sc = replace(scenario(key), duration=seconds)
-    plant, ctrl = make_plant(sc, setup), make_controller(controller, sc.params)
+    plant, ctrl = make_plant(sc, setup), make_controller(controller, sc.params.vehicle_model)
     rows = []
     steps = round(seconds / sc.dt)
     for i in range(steps + 1):
@@ -32,7 +32,7 @@ def stepwise(key: str, controller: str, setup: str, seconds: float) -> np.ndarra
         if setup == "paper":
             plant.step_wrench(cmd.thrust, cmd.torque)
         else:
-            plant.step_rotors(rotors_from_wrench(sc.params, cmd.thrust, cmd.torque))
+            plant.step_rotors(rotors_from_wrench(sc.params.airframe, cmd.thrust, cmd.torque))
     return np.array(rows)
 
 

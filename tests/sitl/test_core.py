@@ -83,11 +83,11 @@ def test_cpu_option_pins_the_simulator_and_a_bad_core_is_refused():
     import subprocess
     import sys
 
-    from sitl.cpu import allowed_cpus, cpu_for_instance
+    from common.cpu import allowed_cpus, cpu_for_instance
 
     cpus = allowed_cpus()
     assert cpu_for_instance(len(cpus) + 1) == cpus[1 % len(cpus)]
-    code = ("import os, sys; from sitl.cpu import pin_to_cpu; pin_to_cpu(int(sys.argv[1])); "
+    code = ("import os, sys; from common.cpu import pin_to_cpu; pin_to_cpu(int(sys.argv[1])); "
             "print(sorted(os.sched_getaffinity(0)))")
     out = subprocess.run([sys.executable, "-c", code, str(cpus[-1])], capture_output=True, text=True, timeout=30)
     assert out.stdout.strip() == f"[{cpus[-1]}]"

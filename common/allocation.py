@@ -9,7 +9,7 @@ from __future__ import annotations
 from math import sqrt
 from typing import Sequence
 
-from sitl.physics.params import PlantParams
+from common.airframe import Airframe
 
 Vec3 = tuple[float, float, float]
 Speeds = tuple[float, float, float, float]
@@ -17,7 +17,7 @@ Speeds = tuple[float, float, float, float]
 _SQRT_HALF = sqrt(0.5)
 
 
-def wrench_from_rotors(p: PlantParams, w: Sequence[float]) -> tuple[float, Vec3]:
+def wrench_from_rotors(p: Airframe, w: Sequence[float]) -> tuple[float, Vec3]:
     """Collective thrust (N) and body FLU torques (N m) of four rotor speeds (rad/s)."""
     w1, w2, w3, w4 = w
     c_T = p.c_T
@@ -27,7 +27,7 @@ def wrench_from_rotors(p: PlantParams, w: Sequence[float]) -> tuple[float, Vec3]
     return f1 + f2 + f3 + f4, (a * (-f1 + f2 + f3 - f4), a * (-f1 + f2 - f3 + f4), km * (-f1 - f2 + f3 + f4))
 
 
-def rotors_from_wrench(p: PlantParams, thrust: float, torque: Vec3) -> Speeds:
+def rotors_from_wrench(p: Airframe, thrust: float, torque: Vec3) -> Speeds:
     """Rotor speeds (rad/s, clamped to [0, w_max]) that give a thrust (N) and body torques (N m)."""
     a = p.d * _SQRT_HALF
     b, c, e = torque[0] / a, torque[1] / a, torque[2] * p.c_T / p.c_M

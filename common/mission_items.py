@@ -25,7 +25,7 @@ from math import hypot, inf, isfinite, isnan, nan
 from pymavlink.dialects.v20 import common as mav
 
 from .geo import Home, global_to_local
-from sitl.physics.frames import ned_to_enu
+from common.frames import ned_to_enu
 
 NAV_WAYPOINT = mav.MAV_CMD_NAV_WAYPOINT
 NAV_LOITER_TIME = mav.MAV_CMD_NAV_LOITER_TIME

@@ -7,10 +7,10 @@ from typing import Any, Iterable
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
-from autopilot.link.fast_codec import FastCodec  # noqa: E402
-from autopilot.link.router import Message, Router  # noqa: E402
-from autopilot.link.tlog import TlogWriter  # noqa: E402
-from autopilot.link.transport import Transport  # noqa: E402
+from common.link.fast_codec import FastCodec  # noqa: E402
+from common.link.router import Message, Router  # noqa: E402
+from common.link.tlog import TlogWriter  # noqa: E402
+from common.link.transport import Transport  # noqa: E402
 
 
 class MavChannel:

@@ -191,9 +191,3 @@ class FastCodec:
 def _text(raw: bytes) -> str:
     """A char[n] field as pymavlink gives it: up to the first NUL."""
     return raw.split(b"\0", 1)[0].decode("ascii", "replace")
-
-
-#: what the simulator link carries each period (both ends encode and decode these fast)
-SIM_LINK_MESSAGES = (mavlink.MAVLink_attitude_message, mavlink.MAVLink_named_value_float_message,
-                     mavlink.MAVLink_local_position_ned_message, mavlink.MAVLink_heartbeat_message,
-                     mavlink.MAVLink_hil_actuator_controls_message)

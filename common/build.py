@@ -1,31 +1,25 @@
-"""The modules mypyc compiles at install (setup.py), and whether this process runs them compiled.
+"""Which modules mypyc compiles at install (setup.py), and whether this process runs them compiled.
 
-An extension module older than its source (the source edited or checked out after the build)
-would run stale code: then, as when a listed module has no extension, every module listed here
+Each top-level package lists its own compiled modules in `<package>/_compiled.py` (data only);
+`compiled_modules()` gathers them. An extension module older than its source (the source edited
+or checked out after the build) would run stale code: then, as when a listed module has no
+extension, every listed module
 runs from its source, with a warning, until `pip install -e .` compiles again. QSPSE_PURE=1 in
 the environment picks the source too (at install time it skips the compilation).
 """
 from __future__ import annotations
 
+import glob
 import os
+import runpy
 import sys
 import warnings
 from importlib.machinery import (BYTECODE_SUFFIXES, EXTENSION_SUFFIXES, SOURCE_SUFFIXES, FileFinder,
                                  SourceFileLoader, SourcelessFileLoader)
 
-COMPILED = (
-    "sitl.physics.params", "sitl.physics.frames", "sitl.physics.allocation", "sitl.physics.disturbances",
-    "sitl.physics.dynamics", "sitl.physics.integrators", "sitl.physics.plant",
-    "autopilot.control.base", "autopilot.control.gains", "autopilot.control.sliding",
-    "autopilot.control.observer", "autopilot.control.attitude", "autopilot.control.sliding_mode",
-    "autopilot.control.lqr_attitude", "autopilot.control.pid_lqr", "autopilot.control.energy",
-    "sitl.actuators", "sitl.clock", "sitl.frame", "sitl.core",
-    "autopilot.sim_link", "autopilot.trajectory", "autopilot.link.fast_codec", "autopilot.link.tlog",
-    "autopilot.link.channel", "autopilot.telemetry", "autopilot.offboard", "autopilot.commander", "autopilot.app",
-)
 #: a source this much newer than its extension is an edit, not the order a wheel's files were written in
 STALE_AFTER_S = 2.0
-_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # the folder holding sitl/ and autopilot/
+_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # the folder holding the top-level packages
 _state: bool | None = None
 
 
@@ -47,8 +41,16 @@ def unusable_extensions(sources: list[str]) -> tuple[list[str], list[str]]:
     return missing, stale
 
 
+def compiled_modules(root: str = _ROOT) -> list[str]:
+    """Every compiled module's dotted name, from the `_compiled.py` lists of the packages under root."""
+    names: list[str] = []
+    for listing in sorted(glob.glob(os.path.join(root, "*", "_compiled.py"))):
+        names.extend(runpy.run_path(listing)["COMPILED"])
+    return names
+
+
 def _sources() -> list[str]:
-    return [os.path.join(_ROOT, *m.split(".")) + ".py" for m in COMPILED]
+    return [os.path.join(_ROOT, *m.split(".")) + ".py" for m in compiled_modules()]
 
 
 def _run_from_source(folders: set[str]) -> None:

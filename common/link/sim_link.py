@@ -1,0 +1,120 @@
+"""The simulator link's contract, both ends: what travels each control period and how.
+
+Simulator to autopilot, one datagram per period: [HEARTBEAT, once per simulated second],
+ATTITUDE, NAMED_VALUE_FLOAT SWING_A, SWING_B (with a load), [CABLE_L, CABLE_T at the cable
+rate, with a load], LOCAL_POSITION_NED last: it marks the frame complete. Every time_boot_ms
+is simulated time. `FrameEncoder` writes it (simulator), `FrameAssembler` reads it into a
+`Measurement` (autopilot, NED/FRD -> ENU/FLU). Autopilot to simulator: one
+HIL_ACTUATOR_CONTROLS per frame (`actuator_packet`).
+"""
+from __future__ import annotations
+
+from functools import partial
+
+from common import frames
+from common.link.channel import MavChannel, mavlink
+from common.link.fast_codec import FastCodec
+from common.sensors import Measurement
+
+#: what the simulator link carries each period (both ends encode and decode these fast)
+SIM_LINK_MESSAGES = (mavlink.MAVLink_attitude_message, mavlink.MAVLink_named_value_float_message,
+                     mavlink.MAVLink_local_position_ned_message, mavlink.MAVLink_heartbeat_message,
+                     mavlink.MAVLink_hil_actuator_controls_message)
+SIM_COMPONENT = 51  #: component id of the simulator
+HEARTBEAT_PERIOD_US = 1_000_000
+
+
+def make_mavlink(instance: int) -> mavlink.MAVLink:
+    """A MAVLink 2 encoder/parser with the simulator's ids (system 1 + instance, component 51)."""
+    mav = mavlink.MAVLink(None, srcSystem=1 + instance, srcComponent=SIM_COMPONENT)
+    mav.robust_parsing = True
+    return mav
+
+
+class FrameEncoder:
+    """Encodes a plant's state into the simulator's per-period datagram."""
+
+    def __init__(self, codec: FastCodec, cable_period_us: int) -> None:
+        """codec: the simulator's, on its MAVLink object (ids, sequence), knowing `SIM_LINK_MESSAGES`."""
+        self._attitude = codec.encoder(mavlink.MAVLink_attitude_message)
+        self._named = codec.encoder(mavlink.MAVLink_named_value_float_message)
+        self._position = codec.encoder(mavlink.MAVLink_local_position_ned_message)
+        self._heartbeat = partial(codec.encoder(mavlink.MAVLink_heartbeat_message), mavlink.MAV_TYPE_QUADROTOR,
+                                  mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3)
+        self._cable_period_us = cable_period_us
+        self._next_heartbeat_us = 0
+        self._next_cable_us = 0
+
+    def encode(self, t_us: int, plant) -> bytes:
+        """The datagram for simulated time t_us (us) from a `sitl.physics.Plant`'s state."""
+        ms = t_us // 1000
+        parts = []
+        if t_us >= self._next_heartbeat_us:
+            self._next_heartbeat_us = t_us - t_us % HEARTBEAT_PERIOD_US + HEARTBEAT_PERIOD_US
+            parts.append(self._heartbeat())
+        pos, vel, (phi, theta, psi), rates, swing = plant.sensors()
+        parts.append(self._attitude(ms, *frames.euler_to_frd(phi, theta, psi), *frames.rates_flu_to_frd(rates)))
+        if swing is not None:
+            named = self._named
+            alpha, beta = swing
+            parts.append(named(ms, b"SWING_A", alpha))
+            parts.append(named(ms, b"SWING_B", beta))
+            if t_us >= self._next_cable_us:
+                self._next_cable_us = t_us - t_us % self._cable_period_us + self._cable_period_us
+                parts.append(named(ms, b"CABLE_L", plant.cable_length))
+                parts.append(named(ms, b"CABLE_T", plant.tension))
+        parts.append(self._position(ms, *frames.enu_to_ned(pos), *frames.enu_to_ned(vel)))
+        return b"".join(parts)
+
+
+SAFETY_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+_ATTITUDE = mavlink.MAVLINK_MSG_ID_ATTITUDE
+_NAMED_VALUE_FLOAT = mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
+_LOCAL_POSITION_NED = mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED
+
+
+class FrameAssembler:
+    """Collects a frame's messages; LOCAL_POSITION_NED completes it into a Measurement."""
+
+    def __init__(self) -> None:
+        self._euler = (0.0, 0.0, 0.0)
+        self._rates = (0.0, 0.0, 0.0)
+        self._swing_a: float | None = None
+        self._swing_b: float | None = None
+
+    def measurements(self, msgs: list) -> list[Measurement]:
+        """Take one datagram's messages; the Measurements of the frames they complete (one, normally)."""
+        out = []
+        for msg in msgs:
+            kind = msg.id
+            if kind == _ATTITUDE:
+                self._euler = frames.frd_to_euler(msg.roll, msg.pitch, msg.yaw)
+                self._rates = frames.rates_frd_to_flu((msg.rollspeed, msg.pitchspeed, msg.yawspeed))
+            elif kind == _NAMED_VALUE_FLOAT:
+                name = msg.name
+                if name == "SWING_A":
+                    self._swing_a = msg.value
+                elif name == "SWING_B":
+                    self._swing_b = msg.value  # CABLE_L / CABLE_T are ground truth: not for the autopilot
+            elif kind == _LOCAL_POSITION_NED:
+                a, b = self._swing_a, self._swing_b
+                self._swing_a = self._swing_b = None
+                out.append(Measurement(
+                    t=msg.time_boot_ms * 1e-3,
+                    pos=frames.ned_to_enu((msg.x, msg.y, msg.z)),
+                    vel=frames.ned_to_enu((msg.vx, msg.vy, msg.vz)),
+                    euler=self._euler,
+                    rates=self._rates,
+                    swing=(a, b) if a is not None and b is not None else None,
+                ))
+        return out
+
+
+_HIL_ACTUATOR_CONTROLS = mavlink.MAVLink_hil_actuator_controls_message
+_UNUSED = (0.0,) * 12
+
+
+def actuator_packet(channel: MavChannel, time_usec: int, controls: tuple[float, float, float, float],
+                    armed: bool) -> bytes:
+    """HIL_ACTUATOR_CONTROLS for this frame: controls = rotor speeds / w_max in [0, 1], PX4 quad-X order."""
+    return channel.encode(_HIL_ACTUATOR_CONTROLS, time_usec, controls + _UNUSED, SAFETY_ARMED if armed else 0, 0)
