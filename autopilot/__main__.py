@@ -26,11 +26,9 @@ from common.link.transport import UdpTransport
 from autopilot.params import CONTROLLERS
 from common.build import build_name
 from common.cpu import pin_to_cpu
+from common.ports import API_LOCAL_BASE, API_REMOTE_BASE, GCS_LOCAL_BASE, GCS_REMOTE, SIM_BASE
 from common.airframe import Airframe, Payload, VehicleModel
 
-SIM_BASE_PORT = 4560
-GCS_LOCAL_BASE, GCS_REMOTE = 18570, 14550
-API_LOCAL_BASE, API_REMOTE_BASE = 14580, 14540
 TICK_S = 0.02  #: wall seconds between Autopilot.tick calls (heartbeats when idle, parameter/mission streams)
 TLOG_FLUSH_S = 0.02  #: wall seconds between tlog flushes: a killed autopilot loses at most this much of its log
 TLOG_BUFFER = 1 << 20  #: bytes; far more than a flush period holds, so records reach the file whole
@@ -131,7 +129,7 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
                                         mission_file)
     sysid = cfg.sysid
     sim_local = link_bind((args.host, 0))
-    sim = MavChannel("sim", UdpTransport((sim_local, 0), (args.host, SIM_BASE_PORT + i)), sysid, COMPONENT, tlog,
+    sim = MavChannel("sim", UdpTransport((sim_local, 0), (args.host, SIM_BASE + i)), sysid, COMPONENT, tlog,
                      robust=False, fast=SIM_LINK_MESSAGES)  # our own simulator: whole datagrams, parsed fast
     gcs_remote = args.gcs_remote or ("127.0.0.1", GCS_REMOTE)
     api_remote = args.api_remote or ("127.0.0.1", API_REMOTE_BASE + i)
@@ -189,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
                          f"is another autopilot running as instance {args.instance}?") from None
     logging.getLogger("autopilot").info(
         "system %d: simulator 127.0.0.1:%d, GCS %d, API %d, controller %s (%s)",
-        ap.cfg.sysid, SIM_BASE_PORT + args.instance, GCS_LOCAL_BASE + args.instance,
+        ap.cfg.sysid, SIM_BASE + args.instance, GCS_LOCAL_BASE + args.instance,
         API_LOCAL_BASE + args.instance, ap.controller.name, build_name())
     try:
         run(ap, channels)

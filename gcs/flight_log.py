@@ -20,10 +20,10 @@ import numpy as np
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
+from common.ports import SIM_COMPONENT  # noqa: E402
 from common.modes import mode_from_custom  # noqa: E402
 from common import frames  # noqa: E402
 
-SIM_COMPONENT = 51
 _STAMP = struct.Struct(">Q")
 _ATTITUDE, _LOCAL_POSITION, _NAMED = 30, 32, 251
 _HEARTBEAT, _STATUSTEXT, _COMMAND_LONG, _COMMAND_INT, _SETPOINT, _HOME = 0, 253, 76, 75, 84, 242

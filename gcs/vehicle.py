@@ -16,6 +16,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
+from common.ports import GCS_COMPONENT, GCS_LISTEN_URL, GCS_SYSTEM  # noqa: E402
 from common.geo import Home, local_to_global  # noqa: E402
 from common.modes import Mode, mode_from_label  # noqa: E402
 from gcs.commands import CommandTimeout, PendingCommand, command_name, result_name  # noqa: E402
@@ -23,8 +24,7 @@ from gcs.telemetry import Telemetry  # noqa: E402
 from gcs.trajectories import Shape, TrajectoryPoint  # noqa: E402
 from common import frames  # noqa: E402
 
-DEFAULT_URL = "udpin:0.0.0.0:14550"
-GCS_SYSTEM, GCS_COMPONENT = 255, 190
+DEFAULT_URL = GCS_LISTEN_URL
 HEARTBEAT_PERIOD_S = 1.0
 LINK_TIMEOUT_S = 5.0  #: wall seconds without any message before a long wait gives up
 

@@ -17,46 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from common.cpu import allowed_cpus, cpu_for_instance
+from common.ports import GCS_REMOTE, Ports
 
-SIM_BASE, GCS_LOCAL_BASE, GCS_REMOTE, API_LOCAL_BASE, API_REMOTE_BASE = 4560, 18570, 14550, 14580, 14540
 STOP_GRACE_S = 10.0  #: wall seconds a child gets to exit after SIGTERM before SIGKILL
-
-
-@dataclass(frozen=True, slots=True)
-class Ports:
-    """UDP ports of instance i on 127.0.0.1."""
-
-    instance: int
-
-    @property
-    def sim(self) -> int:
-        """The simulator's port (the autopilot talks to it)."""
-        return SIM_BASE + self.instance
-
-    @property
-    def gcs(self) -> int:
-        """The autopilot's ground-station link (it sends to 14550 until someone talks to it here)."""
-        return GCS_LOCAL_BASE + self.instance
-
-    @property
-    def api(self) -> int:
-        """The autopilot's API / offboard link (it sends to 14540 + i until someone talks to it here)."""
-        return API_LOCAL_BASE + self.instance
-
-    @property
-    def api_remote(self) -> int:
-        """Where the API link sends until someone talks to it (MAVSDK's udpin://0.0.0.0:14540 for instance 0)."""
-        return API_REMOTE_BASE + self.instance
-
-    @property
-    def gcs_url(self) -> str:
-        """pymavlink URL that talks first to the ground-station link."""
-        return f"udpout:127.0.0.1:{self.gcs}"
-
-    @property
-    def api_url(self) -> str:
-        """pymavlink URL that talks first to the API link."""
-        return f"udpout:127.0.0.1:{self.api}"
 
 
 def port_free(port: int) -> bool:

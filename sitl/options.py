@@ -5,7 +5,9 @@ import argparse
 import math
 from dataclasses import dataclass
 
-BASE_PORT = 4560  #: the simulator listens on <bind>:(BASE_PORT + instance), bind 127.0.0.1 by default
+from common.airframe import DEFAULT_PAYLOAD
+from common.ports import SIM_BASE
+
 SCENARIOS = ("ground", "hover", "case1", "case2", "case3")
 
 
@@ -19,10 +21,10 @@ class SimOptions:
     cable_rate: float = 50.0  #: CABLE_L / CABLE_T rate, Hz
     model: str = "rigid"  #: "rigid" or "euler"
     integrator: str = "semi-implicit"  #: "semi-implicit", "rk4" or "euler"
-    load_mass: float = 0.5  #: kg; 0 flies without a load
-    cable_k: float = 16.0  #: N/m
+    load_mass: float = DEFAULT_PAYLOAD.m  #: kg; 0 flies without a load
+    cable_k: float = DEFAULT_PAYLOAD.k  #: N/m
     cable_c: float = 6.0  #: N s/m
-    cable_l0: float = 0.6  #: m
+    cable_l0: float = DEFAULT_PAYLOAD.L0  #: m
     scenario: str = "ground"  #: one of SCENARIOS
     pos: tuple[float, float, float] | None = None  #: initial quadrotor position, m (None: scenario's)
     yaw: float = 0.0  #: initial yaw psi, rad (ENU: 0 faces east)
@@ -44,7 +46,7 @@ class SimOptions:
     @property
     def port(self) -> int:
         """UDP port the simulator listens on."""
-        return BASE_PORT + self.instance
+        return SIM_BASE + self.instance
 
     @property
     def period_us(self) -> int:

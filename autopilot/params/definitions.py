@@ -9,62 +9,15 @@ Controller gains are not listed here: the autopilot registers them at start from
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from math import isfinite
-
+from common.param_def import NAME_LEN, ParamDef, int_param
+from common.param_def import enum_param as _enum
+from common.param_def import real_param as _real
 from common.param_encoding import INT32, REAL32
-
-NAME_LEN = 16
 
 CONTROLLERS = {0: "nftsmc", 1: "pid-lqr", 2: "energy", 3: "lsmc"}
 OFFBOARD_LOSS_ACTIONS = {0: "land", 1: "hold", 2: "return"}
 LINK_LOSS_ACTIONS = {0: "disabled", 1: "hold", 2: "return", 3: "land"}
 GEOFENCE_ACTIONS = {0: "none", 1: "warning", 2: "hold", 3: "return", 5: "land"}
-
-
-@dataclass(frozen=True)
-class ParamDef:
-    """One parameter: name, MAV_PARAM_TYPE (INT32 or REAL32), default, range, unit, meaning."""
-
-    name: str
-    type: int
-    default: float
-    min: float
-    max: float
-    description: str
-    unit: str = ""
-    values: dict[int, str] = field(default_factory=dict)  # enum INT32: allowed values
-
-    def __post_init__(self) -> None:
-        if not 0 < len(self.name) <= NAME_LEN:
-            raise ValueError(f"parameter name {self.name!r} must have 1..{NAME_LEN} characters")
-        if self.type not in (INT32, REAL32):
-            raise ValueError(f"{self.name}: type must be INT32 or REAL32")
-        if self.check(self.default) is not None:
-            raise ValueError(f"{self.name}: default {self.default} {self.check(self.default)}")
-
-    def check(self, value: float) -> str | None:
-        """Why value is refused for this parameter, or None when it is valid."""
-        if not isfinite(value):
-            return "is not a number"
-        if self.type == INT32 and value != int(value):
-            return "is not an integer"
-        if self.values:
-            if int(value) not in self.values:
-                allowed = ", ".join(f"{k} {v}" for k, v in self.values.items())
-                return f"is not one of {allowed}"
-            return None
-        if not self.min <= value <= self.max:
-            return f"is outside [{self.min:g}, {self.max:g}]"
-        return None
-
-
-def _real(name, default, lo, hi, unit, description) -> ParamDef:
-    return ParamDef(name, REAL32, default, lo, hi, description, unit)
-
-
-def _enum(name, default, values, description) -> ParamDef:
-    return ParamDef(name, INT32, default, min(values), max(values), description, "", values)
 
 
 DEFINITIONS: tuple[ParamDef, ...] = (

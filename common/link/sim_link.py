@@ -14,13 +14,13 @@ from functools import partial
 from common import frames
 from common.link.channel import MavChannel, mavlink
 from common.link.fast_codec import FastCodec
+from common.ports import SIM_COMPONENT
 from common.sensors import Measurement
 
 #: what the simulator link carries each period (both ends encode and decode these fast)
 SIM_LINK_MESSAGES = (mavlink.MAVLink_attitude_message, mavlink.MAVLink_named_value_float_message,
                      mavlink.MAVLink_local_position_ned_message, mavlink.MAVLink_heartbeat_message,
                      mavlink.MAVLink_hil_actuator_controls_message)
-SIM_COMPONENT = 51  #: component id of the simulator
 HEARTBEAT_PERIOD_US = 1_000_000
 
 

@@ -21,7 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def ports_text(instance: int) -> str:
     """How to connect to instance i, one line per client."""
-    from qspse.stack import GCS_REMOTE, Ports
+    from common.ports import GCS_REMOTE, Ports
 
     p = Ports(instance)
     return "\n".join([
