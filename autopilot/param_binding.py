@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from autopilot.commander import CommanderConfig
-from autopilot.control import CONTROLLER_NAMES, gain_defaults
+from autopilot.control import CONTROLLER_NAMES, gain_defaults, gain_params
 from autopilot.params import CONTROLLERS, ParamStore
 from autopilot.params.definitions import GEOFENCE_ACTIONS, LINK_LOSS_ACTIONS, OFFBOARD_LOSS_ACTIONS
 from autopilot.trajectory import TrajectoryLimits
@@ -44,10 +44,9 @@ def register_gains(store: ParamStore) -> None:
     """Register the gains of every control law (defaults from the law), so the parameter list a GCS
     fetched never changes when QSP_CTRL does."""
     for name in CONTROLLER_NAMES:
-        for gain, default in gain_defaults(name).items():
-            if gain not in store:
-                lo, hi = (0.0, max(1e4, 10.0 * default)) if default >= 0 else (10.0 * default, 0.0)
-                store.register_float(gain, default, lo, hi, f"{name} gain")
+        for d in gain_params(name):
+            if d.name not in store:
+                store.register_float(d.name, d.default, d.min, d.max, d.description)
 
 
 def controller_gains(store: ParamStore, name: str) -> dict[str, float]:

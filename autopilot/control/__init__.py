@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import Callable
 
 from common.airframe import VehicleModel
+from common.param_def import ParamDef, real_param
 from autopilot.control.base import Command, Controller, Measurement, Reference
 from autopilot.control.energy import energy_defaults, make_energy
 from autopilot.control.pid_lqr import make_pid_lqr, pid_lqr_defaults
@@ -42,5 +43,14 @@ def gain_defaults(name: str) -> dict[str, float]:
     return _law(name)[1]()
 
 
+def gain_params(name: str) -> tuple[ParamDef, ...]:
+    """The declarations (unit, range, description) of controller `name`'s gains."""
+    out = []
+    for gain, default in gain_defaults(name).items():
+        lo, hi = (0.0, max(1e4, 10.0 * default)) if default >= 0 else (10.0 * default, 0.0)
+        out.append(real_param(gain, default, lo, hi, "", f"{name} gain"))
+    return tuple(out)
+
+
 __all__ = ["CONTROLLER_NAMES", "DEFAULT_CONTROLLER", "Command", "Controller", "Measurement",
-           "Reference", "gain_defaults", "make_controller"]
+           "Reference", "gain_defaults", "gain_params", "make_controller"]
