@@ -23,7 +23,7 @@ from common.link.channel import MavChannel
 from common.link.sim_link import SIM_LINK_MESSAGES
 from common.link.tlog import TlogWriter
 from common.link.transport import UdpTransport
-from autopilot.params import CONTROLLERS
+from autopilot.param_binding import controller_value
 from common.build import build_name
 from common.cpu import pin_to_cpu
 from common.ports import API_LOCAL_BASE, API_REMOTE_BASE, GCS_LOCAL_BASE, GCS_REMOTE, SIM_BASE
@@ -99,7 +99,7 @@ def _address(text: str) -> tuple[str, int]:
 def _params(items: list[str], controller: str | None) -> dict[str, float]:
     out = {}
     if controller is not None:
-        out["QSP_CTRL"] = float(next(k for k, v in CONTROLLERS.items() if v == controller))
+        out["QSP_CTRL"] = float(controller_value(controller))
     for item in items:
         name, sep, value = item.partition("=")
         try:

@@ -11,7 +11,11 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from autopilot.commander import Commander, Motors, Result, Severity, VehicleState
+from autopilot import home as home_params
+from autopilot.commander import PARAMS as COMMANDER_PARAMS
+from autopilot.commander import Commander, CommanderConfig, Motors, Result, Severity, VehicleState
+from autopilot.commander.failsafe import GEOFENCE_PARAMS, fence_from_params
+from autopilot.commander.prearm import SIM_TIMEOUT_S
 from autopilot.commands import Clocks, CommandHandler
 from autopilot.ftp import FtpHandler
 from autopilot.control import Controller, Measurement, Reference, gain_defaults, make_controller
@@ -20,8 +24,10 @@ from autopilot.mission import MissionExecutor, MissionServer
 from common.link.statustext import statustext
 from autopilot.mission.store import load_mission, save_mission
 from autopilot.offboard import setpoint_from_local_ned
-from autopilot.param_binding import (COMMANDER_PARAMS, HOME_PARAMS, commander_config, controller_gains,
-                                     controller_name, register_gains)
+from autopilot.navigator import mission as mission_params
+from autopilot.navigator.mission import MissionConfig
+from autopilot.param_binding import controller_gains, controller_name, register_gains
+from autopilot.param_source import names
 from autopilot.params import ParamServer, ParamStore
 from common.modes import Mode
 from common.link.sim_link import FrameAssembler, actuator_packet
@@ -31,6 +37,10 @@ from common import allocation
 from common.airframe import VehicleModel
 
 log = logging.getLogger("autopilot")
+_COMMANDER = names(COMMANDER_PARAMS)  #: a change rebuilds the commander's configuration
+_HOME = names(home_params.PARAMS)
+_MISSION = names(mission_params.PARAMS)
+_GEOFENCE = names(GEOFENCE_PARAMS)
 COMPONENT = 1  #: MAV_COMP_ID_AUTOPILOT1
 SIM_SILENT_S = 1.0  #: wall seconds without frames after which heartbeats go out on the wall clock
 
@@ -127,17 +137,19 @@ class Autopilot:
             why = self.params.set(name, value)
             if why:
                 boot_texts.append((Severity.WARNING, f"Parameter not set: {why}"))
-        self.origin = self.params.home()
-        self.mission = MissionExecutor(self.params["NAV_ACC_RAD"], self.params["NAV_MC_ALT_RAD"])
-        self.commander = Commander(commander_config(self.params))
+        self.origin = home_params.home_from_params(self.params)
+        mc = MissionConfig.from_params(self.params)
+        self.mission = MissionExecutor(mc.acceptance_radius, mc.altitude_acceptance)
+        self.commander = Commander(CommanderConfig.from_params(self.params))
         self.commander.mission, self.commander.mission_origin = self.mission, self.origin
         self.commander.events.extend(boot_texts)
         self._injected_controller = controller is not None
         self.controller = controller or self._make_controller()
         self._controller_stale = False
-        self.mission_server = MissionServer(self.mission, cfg.sysid, COMPONENT, self.origin, self.params.fence())
+        fence = fence_from_params(self.params)
+        self.mission_server = MissionServer(self.mission, cfg.sysid, COMPONENT, self.origin, fence)
         if cfg.mission_file is not None:
-            items, why = load_mission(Path(cfg.mission_file), self.origin, self.params.fence())
+            items, why = load_mission(Path(cfg.mission_file), self.origin, fence)
             self.mission_server.store(items)
             if why:
                 self.commander.events.append((Severity.WARNING, why))
@@ -232,15 +244,16 @@ class Autopilot:
     def _on_param(self, name: str, value: float) -> None:
         """A parameter changed: apply it (a new control law or gain from the next frame, in flight too)."""
         p = self.params
-        if name in COMMANDER_PARAMS:
-            self.commander.configure(commander_config(p))
-        if name in HOME_PARAMS:
-            self.origin = p.home()
+        if name in _COMMANDER:
+            self.commander.configure(CommanderConfig.from_params(p))
+        if name in _HOME:
+            self.origin = home_params.home_from_params(p)
             self.mission_server.home = self.commander.mission_origin = self.origin
-        elif name in ("NAV_ACC_RAD", "NAV_MC_ALT_RAD"):
-            self.mission.acceptance_radius, self.mission.altitude_acceptance = p["NAV_ACC_RAD"], p["NAV_MC_ALT_RAD"]
-        if name.startswith("GF_"):
-            self.mission_server.fence = p.fence()
+        elif name in _MISSION:
+            mc = MissionConfig.from_params(p)
+            self.mission.acceptance_radius, self.mission.altitude_acceptance = mc.acceptance_radius, mc.altitude_acceptance
+        if name in _GEOFENCE:
+            self.mission_server.fence = fence_from_params(p)
         elif not self._injected_controller and (name == "QSP_CTRL" or name in gain_defaults(controller_name(p))):
             self._controller_stale = True
 
@@ -318,9 +331,9 @@ class Autopilot:
         if msg_id == tm.HEARTBEAT:
             return [tm.heartbeat(cmd)]
         if msg_id == tm.SYS_STATUS:
-            fresh = self.clocks.wall - self._last_frame_wall <= cmd.config.sim_timeout
-            fence = cmd.config.fence_action != "none" and (cmd.config.fence_xy > 0 or cmd.config.fence_z > 0)
-            return [tm.sys_status(fresh, cmd.prearm_failure(self.clocks.wall) is None, fence, not cmd.fence_breached)]
+            fresh = self.clocks.wall - self._last_frame_wall <= SIM_TIMEOUT_S
+            fence = cmd.config.failsafe.fence_enabled
+            return [tm.sys_status(fresh, cmd.prearm_check(self.clocks.wall) is None, fence, not cmd.fence_breached)]
         if msg_id == tm.EXTENDED_SYS_STATE:
             return [tm.extended_sys_state(cmd.landed)]
         if msg_id == tm.MISSION_CURRENT:

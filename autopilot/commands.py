@@ -5,7 +5,8 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from autopilot.commander import Commander, Result
+from autopilot.commander.commander import Commander
+from autopilot.status import Result
 from common.geo import Home, global_to_local
 from common.link.channel import mavlink as M
 from common.modes import Mode, mode_from_px4

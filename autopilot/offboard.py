@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from autopilot.commander import Setpoint
+from autopilot.status import Setpoint
 from common.link.channel import mavlink
 from common import frames
 

@@ -10,21 +10,50 @@ import math
 from dataclasses import dataclass
 
 from autopilot.control.base import Reference, Vec3
+from autopilot.param_source import ParamSource
+from common.param_def import ParamDef, real_param
 
 _KP = 1.0  #: 1/s, position -> velocity gain near the target
 _KV = 4.0  #: 1/s, velocity -> acceleration gain (critically damped with _KP)
 
 
+JERK_LIMIT = 6.0  #: m/s^3, norm of the reference's jerk
+YAW_RATE_LIMIT = 1.0  #: rad/s, how fast a yaw reference slews
+
+#: the multicopter position-control limits (PX4's MPC_*); MPC_XY_CRUISE is served for MAVSDK's
+#: set_maximum_speed and not read yet
+PARAMS: tuple[ParamDef, ...] = (
+    real_param("MPC_XY_VEL_MAX", 3.0, 0.5, 15.0, "m/s", "Maximum horizontal speed"),
+    real_param("MPC_XY_CRUISE", 2.0, 0.5, 15.0, "m/s", "Default horizontal speed in missions"),
+    real_param("MPC_Z_VEL_MAX_UP", 1.5, 0.2, 8.0, "m/s", "Maximum climb speed"),
+    real_param("MPC_Z_VEL_MAX_DN", 1.0, 0.2, 4.0, "m/s", "Maximum descent speed"),
+    real_param("MPC_TKO_SPEED", 1.0, 0.2, 5.0, "m/s", "Takeoff climb speed"),
+    real_param("MPC_LAND_SPEED", 0.5, 0.1, 2.0, "m/s", "Landing descent speed"),
+    real_param("MPC_ACC_HOR", 2.0, 0.2, 10.0, "m/s^2", "Maximum horizontal acceleration"),
+    real_param("MPC_ACC_UP_MAX", 2.0, 0.2, 10.0, "m/s^2", "Maximum upward acceleration"),
+    real_param("MPC_ACC_DOWN_MAX", 1.5, 0.2, 10.0, "m/s^2", "Maximum downward acceleration"),
+)
+
+
 @dataclass(frozen=True, slots=True)
 class TrajectoryLimits:
-    """Limits of the generated reference (SI units)."""
+    """Limits of the generated reference (SI units); `from_params` builds them from the MPC_* parameters."""
 
-    speed_xy: float = 2.0  #: m/s horizontal
-    speed_up: float = 1.0  #: m/s climbing
-    speed_down: float = 0.7  #: m/s descending
-    acc: float = 1.5  #: m/s^2, norm of the acceleration
-    jerk: float = 6.0  #: m/s^3, norm of the jerk
-    yaw_rate: float = 1.0  #: rad/s
+    speed_xy: float  #: m/s horizontal (MPC_XY_VEL_MAX)
+    speed_up: float  #: m/s climbing (min of MPC_Z_VEL_MAX_UP, MPC_TKO_SPEED)
+    speed_down: float  #: m/s descending (MPC_Z_VEL_MAX_DN)
+    acc: float  #: m/s^2, norm of the acceleration (min of the MPC_ACC_*)
+    land_speed: float  #: m/s, the final descent of a landing (MPC_LAND_SPEED)
+    jerk: float = JERK_LIMIT  #: m/s^3, norm of the jerk
+    yaw_rate: float = YAW_RATE_LIMIT  #: rad/s
+
+    @staticmethod
+    def from_params(p: ParamSource) -> TrajectoryLimits:
+        """The limits the MPC_* parameters set."""
+        return TrajectoryLimits(
+            speed_xy=p["MPC_XY_VEL_MAX"], speed_up=min(p["MPC_Z_VEL_MAX_UP"], p["MPC_TKO_SPEED"]),
+            speed_down=p["MPC_Z_VEL_MAX_DN"], acc=min(p["MPC_ACC_HOR"], p["MPC_ACC_UP_MAX"], p["MPC_ACC_DOWN_MAX"]),
+            land_speed=p["MPC_LAND_SPEED"])
 
 
 def wrap_pi(a: float) -> float:
@@ -47,8 +76,8 @@ def _clamp_norm(v: Vec3, limit: float) -> Vec3:
 class TrajectoryGenerator:
     """Generates the reference from its current state toward a target position and yaw."""
 
-    def __init__(self, limits: TrajectoryLimits | None = None) -> None:
-        self.limits = limits or TrajectoryLimits()
+    def __init__(self, limits: TrajectoryLimits) -> None:
+        self.limits = limits
         self.reset((0.0, 0.0, 0.0))
 
     def reset(self, pos: Vec3, vel: Vec3 = (0.0, 0.0, 0.0), yaw: float = 0.0) -> None:

@@ -1,48 +1,43 @@
-"""Parameter store: typed values with range checks, extra float parameters, persistence.
+"""Parameter store: typed values with range checks, extra parameters registered at start, persistence.
 
-API: ``ParamStore(definitions=DEFINITIONS, path=None)``.
-- ``register_float(name, default, min, max, description, unit="")`` adds a REAL32
-  parameter at start (e.g. every gain of ``autopilot.control.gain_defaults(name)``); a value
+API: ``ParamStore(definitions=None, path=None)`` (None: every built-in declaration, ``all_params()``).
+- ``register(declaration)`` / ``register_float(name, default, min, max, description, unit="")``
+  add a parameter at start (e.g. every gain of ``autopilot.control.gain_params(name)``); a value
   saved earlier for it is applied on registration (a refused one gives a warning string).
-- ``get(name)`` / ``store[name]`` (int for INT32, float32-rounded float for REAL32),
-  ``definition(name)``, ``index(name)``, ``name_at(index)``, ``len(store)``, ``names()``.
+- ``get(name)`` / ``store[name]`` (int for INT32, float32-rounded float for REAL32; KeyError for
+  an undeclared name), ``definition(name)``, ``definitions()``, ``index(name)``, ``name_at(index)``,
+  ``len(store)``, ``names()``.
 - ``set(name, value) -> str | None``: None when stored, else why it was refused (the old
   value stays). Stored changes are saved to ``path`` at once and callbacks given to
   ``subscribe(fn(name, value))`` are called.
 - ``load() -> list[str]``: reads ``path`` (JSON ``{"params": {name: value}}``, the values
   that differ from their defaults), applies valid values and returns warnings for the rest;
   an unreadable file is renamed ``<path>.corrupt`` so nothing is lost.
-- ``home() -> geo.Home`` and ``fence() -> items.Fence`` from QSP_HOME_* and GF_MAX_*.
 """
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Callable
 
-from common.geo import Home
-from common.mission_items import Fence
+from autopilot.param_source import typed_value as _typed
 from autopilot.persist import read_json, write_json_atomically
+from common.param_def import ParamDef
+from common.param_encoding import REAL32
 
-from .definitions import DEFINITIONS, ParamDef
-from common.param_encoding import INT32, REAL32, float32
-
-
-def _typed(d: ParamDef, value: float) -> float:
-    """value as the parameter's Python type (int, or float rounded to float32)."""
-    return int(value) if d.type == INT32 else float32(value)
+from .declarations import all_params
 
 
 class ParamStore:
     """All parameters of one autopilot instance, in a fixed order (the wire index)."""
 
-    def __init__(self, definitions: tuple[ParamDef, ...] = DEFINITIONS, path: str | Path | None = None) -> None:
+    def __init__(self, definitions: tuple[ParamDef, ...] | None = None, path: str | Path | None = None) -> None:
         self.path = Path(path) if path is not None else None
         self._defs: dict[str, ParamDef] = {}
         self._values: dict[str, float] = {}
         self._order: list[str] = []
         self._saved: dict[str, float] = {}  # loaded from file, for parameters not registered yet
         self._subscribers: list[Callable[[str, float], None]] = []
-        for d in definitions:
+        for d in all_params() if definitions is None else definitions:
             self._add(d)
 
     # -- definitions ---------------------------------------------------------------------
@@ -62,6 +57,11 @@ class ParamStore:
             return None
         return f"saved {d.name} = {saved!r} {why}; default {d.default:g} used"
 
+    def register(self, d: ParamDef) -> str | None:
+        """Add a declared parameter; returns a warning if its saved value is refused (ValueError if the name
+        is taken)."""
+        return self._add(d)
+
     def register_float(self, name: str, default: float, min: float, max: float,
                        description: str, unit: str = "") -> str | None:
         """Add a REAL32 parameter; returns a warning if its saved value is refused.
@@ -73,6 +73,10 @@ class ParamStore:
     def definition(self, name: str) -> ParamDef:
         """Definition of the parameter (KeyError if unknown)."""
         return self._defs[name]
+
+    def definitions(self) -> list[ParamDef]:
+        """Every declaration, in wire-index order."""
+        return [self._defs[n] for n in self._order]
 
     def names(self) -> list[str]:
         """Parameter names in wire-index order."""
@@ -123,14 +127,6 @@ class ParamStore:
     def subscribe(self, fn: Callable[[str, float], None]) -> None:
         """Call fn(name, value) after each stored change."""
         self._subscribers.append(fn)
-
-    def home(self) -> Home:
-        """Home position from QSP_HOME_LAT / _LON (degE7) and QSP_HOME_ALT (m AMSL)."""
-        return Home(self["QSP_HOME_LAT"] * 1e-7, self["QSP_HOME_LON"] * 1e-7, self["QSP_HOME_ALT"])
-
-    def fence(self) -> Fence:
-        """Geofence from GF_MAX_HOR_DIST and GF_MAX_VER_DIST (m, 0 = off)."""
-        return Fence(self["GF_MAX_HOR_DIST"], self["GF_MAX_VER_DIST"])
 
     # -- persistence ---------------------------------------------------------------------
     def save(self) -> None:

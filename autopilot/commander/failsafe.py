@@ -1,0 +1,161 @@
+"""Failsafes as PX4's commander failsafe framework has them: conditions in, the highest-precedence action
+out (pure). Offboard setpoint loss, GCS link loss and the geofence; each raises once until it clears."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+
+from autopilot.control.base import Vec3
+from autopilot.param_source import ParamSource
+from common.mission_items import Fence
+from common.param_def import ParamDef, enum_param, int_param, real_param
+
+
+class FailsafeAction(IntEnum):
+    """What a failsafe does; a higher value takes precedence (as PX4's failsafe actions)."""
+
+    NONE = 0
+    WARN = 1  #: say it only
+    HOLD = 2
+    RTL = 3
+    LAND = 4
+
+
+class Failsafe(IntEnum):
+    """A failsafe condition."""
+
+    OFFBOARD_LOSS = 0
+    GCS_LOSS = 1
+    GEOFENCE = 2
+
+
+ACTION_TEXT: dict[FailsafeAction, str] = {FailsafeAction.NONE: "none", FailsafeAction.WARN: "warning",
+                                          FailsafeAction.HOLD: "hold", FailsafeAction.RTL: "return",
+                                          FailsafeAction.LAND: "land"}
+REASON_TEXT: dict[Failsafe, str] = {Failsafe.OFFBOARD_LOSS: "offboard setpoints lost",
+                                    Failsafe.GCS_LOSS: "GCS link lost", Failsafe.GEOFENCE: "geofence breached"}
+_BY_LABEL: dict[str, FailsafeAction] = {"disabled": FailsafeAction.NONE, "none": FailsafeAction.NONE,
+                                        "warning": FailsafeAction.WARN, "hold": FailsafeAction.HOLD,
+                                        "return": FailsafeAction.RTL, "land": FailsafeAction.LAND}
+
+#: the action parameters' values (PX4's numbering), each label one of _BY_LABEL's
+OFFBOARD_LOSS_ACTIONS = {0: "land", 1: "hold", 2: "return"}
+LINK_LOSS_ACTIONS = {0: "disabled", 1: "hold", 2: "return", 3: "land"}
+GEOFENCE_ACTIONS = {0: "none", 1: "warning", 2: "hold", 3: "return", 5: "land"}
+
+GEOFENCE_PARAMS: tuple[ParamDef, ...] = (
+    real_param("GF_MAX_HOR_DIST", 500.0, 0.0, 10000.0, "m", "Geofence: horizontal distance from home (0: off)"),
+    real_param("GF_MAX_VER_DIST", 120.0, 0.0, 10000.0, "m", "Geofence: height above home (0: off)"),
+    enum_param("GF_ACTION", 2, GEOFENCE_ACTIONS, "Geofence breach action: 0 none, 1 warning, 2 hold, 3 return, 5 land"),
+)
+PARAMS: tuple[ParamDef, ...] = (
+    enum_param("COM_OBL_ACT", 1, OFFBOARD_LOSS_ACTIONS, "Offboard loss action: 0 land, 1 hold, 2 return"),
+    int_param("COM_DL_LOSS_T", 10, 5, 300, "s", "GCS link (heartbeat) loss timeout"),
+    enum_param("NAV_DLL_ACT", 0, LINK_LOSS_ACTIONS, "GCS link loss action: 0 disabled, 1 hold, 2 return, 3 land"),
+) + GEOFENCE_PARAMS
+
+
+def _action(labels: dict[int, str], value: float) -> FailsafeAction:
+    return _BY_LABEL[labels[int(value)]]
+
+
+@dataclass(frozen=True, slots=True)
+class FailsafeConfig:
+    """Failsafe tunables (SI units), from the parameters above."""
+
+    offboard_loss_action: FailsafeAction  #: COM_OBL_ACT
+    gcs_timeout: float  #: s without a GCS HEARTBEAT on both clocks (COM_DL_LOSS_T)
+    gcs_loss_action: FailsafeAction  #: NAV_DLL_ACT (NONE: disabled)
+    fence_xy: float  #: m from home horizontally, 0: off (GF_MAX_HOR_DIST)
+    fence_z: float  #: m above home, 0: off (GF_MAX_VER_DIST)
+    fence_action: FailsafeAction  #: GF_ACTION
+
+    @staticmethod
+    def from_params(p: ParamSource) -> FailsafeConfig:
+        """The configuration the parameters set."""
+        return FailsafeConfig(
+            offboard_loss_action=_action(OFFBOARD_LOSS_ACTIONS, p["COM_OBL_ACT"]),
+            gcs_timeout=float(p["COM_DL_LOSS_T"]), gcs_loss_action=_action(LINK_LOSS_ACTIONS, p["NAV_DLL_ACT"]),
+            fence_xy=p["GF_MAX_HOR_DIST"], fence_z=p["GF_MAX_VER_DIST"],
+            fence_action=_action(GEOFENCE_ACTIONS, p["GF_ACTION"]))
+
+    @property
+    def fence_enabled(self) -> bool:
+        """A limit is set and the breach action does something."""
+        return self.fence_action != FailsafeAction.NONE and (self.fence_xy > 0 or self.fence_z > 0)
+
+    def outside_fence(self, pos: Vec3, home: Vec3) -> bool:
+        """Whether pos (m, ENU) is beyond a set limit about home."""
+        return ((self.fence_xy > 0 and math.hypot(pos[0] - home[0], pos[1] - home[1]) > self.fence_xy)
+                or (self.fence_z > 0 and pos[2] - home[2] > self.fence_z))
+
+
+def fence_from_params(p: ParamSource) -> Fence:
+    """The geofence missions are checked against (m, 0 = off)."""
+    return Fence(p["GF_MAX_HOR_DIST"], p["GF_MAX_VER_DIST"])
+
+
+@dataclass(frozen=True, slots=True)
+class FailsafeConditions:
+    """The failsafe conditions this frame."""
+
+    offboard_lost: bool = False
+    gcs_lost: bool = False
+    outside_fence: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class FailsafeDecision:
+    """The action to run (the highest of the newly raised ones) and each newly raised failsafe with its action."""
+
+    action: FailsafeAction
+    raised: tuple[tuple[Failsafe, FailsafeAction], ...]
+
+
+class FailsafeEvaluator:
+    """A condition raises its failsafe once, when it starts and its action is not NONE; it is raised again
+    only after it cleared."""
+
+    def __init__(self) -> None:
+        self._raised = [False, False, False]
+
+    def is_raised(self, kind: Failsafe) -> bool:
+        """Whether the failsafe is raised (its condition holds since it was)."""
+        return self._raised[int(kind)]
+
+    def clear(self, kind: Failsafe) -> None:
+        """Clear a failsafe whose condition ended between frames (a GCS heartbeat)."""
+        self._raised[int(kind)] = False
+
+    def update(self, c: FailsafeConditions, config: FailsafeConfig) -> FailsafeDecision:
+        """The decision for this frame's conditions."""
+        raised: list[tuple[Failsafe, FailsafeAction]] = []
+        for kind, holds, action in ((Failsafe.OFFBOARD_LOSS, c.offboard_lost, config.offboard_loss_action),
+                                    (Failsafe.GCS_LOSS, c.gcs_lost, config.gcs_loss_action),
+                                    (Failsafe.GEOFENCE, c.outside_fence, config.fence_action)):
+            active = holds and action != FailsafeAction.NONE
+            if active and not self._raised[int(kind)]:
+                raised.append((kind, action))
+            self._raised[int(kind)] = active
+        top = FailsafeAction.NONE
+        for _, action in raised:
+            if action > top:
+                top = action
+        return FailsafeDecision(top, tuple(raised))
+
+
+class LinkMonitor:
+    """When a ground station's HEARTBEAT last came, on both clocks (s)."""
+
+    def __init__(self) -> None:
+        self.t: float | None = None  #: simulated s (None: never heard)
+        self.wall = -math.inf  #: wall s
+
+    def heard(self, now: float, wall: float) -> None:
+        """A HEARTBEAT came."""
+        self.t, self.wall = now, wall
+
+    def lost(self, now: float, wall: float, timeout: float) -> bool:
+        """Heard once, then silent for timeout (s) on both clocks."""
+        return self.t is not None and now - self.t > timeout and wall - self.wall > timeout
