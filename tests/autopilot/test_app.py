@@ -4,7 +4,7 @@ import math
 from pymavlink.dialects.v20 import common as M
 
 from autopilot.app import Autopilot, AutopilotConfig
-from autopilot.commander import Setpoint
+from autopilot.commander import FailsafeAction, Setpoint
 from autopilot.control import Command, Controller
 from common.link.channel import MavChannel
 from common.link.fast_codec import FastCodec
@@ -78,7 +78,7 @@ def test_simulator_time_going_back_is_reported():
     ap.commander.offboard_setpoint(Setpoint(pos=(1.0, 1.0, 2.0)), 0.0)
     ap.on_sim_datagram(enc.encode(1000, plant), 0.1)
     assert actuator_msgs(sim_t)[-1].time_usec == 1000
-    assert ap.commander.armed and ap.commander._sp is None  # booted armed: armed again, old setpoint forgotten
+    assert ap.commander.armed and ap.commander.nav.setpoints.sp is None  # booted armed: armed again, old setpoint forgotten
     mav = M.MAVLink(None, 255, 190)
     texts = [m.text for d in gcs_t.sent for m in mav.parse_buffer(d) or [] if m.get_type() == "STATUSTEXT"]
     assert any("went back" in t for t in texts)
@@ -120,7 +120,7 @@ def test_every_law_s_gains_are_parameters_at_boot_and_switching_law_keeps_the_co
 
 def test_offboard_loss_holds_by_default():
     ap, *_ = make()
-    assert ap.params["COM_OBL_ACT"] == 1 and ap.commander.config.offboard_loss_action == "hold"
+    assert ap.params["COM_OBL_ACT"] == 1 and ap.commander.config.failsafe.offboard_loss_action == FailsafeAction.HOLD
 
 
 def test_cable_force_estimate_starts_afresh_once_the_motors_stop_flying():

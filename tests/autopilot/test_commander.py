@@ -2,6 +2,8 @@
 import math
 
 from autopilot.commander import Commander, CommanderConfig, Landed, Motors, Result, Setpoint, VehicleState
+from autopilot.commander.auto_disarm import DISARM_PREFLIGHT_S
+from autopilot.params import ParamStore
 from common.modes import Mode
 
 DT = 0.001
@@ -45,7 +47,7 @@ class IdealVehicle:
 
 
 def flying(alt=2.0):
-    cmd = Commander(CommanderConfig())
+    cmd = Commander(CommanderConfig.from_params(ParamStore()))  # what the vehicle flies
     v = IdealVehicle(cmd)
     assert cmd.arm(v.wall)[0] == Result.ACCEPTED
     assert cmd.takeoff(GROUND + alt, v.wall)[0] == Result.ACCEPTED
@@ -114,7 +116,7 @@ def test_takeoff_requested_before_arming_starts_on_arming():
     assert v.out.motors == Motors.OFF and v.pos[2] == GROUND
     cmd.arm(v.wall)
     assert v.run(20.0, until=lambda: cmd.mode == Mode.LOITER)
-    assert abs(v.pos[2] - (GROUND + cmd.config.takeoff_alt)) < 0.06
+    assert abs(v.pos[2] - (GROUND + cmd.config.navigator.takeoff_alt)) < 0.06
 
 
 def test_descent_speed_and_no_step_in_reference():
@@ -127,14 +129,14 @@ def test_descent_speed_and_no_step_in_reference():
         if last is not None:
             assert math.dist(last, v.out.ref.vel) < 0.01  # velocity continuous
         last = v.out.ref.vel
-    assert min(vz) >= -cmd.config.land_speed - 1e-9 and abs(vz[-1] + cmd.config.land_speed) < 1e-4
+    assert min(vz) >= -cmd.config.navigator.limits.land_speed - 1e-9 and abs(vz[-1] + cmd.config.navigator.limits.land_speed) < 1e-4
 
 
 def test_preflight_auto_disarm():
     cmd = Commander()
     v = IdealVehicle(cmd)
     cmd.arm(v.wall)
-    assert not v.run(cmd.config.disarm_preflight - 0.5, until=lambda: not cmd.armed)
+    assert not v.run(DISARM_PREFLIGHT_S - 0.5, until=lambda: not cmd.armed)
     assert v.run(1.0, until=lambda: not cmd.armed)
 
 
@@ -147,7 +149,7 @@ def test_reposition_and_rtl():
     assert cmd.rtl()[0] == Result.ACCEPTED and cmd.mode == Mode.RTL
     top = [0.0]
     v.run(30.0, until=lambda: top.__setitem__(0, max(top[0], v.pos[2])) or not cmd.armed)
-    assert top[0] >= GROUND + cmd.config.rtl_alt - 0.01  # climbed to the return altitude first
+    assert top[0] >= GROUND + cmd.config.navigator.rtl_alt - 0.01  # climbed to the return altitude first
     assert not cmd.armed and math.hypot(v.pos[0], v.pos[1]) < 0.05 and v.pos[2] == GROUND
 
 
@@ -187,7 +189,7 @@ def test_offboard_loss_needs_both_clocks():
     cmd, v = flying()
     cmd.offboard_setpoint(Setpoint(pos=v.pos), v.wall)
     cmd.set_mode(Mode.OFFBOARD, v.wall)
-    t = cmd.config.offboard_timeout
+    t = cmd.config.navigator.offboard_timeout
     # fast lockstep: 3 s of simulated time in 0.3 s of wall time -> not lost
     v.run(3 * t, wall_rate=0.1)
     assert cmd.mode == Mode.OFFBOARD
@@ -215,15 +217,23 @@ def test_set_mode_is_idempotent_and_mission_needs_a_mission():
     assert v.texts() == ["Mode: POSCTL"]
 
 
+def configured(**params):
+    """A configuration from the parameter store with these parameters set."""
+    store = ParamStore()
+    for name, value in params.items():
+        assert store.set(name, value) is None
+    return CommanderConfig.from_params(store)
+
+
 def test_gcs_link_loss_needs_both_clocks_and_an_action():
     cmd, v = flying()
-    cmd.configure(CommanderConfig(gcs_timeout=2.0, gcs_loss_action="return"))
-    v.run(5.0)
+    cmd.configure(configured(COM_DL_LOSS_T=5, NAV_DLL_ACT=2))  # lost after 5 s: return
+    v.run(6.0)
     assert cmd.mode == Mode.LOITER  # no GCS heard yet: nothing to lose
     cmd.gcs_heartbeat(v.wall)
-    v.run(5.0, wall_rate=0.1)  # fast lockstep: 0.5 s of wall time
+    v.run(10.0, wall_rate=0.1)  # fast lockstep: 1 s of wall time
     assert cmd.mode == Mode.LOITER
-    v.run(2.0, wall_rate=1.0)
+    v.run(5.0, wall_rate=1.0)
     assert cmd.mode == Mode.RTL and any("GCS link lost" in t for t in v.texts())
     cmd.gcs_heartbeat(v.wall)
     assert v.texts() == ["GCS link regained"]
@@ -231,11 +241,13 @@ def test_gcs_link_loss_needs_both_clocks_and_an_action():
 
 def test_geofence_breach_holds():
     cmd, v = flying()
-    cmd.configure(CommanderConfig(fence_xy=3.0, fence_action="hold"))
-    cmd.reposition((10.0, 0.0, math.nan))
-    v.run(10.0)
+    cmd.configure(configured(GF_MAX_HOR_DIST=3.0, GF_ACTION=2))  # hold
+    cmd.reposition((20.0, 0.0, math.nan))
+    v.run(15.0)
     assert any("geofence" in t for t in v.texts())
-    assert cmd.mode == Mode.LOITER and 3.0 < v.pos[0] < 6.0  # stopped within its braking distance, not at 10 m
+    lim = cmd.config.navigator.limits
+    braking = lim.speed_xy ** 2 / lim.acc  # from full speed at half the acceleration limit
+    assert cmd.mode == Mode.LOITER and 3.0 < v.pos[0] < 3.0 + braking + 0.5  # stopped within it, not at 20 m
 
 
 def test_mission_from_the_ground_takeoff_waypoint_land():

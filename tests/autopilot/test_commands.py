@@ -52,7 +52,7 @@ def test_arm_takeoff_amsl_and_modes():
     amsl = DEFAULT_HOME.alt_m + 0.15 + 2.0  # 2 m above home, param7 AMSL as PX4's
     r = h.handle(long(M.MAV_CMD_NAV_TAKEOFF, math.nan, 0, 0, math.nan, math.nan, math.nan, amsl), 1.0)
     assert ack(r) == M.MAV_RESULT_ACCEPTED and cmd.mode == Mode.TAKEOFF
-    assert abs(cmd._takeoff_z - 2.15) < 1e-9
+    assert abs(cmd.nav.pending_takeoff() - 2.15) < 1e-9
     r = h.handle(long(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 2.0), 1.0)  # 2 m AMSL: underground
     assert ack(r) == M.MAV_RESULT_DENIED and "too low" in cmd.events[-1][1]
     r = h.handle(long(M.MAV_CMD_DO_SET_MODE, 1.0, 4.0, 3.0), 1.0)
@@ -72,7 +72,7 @@ def test_reposition_command_int_global_frame():
                                       -1.0, 1.0, 0.0, math.nan, round(lat * 1e7), round(lon * 1e7), alt)
     m._header = M.MAVLink_header(m.id, srcSystem=255, srcComponent=190)
     assert ack(h.handle(m, 1.0)) == M.MAV_RESULT_ACCEPTED
-    tx, ty, tz = cmd.gen.target
+    tx, ty, tz = cmd.nav.gen.target
     assert abs(tx - 10.0) < 0.02 and abs(ty + 5.0) < 0.02 and abs(tz - 3.0) < 1e-3
     assert cmd.mode == Mode.LOITER
 
@@ -91,15 +91,15 @@ def test_message_interval_and_request():
 
 def test_change_speed_sets_the_current_leg_speed_capped_and_refuses_bad_values():
     cmd, sched, h = setup()
-    limit = cmd.gen.limits.speed_xy
+    limit = cmd.nav.gen.limits.speed_xy
     assert ack(h.handle(long(M.MAV_CMD_DO_CHANGE_SPEED, 1.0, 0.7), 1.0)) == M.MAV_RESULT_ACCEPTED
-    assert cmd.gen.speed_xy == 0.7
+    assert cmd.nav.gen.speed_xy == 0.7
     assert ack(h.handle(long(M.MAV_CMD_DO_CHANGE_SPEED, 1.0, -1.0), 1.0)) == M.MAV_RESULT_ACCEPTED
-    assert cmd.gen.speed_xy == 0.7  # -1: no change
+    assert cmd.nav.gen.speed_xy == 0.7  # -1: no change
     assert ack(h.handle(long(M.MAV_CMD_DO_CHANGE_SPEED, 0.0, 99.0), 1.0)) == M.MAV_RESULT_ACCEPTED
-    assert cmd.gen.speed_xy == limit  # capped at MPC_XY_VEL_MAX
+    assert cmd.nav.gen.speed_xy == limit  # capped at MPC_XY_VEL_MAX
     assert ack(h.handle(long(M.MAV_CMD_DO_CHANGE_SPEED, 3.0, 0.3), 1.0)) == M.MAV_RESULT_ACCEPTED
-    assert cmd.gen.speed_down == 0.3
+    assert cmd.nav.gen.speed_down == 0.3
     for p1, p2 in ((1.0, 0.0), (1.0, math.nan), (2.0, 1.0), (math.nan, 1.0)):
         assert ack(h.handle(long(M.MAV_CMD_DO_CHANGE_SPEED, p1, p2), 1.0)) == M.MAV_RESULT_DENIED
-    assert cmd.gen.speed_xy == limit and "Change speed" in cmd.events[-1][1]
+    assert cmd.nav.gen.speed_xy == limit and "Change speed" in cmd.events[-1][1]

@@ -2,7 +2,13 @@ import math
 
 import pytest
 
+from dataclasses import replace
+
+from autopilot import trajectory
+from autopilot.param_source import declared_defaults
 from autopilot.trajectory import TrajectoryGenerator, TrajectoryLimits
+
+DEFAULT_LIMITS = TrajectoryLimits.from_params(declared_defaults(trajectory.PARAMS))  # the vehicle's
 
 DT = 0.001
 
@@ -16,7 +22,7 @@ def fly(gen, seconds):
 
 @pytest.mark.parametrize("target", [(10.0, 0.0, 0.0), (0.0, 0.0, 3.0), (0.0, 0.0, -2.0), (4.0, -3.0, 2.0), (0.2, 0.1, 0.0)])
 def test_reaches_target_within_limits_without_overshoot(target):
-    lim = TrajectoryLimits()
+    lim = DEFAULT_LIMITS
     gen = TrajectoryGenerator(lim)
     gen.reset((0.0, 0.0, 0.0))
     gen.set_target(target)
@@ -33,7 +39,7 @@ def test_reaches_target_within_limits_without_overshoot(target):
 
 
 def test_reference_is_continuous_and_consistent():
-    lim = TrajectoryLimits()
+    lim = DEFAULT_LIMITS
     gen = TrajectoryGenerator(lim)
     gen.reset((0.0, 0.0, 0.0))
     gen.set_target((5.0, 5.0, 2.0))
@@ -47,7 +53,7 @@ def test_reference_is_continuous_and_consistent():
 
 
 def test_brakes_from_initial_velocity_and_holds():
-    gen = TrajectoryGenerator()
+    gen = TrajectoryGenerator(DEFAULT_LIMITS)
     gen.reset((0.0, 0.0, 2.0), vel=(2.0, 0.0, 0.0))
     stop = gen.stopping_point()
     assert stop[0] > 0.5  # it keeps going while braking
@@ -57,7 +63,7 @@ def test_brakes_from_initial_velocity_and_holds():
 
 
 def test_speed_override_and_yaw_slew():
-    lim = TrajectoryLimits(yaw_rate=1.0)
+    lim = replace(DEFAULT_LIMITS, yaw_rate=1.0)
     gen = TrajectoryGenerator(lim)
     gen.reset((0.0, 0.0, 0.0), yaw=0.0)
     gen.set_target((20.0, 0.0, 0.0), yaw=math.pi / 2, speed_xy=0.5, speed_down=0.2)

@@ -4,12 +4,14 @@ import math
 
 import pytest
 
-from autopilot.params import CONTROLLERS, DEFINITIONS, INT32, REAL32, ParamStore
+from autopilot.home import home_from_params
+from autopilot.param_binding import CONTROLLERS
+from autopilot.params import INT32, REAL32, ParamStore, all_params
 from common.param_encoding import float32
 
 
 def test_definitions_are_wire_ready():
-    names = [d.name for d in DEFINITIONS]
+    names = [d.name for d in all_params()]
     assert len(names) == len(set(names)) and all(len(n) <= 16 for n in names)
     for required in ("MIS_TAKEOFF_ALT", "MPC_XY_VEL_MAX", "MPC_Z_VEL_MAX_UP", "MPC_Z_VEL_MAX_DN",
                      "MPC_ACC_HOR", "MPC_ACC_UP_MAX", "COM_OF_LOSS_T", "COM_OBL_ACT", "COM_DL_LOSS_T",
@@ -19,7 +21,7 @@ def test_definitions_are_wire_ready():
     store = ParamStore()
     assert store.definition("QSP_CTRL").type == INT32 and store.definition("MPC_ACC_HOR").type == REAL32
     assert CONTROLLERS == {0: "nftsmc", 1: "pid-lqr", 2: "energy", 3: "lsmc"}
-    home = store.home()
+    home = home_from_params(store)
     assert (home.lat_deg, home.lon_deg, home.alt_m) == pytest.approx((47.397742, 8.545594, 488.0), abs=1e-9)
 
 
@@ -98,5 +100,5 @@ def test_register_float_refuses_bad_definitions():
 def test_every_parameter_is_documented():
     from pathlib import Path
     doc = (Path(__file__).parents[2] / "docs" / "parameters.md").read_text()
-    missing = [d.name for d in DEFINITIONS if f"| `{d.name}` |" not in doc]
+    missing = [d.name for d in all_params() if f"| `{d.name}` |" not in doc]
     assert missing == []
