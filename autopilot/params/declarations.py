@@ -10,17 +10,24 @@ The controllers' gains are registered after these (`autopilot.param_binding.regi
 """
 from __future__ import annotations
 
+from types import ModuleType
+
 from autopilot import home, param_binding, trajectory
 from autopilot.commander import auto_disarm, failsafe
 from autopilot.navigator import mission, offboard, rtl, takeoff
 from common.param_def import ParamDef
 
-_MODULES = (param_binding, home, takeoff, trajectory, mission, rtl, auto_disarm, offboard, failsafe)
+#: the declaring modules in wire order, with the group a ground station shows their parameters in
+DECLARING: tuple[tuple[ModuleType, str], ...] = (
+    (param_binding, "Controller"), (home, "Home"), (takeoff, "Mission"),
+    (trajectory, "Multicopter Position Control"), (mission, "Mission"), (rtl, "Return Mode"),
+    (auto_disarm, "Commander"), (offboard, "Commander"), (failsafe, "Commander"),
+)
 
 
 def all_params() -> tuple[ParamDef, ...]:
     """The built-in parameters' declarations, in wire-index order (ValueError if a name is declared twice)."""
-    out: list[ParamDef] = [d for module in _MODULES for d in module.PARAMS]
+    out: list[ParamDef] = [d for module, _ in DECLARING for d in module.PARAMS]
     seen: set[str] = set()
     for d in out:
         if d.name in seen:
@@ -29,17 +36,9 @@ def all_params() -> tuple[ParamDef, ...]:
     return tuple(out)
 
 
-def group_of(name: str) -> str:
-    """The group a built-in parameter is shown in (the module that declares it), '' if none does."""
-    for module in _MODULES:
+def declaring_module(name: str) -> tuple[str, str] | None:
+    """(module name, group) of the module declaring built-in parameter `name`, or None."""
+    for module, group in DECLARING:
         if any(d.name == name for d in module.PARAMS):
-            return GROUPS[module.__name__]
-    return ""
-
-
-GROUPS: dict[str, str] = {
-    param_binding.__name__: "Controller", home.__name__: "Home", takeoff.__name__: "Mission",
-    trajectory.__name__: "Multicopter Position Control", mission.__name__: "Mission",
-    rtl.__name__: "Return Mode", auto_disarm.__name__: "Commander", offboard.__name__: "Commander",
-    failsafe.__name__: "Commander",
-}
+            return module.__name__, group
+    return None
