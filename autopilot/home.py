@@ -1,11 +1,10 @@
 """Home: where the local frame's origin (world ENU 0, 0, 0) is on the globe."""
 from __future__ import annotations
 
+from autopilot.param_source import ParamSource
 from common.geo import Home
 from common.param_def import ParamDef, real_param
 from common.param_encoding import INT32
-
-from autopilot.param_source import ParamSource
 
 #: latitude and longitude are INT32 degE7: a REAL32 latitude is good to about 0.4 m only
 PARAMS: tuple[ParamDef, ...] = (

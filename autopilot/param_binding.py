@@ -2,7 +2,12 @@
 law's gains (declared by `autopilot.control.gain_params`)."""
 from __future__ import annotations
 
-from autopilot.control import CONTROLLER_NAMES, DEFAULT_CONTROLLER, gain_defaults, gain_params
+from autopilot.control import (
+    CONTROLLER_NAMES,
+    DEFAULT_CONTROLLER,
+    gain_defaults,
+    gain_params,
+)
 from autopilot.param_source import ParamSource
 from common.param_def import ParamDef, enum_param
 

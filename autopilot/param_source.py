@@ -6,7 +6,8 @@ the defaults is the one the vehicle boots with. Both raise KeyError on an undecl
 """
 from __future__ import annotations
 
-from typing import Iterable, Protocol
+from collections.abc import Iterable
+from typing import Protocol
 
 from common.param_def import ParamDef
 from common.param_encoding import INT32, float32

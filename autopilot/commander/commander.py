@@ -15,10 +15,23 @@ from enum import IntEnum
 
 from autopilot.commander import auto_disarm, failsafe
 from autopilot.commander.auto_disarm import AutoDisarm
-from autopilot.commander.failsafe import (ACTION_TEXT, REASON_TEXT, Failsafe, FailsafeAction, FailsafeConditions,
-                                          FailsafeConfig, FailsafeEvaluator, LinkMonitor)
+from autopilot.commander.failsafe import (
+    ACTION_TEXT,
+    REASON_TEXT,
+    Failsafe,
+    FailsafeAction,
+    FailsafeConditions,
+    FailsafeConfig,
+    FailsafeEvaluator,
+    LinkMonitor,
+)
 from autopilot.commander.land_detector import LandDetector
-from autopilot.commander.prearm import PREARM_TEXT, PrearmFailure, at_rest, prearm_failure
+from autopilot.commander.prearm import (
+    PREARM_TEXT,
+    PrearmFailure,
+    at_rest,
+    prearm_failure,
+)
 from autopilot.control.base import Reference, Vec3
 from autopilot.mission.executor import MissionExecutor
 from autopilot.navigator import navigator

@@ -140,8 +140,7 @@ class FailsafeEvaluator:
             self._raised[int(kind)] = active
         top = FailsafeAction.NONE
         for _, action in raised:
-            if action > top:
-                top = action
+            top = max(top, action)
         return FailsafeDecision(top, tuple(raised))
 
 

@@ -9,5 +9,21 @@ from autopilot.navigator.offboard import Offboard, SetpointInput
 from autopilot.navigator.rtl import Rtl, RtlPhase
 from autopilot.navigator.takeoff import MIN_TAKEOFF_ALT, Takeoff
 
-__all__ = ["PARAMS", "Goto", "Hold", "Land", "MIN_TAKEOFF_ALT", "MissionConfig", "MissionNav", "NavContext",
-           "Navigator", "NavigatorConfig", "NavigatorMode", "Offboard", "Rtl", "RtlPhase", "SetpointInput", "Takeoff"]
+__all__ = [
+           "MIN_TAKEOFF_ALT",
+           "PARAMS",
+           "Goto",
+           "Hold",
+           "Land",
+           "MissionConfig",
+           "MissionNav",
+           "NavContext",
+           "Navigator",
+           "NavigatorConfig",
+           "NavigatorMode",
+           "Offboard",
+           "Rtl",
+           "RtlPhase",
+           "SetpointInput",
+           "Takeoff",
+]

@@ -14,4 +14,4 @@ from .declarations import all_params
 from .protocol import ParamServer
 from .store import ParamStore
 
-__all__ = ["ParamDef", "INT32", "REAL32", "all_params", "from_wire", "to_wire", "ParamServer", "ParamStore"]
+__all__ = ["INT32", "REAL32", "ParamDef", "ParamServer", "ParamStore", "all_params", "from_wire", "to_wire"]

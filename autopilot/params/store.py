@@ -6,7 +6,7 @@ API: ``ParamStore(definitions=None, path=None)`` (None: every built-in declarati
   saved earlier for it is applied on registration (a refused one gives a warning string).
 - ``get(name)`` / ``store[name]`` (int for INT32, float32-rounded float for REAL32; KeyError for
   an undeclared name), ``definition(name)``, ``definitions()``, ``index(name)``, ``name_at(index)``,
-  ``len(store)``, ``names()``.
+  ``len(store)``, ``names()``; ``home()`` and ``fence()`` (built by the modules declaring them).
 - ``set(name, value) -> str | None``: None when stored, else why it was refused (the old
   value stays). Stored changes are saved to ``path`` at once and callbacks given to
   ``subscribe(fn(name, value))`` are called.
@@ -19,8 +19,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
+from autopilot.commander.failsafe import fence_from_params
+from autopilot.home import home_from_params
 from autopilot.param_source import typed_value as _typed
 from autopilot.persist import read_json, write_json_atomically
+from common.geo import Home
+from common.mission_items import Fence
 from common.param_def import ParamDef
 from common.param_encoding import REAL32
 
@@ -127,6 +131,14 @@ class ParamStore:
     def subscribe(self, fn: Callable[[str, float], None]) -> None:
         """Call fn(name, value) after each stored change."""
         self._subscribers.append(fn)
+
+    def home(self) -> Home:
+        """Home from QSP_HOME_* (`autopilot.home.home_from_params`)."""
+        return home_from_params(self)
+
+    def fence(self) -> Fence:
+        """The geofence from GF_MAX_* (`autopilot.commander.failsafe.fence_from_params`)."""
+        return fence_from_params(self)
 
     # -- persistence ---------------------------------------------------------------------
     def save(self) -> None:

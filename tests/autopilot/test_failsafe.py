@@ -4,7 +4,11 @@ import math
 import pytest
 
 from autopilot.commander import Failsafe, FailsafeAction, FailsafeConfig, PrearmFailure
-from autopilot.commander.failsafe import FailsafeConditions, FailsafeEvaluator, LinkMonitor
+from autopilot.commander.failsafe import (
+    FailsafeConditions,
+    FailsafeEvaluator,
+    LinkMonitor,
+)
 from autopilot.commander.prearm import prearm_failure
 from autopilot.params import ParamStore
 from autopilot.status import VehicleState
