@@ -196,7 +196,9 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         for ch, _ in channels:
             ch.transport.close()
-        channels[0][0].tlog.close()
+        tlog = channels[0][0].tlog
+        if tlog is not None:
+            tlog.close()
     return 0
 
 

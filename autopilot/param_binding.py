@@ -2,6 +2,8 @@
 law's gains (declared by `autopilot.control.gain_params`)."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from autopilot.control import (
     CONTROLLER_NAMES,
     DEFAULT_CONTROLLER,
@@ -10,6 +12,9 @@ from autopilot.control import (
 )
 from autopilot.param_source import ParamSource
 from common.param_def import ParamDef, enum_param
+
+if TYPE_CHECKING:  # the store gathers this module's declarations: no import at run time
+    from autopilot.params.store import ParamStore
 
 #: QSP_CTRL value -> law name, in the registry's order
 CONTROLLERS: dict[int, str] = dict(enumerate(CONTROLLER_NAMES))
@@ -41,8 +46,8 @@ def gain_declarations() -> tuple[ParamDef, ...]:
     return tuple(out.values())
 
 
-def register_gains(store) -> None:
-    """Register the gains of every control law in the store (a ParamStore), so the parameter list a GCS
+def register_gains(store: ParamStore) -> None:
+    """Register the gains of every control law in the store, so the parameter list a GCS
     fetched never changes when QSP_CTRL does."""
     for d in gain_declarations():
         if d.name not in store:
