@@ -1,7 +1,15 @@
 """The commander state machine against an ideal vehicle that follows its reference exactly."""
 import math
 
-from autopilot.commander import Commander, CommanderConfig, Landed, Motors, Result, Setpoint, VehicleState
+from autopilot.commander import (
+    Commander,
+    CommanderConfig,
+    Landed,
+    Motors,
+    Result,
+    Setpoint,
+    VehicleState,
+)
 from autopilot.commander.auto_disarm import DISARM_PREFLIGHT_S
 from autopilot.params import ParamStore
 from common.modes import Mode
@@ -253,7 +261,12 @@ def test_geofence_breach_holds():
 def test_mission_from_the_ground_takeoff_waypoint_land():
     from pymavlink.dialects.v20 import common as M
 
-    from autopilot.mission import DEFAULT_HOME, MissionExecutor, MissionItem, local_to_global
+    from autopilot.mission import (
+        DEFAULT_HOME,
+        MissionExecutor,
+        MissionItem,
+        local_to_global,
+    )
 
     cmd = Commander()
     ex = MissionExecutor(acceptance_radius=0.2, altitude_acceptance=0.2)
