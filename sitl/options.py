@@ -7,8 +7,9 @@ from dataclasses import dataclass
 
 from common.airframe import DEFAULT_PAYLOAD
 from common.ports import SIM_BASE
+from sitl.scenario import STARTS
 
-SCENARIOS = ("ground", "hover", "case1", "case2", "case3")
+SCENARIOS = ("ground", *STARTS)  #: --scenario names: landed, or one of the airborne starts
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,7 +115,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     init.add_argument("--scenario", choices=SCENARIOS, default=d.scenario,
                       help="ground: landed, load on the ground, cable slack (default); hover: airborne at --pos "
                            "with the load hanging still; case1, case3: the paper's start, all zero, no ground; "
-                           "case2: the paper's start with alpha = beta = 45 deg, no ground")
+                           "case2: the paper's start with alpha = beta = 45 deg, no ground; case2p: case2 with its swing "
+                           "pulse (2 rad/s^2 on both angles at 5-6 s)")
     init.add_argument("--pos", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
                       help="initial quadrotor position, m (default: the scenario's)")
     init.add_argument("--yaw", type=float, default=0.0, help="initial yaw psi, deg (ENU, 0 faces east; default 0)")
@@ -130,7 +132,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                       metavar=("START", "DUR", "FX", "FY", "FZ"), help="force pulse on the load, s and N (repeatable)")
     init.add_argument("--swing-pulse", type=float, nargs=4, action="append", default=[],
                       metavar=("START", "DUR", "A_ACC", "B_ACC"),
-                      help="swing-acceleration pulse, s and rad/s^2 (repeatable; the paper's case 2 variant: 5 1 2 2)")
+                      help="swing-acceleration pulse, s and rad/s^2 (repeatable; --scenario case2p has the paper's)")
 
 
 def from_namespace(ns: argparse.Namespace) -> SimOptions:
