@@ -1,4 +1,12 @@
-"""In-process closed loop: a scenario's plant driven by one controller.
+"""In-process closed loop: a scenario's plant driven by its controller, for one vehicle or a batch.
+
+`closed_loop` is the one loop. Per step it asks its vehicles to record the state, to compute
+a command from their measurements and to apply it; `Single` (one `Plant`, one controller:
+`qspse case`, `qspse paper`) and `Batch` (a `BatchPlant` of N vehicles with the batched form
+of their controllers: `qspse campaign`) do that, each as tightly as its plant allows. Both
+record the raw state only and derive the columns (angles, swing, cable, energies) after the
+run, or chunk by chunk, with the same numpy functions (`derive`), so a batch's figures are the
+single run's.
 
 Two plant setups: "paper" (the paper's: Euler attitude model, forward Euler at the scenario
 step, torques applied directly) and "rigid" (quaternion rigid body with motor lag,
@@ -6,24 +14,24 @@ semi-implicit Euler, the command turned into four clamped rotor speeds by the al
 
 The measurement is built from the plant's outputs (position, velocity, Euler angles, body
 rates, swing angles); the controller never sees the swing rates, the load mass or the cable
-tension. The hot loop records the raw state and the command only; the derived columns
-(angles, swing, cable, energies) are computed after the run with the numpy functions of
-`sitl.physics.batch`.
+tension.
 """
 from __future__ import annotations
 
 from array import array
 from dataclasses import dataclass
 from struct import Struct
+from typing import Callable, Protocol, Sequence
 
 import numpy as np
 
 from autopilot.control import Controller, Measurement, make_controller
-from qspse.scenarios import Scenario
-from sitl.physics import Plant
+from autopilot.control.base import Reference
+from autopilot.control.batch import batch_controller
 from common.allocation import rotors_from_wrench
-from sitl.physics.batch import (BatchParams, body_rates_from_euler_rates, cable_geometry, cable_tension,
-                                euler_from_quaternion, kinetic_energy, swing_of)
+from qspse.scenarios import Scenario
+from sitl.physics import Plant, PlantParams, Wind
+from sitl.physics import batch as bp
 
 SETUPS = {"paper": ("euler", "euler"), "rigid": ("rigid", "semi-implicit")}  #: setup -> (model, integrator)
 
@@ -31,6 +39,11 @@ SETUPS = {"paper": ("euler", "euler"), "rigid": ("rigid", "semi-implicit")}  #: 
 COLUMNS = ("t", "x", "y", "z", "x_ref", "y_ref", "z_ref", "phi", "theta", "psi",
            "alpha", "beta", "cable_length", "tension", "force_est", "length_est",
            "ke_quad", "ke_load", "ke_total", "thrust")
+#: the columns a batch keeps per vehicle: those the figures of qspse.metrics read
+BATCH_COLUMNS = ("x", "y", "z", "alpha", "beta", "cable_length", "tension", "force_est", "length_est",
+                 "ke_quad", "ke_load", "ke_total")
+#: rows a batch derives its columns from at once
+CHUNK_STEPS = 250
 
 
 @dataclass
@@ -42,19 +55,114 @@ class Trace:
     data: np.ndarray
 
     def __getitem__(self, name: str) -> np.ndarray:
-        """One column by name."""
+        """One column by name, shape (rows,)."""
         return self.data[:, COLUMNS.index(name)]
+
+    @property
+    def has_load(self) -> bool:
+        """True when a load hangs on the cable."""
+        return self.scenario.params.has_load
+
+
+@dataclass
+class BatchTrace:
+    """The recorded runs of a batch of N vehicles flying one scenario's task: columns of shape
+    (rows, N) per vehicle (BATCH_COLUMNS), (rows,) for "t" and (rows, 1) for the reference."""
+
+    scenario: Scenario
+    controller: str
+    columns: dict[str, np.ndarray]
+    has_load: np.ndarray  #: (N,) bool
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """One column by name."""
+        return self.columns[name]
+
+
+def setup_of(setup: str) -> tuple[str, str]:
+    """(attitude model, integrator) of a plant setup; ValueError for an unknown one."""
+    if setup not in SETUPS:
+        raise ValueError(f"unknown plant setup {setup!r}; known: {', '.join(SETUPS)}")
+    return SETUPS[setup]
+
+
+class Vehicles(Protocol):
+    """One vehicle or a batch in the closed loop."""
+
+    def record(self, ref: Reference) -> None:
+        """Keep this step's state, reference point and controller estimates."""
+
+    def command(self, t: float, ref: Reference) -> object:
+        """The controllers' command for the measurements now, at time t (s)."""
+
+    def actuate(self, command: object) -> None:
+        """Apply a command for one step."""
+
+
+def closed_loop(vehicles: Vehicles, reference: Callable[[float], Reference], steps: int, dt: float) -> None:
+    """Fly `steps` steps of dt seconds tracking reference(t); the state is recorded before each
+    step and once after the last (steps + 1 rows)."""
+    record, command, actuate = vehicles.record, vehicles.command, vehicles.actuate
+    for i in range(steps):
+        t = i * dt
+        ref = reference(t)
+        record(ref)
+        actuate(command(t, ref))
+    record(reference(steps * dt))
 
 
 def make_plant(sc: Scenario, setup: str = "paper") -> Plant:
     """The plant of a scenario in one of SETUPS, reset to the scenario's initial state."""
-    if setup not in SETUPS:
-        raise ValueError(f"unknown plant setup {setup!r}; known: {', '.join(SETUPS)}")
-    model, integrator = SETUPS[setup]
+    model, integrator = setup_of(setup)
     plant = Plant(params=sc.params, model=model, integrator=integrator, dt=sc.dt, ground=False,
                   wind=sc.wind, pulses=sc.pulses)
     plant.reset(**sc.initial)
     return plant
+
+
+class Single:
+    """One Plant and one controller in the closed loop; records packed rows (no Python object per
+    step for the garbage collector to walk)."""
+
+    def __init__(self, plant: Plant, ctrl: Controller, setup: str, dt: float) -> None:
+        self.plant, self.ctrl = plant, ctrl
+        self.rows: list[bytes] = []
+        self.estimates: list[dict[str, float]] = []
+        self.thrusts = array("d")
+        pack, rows, ests, estimates = Struct(f"{len(plant.y) + 3}d").pack, self.rows, self.estimates, ctrl.estimates
+        update, sensors, thrusts = ctrl.update, plant.sensors, self.thrusts
+        if setup == "paper":
+            step = plant.step_wrench
+        else:
+            step_rotors, airframe = plant.step_rotors, plant.params.airframe
+
+            def step(thrust: float, torque: tuple[float, float, float]) -> None:
+                step_rotors(rotors_from_wrench(airframe, thrust, torque))
+
+        def record(ref: Reference) -> None:
+            rows.append(pack(*plant.y, *ref.pos))
+            ests.append(estimates())
+
+        def command(t: float, ref: Reference):
+            return update(Measurement(t, *sensors()), ref, dt)
+
+        def actuate(cmd) -> None:
+            thrusts.append(cmd.thrust)
+            step(cmd.thrust, cmd.torque)
+
+        self.record, self.command, self.actuate = record, command, actuate
+
+    def trace(self, sc: Scenario, name: str) -> Trace:
+        """The Trace of the recorded rows (the thrust of the last row, after the last step, is NaN)."""
+        table = np.frombuffer(b"".join(self.rows)).reshape(len(self.rows), -1).T
+        y, refs = table[:-3], table[-3:]
+        d = derive(bp.BatchParams([self.plant.params]), self.plant.model, y)
+        d["force_est"] = [e.get("cable_force", np.nan) for e in self.estimates]
+        d["length_est"] = [e.get("cable_length", np.nan) for e in self.estimates]
+        d["t"] = np.arange(y.shape[1]) * sc.dt
+        d.update(zip(("x_ref", "y_ref", "z_ref"), refs))
+        d["thrust"] = [*self.thrusts, np.nan]
+        return Trace(sc, name, np.column_stack([np.asarray(d[c], dtype=float) for c in COLUMNS]))
 
 
 def run(sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, float] | None = None,
@@ -62,53 +170,99 @@ def run(sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, 
     """Fly scenario sc with a controller (a name or an instance) on a plant setup; record every step."""
     ctrl = make_controller(controller, sc.params.vehicle_model, gains) if isinstance(controller, str) else controller
     ctrl.reset()
-    plant = make_plant(sc, setup)
-    airframe = sc.params.airframe
-    if setup == "paper":
-        step = plant.step_wrench
+    vehicle = Single(make_plant(sc, setup), ctrl, setup, sc.dt)
+    closed_loop(vehicle, sc.reference, int(round(sc.duration / sc.dt)), sc.dt)
+    return vehicle.trace(sc, controller if isinstance(controller, str) else ctrl.name)
+
+
+class Batch:
+    """N plants (one BatchPlant) and the batched form of their N controllers of one law in the closed
+    loop; derives BATCH_COLUMNS every CHUNK_STEPS rows, so only those columns are kept."""
+
+    def __init__(self, plant: bp.BatchPlant, ctrl, setup: str, dt: float, steps: int,
+                 tick: Callable[[int], None] | None = None) -> None:
+        self.plant, self.ctrl, self.steps, self.tick = plant, ctrl, steps, tick
+        n, rows = plant.n, steps + 1
+        self.columns = {c: np.empty((rows, n)) for c in BATCH_COLUMNS}
+        self.refs = np.empty((rows, 3))
+        self._y = np.empty((CHUNK_STEPS, plant.y.shape[0], n))
+        self._est = np.empty((CHUNK_STEPS, 2, n))
+        self.row = self._k = 0  # rows recorded; rows in the chunk
+        has_load, p = plant.p.has_load, plant.p
+        update = ctrl.update
+        if setup == "paper":
+            step = plant.step_wrench
+        else:
+            def step(thrust: np.ndarray, torque: np.ndarray) -> None:
+                plant.step_rotors(bp.rotors_from_wrench(p, thrust, torque))
+
+        def command(t: float, ref: Reference):
+            euler = plant.euler
+            return update(plant.pos, plant.vel, euler, bp.euler_rates_from_body_rates(euler, plant.body_rates),
+                          plant.swing, has_load, ref, dt)
+
+        def actuate(cmd) -> None:
+            step(*cmd)
+
+        self.command, self.actuate = command, actuate
+
+    def record(self, ref: Reference) -> None:
+        """Keep the state and estimates of this row; derive the chunk's columns when it is full or last."""
+        k = self._k
+        self._y[k] = self.plant.y
+        est = self.ctrl.estimates()
+        self._est[k, 0], self._est[k, 1] = est["cable_force"], est["cable_length"]
+        self.refs[self.row] = ref.pos
+        self.row, self._k = self.row + 1, k + 1
+        if self._k == CHUNK_STEPS or self.row == self.steps + 1:
+            self._flush()
+
+    def _flush(self) -> None:
+        """Derive the chunk's columns into the kept ones and report the steps done."""
+        k, end = self._k, self.row
+        d = derive(self.plant.p, self.plant.model, self._y[:k].transpose(1, 0, 2))
+        d["force_est"], d["length_est"] = self._est[:k, 0], self._est[:k, 1]
+        for name, column in self.columns.items():
+            column[end - k:end] = d[name]
+        self._k = 0
+        if self.tick is not None:
+            self.tick(k * self.plant.n if end <= self.steps else (k - 1) * self.plant.n)
+
+    def trace(self, sc: Scenario, name: str) -> BatchTrace:
+        """The BatchTrace of the recorded rows."""
+        cols = dict(self.columns)
+        cols["t"] = np.arange(self.steps + 1) * sc.dt
+        cols.update((c, self.refs[:, i:i + 1]) for i, c in enumerate(("x_ref", "y_ref", "z_ref")))
+        return BatchTrace(sc, name, cols, self.plant.p.has_load)
+
+
+def run_batch(sc: Scenario, params: Sequence[PlantParams], initial: dict, winds: Sequence[Wind | None],
+              controllers: Sequence[str], gains: dict[str, float] | None = None, setup: str = "paper",
+              tick: Callable[[int], None] | None = None) -> BatchTrace:
+    """Fly N vehicles on sc's task (reference, duration, step, pulses) together, vehicle v with
+    params[v], winds[v] and controllers[v] (one law for all); initial: BatchPlant.reset arguments,
+    one value for all or one per vehicle (last axis N). tick(vehicle_steps) reports progress."""
+    model, integrator = setup_of(setup)
+    ctrl = batch_controller([make_controller(c, p.vehicle_model, gains) for c, p in zip(controllers, params)])
+    plant = bp.BatchPlant(params, model=model, integrator=integrator, dt=sc.dt, winds=winds, pulses=sc.pulses)
+    plant.reset(**initial)
+    steps = int(round(sc.duration / sc.dt))
+    vehicles = Batch(plant, ctrl, setup, sc.dt, steps, tick)
+    closed_loop(vehicles, sc.reference, steps, sc.dt)
+    return vehicles.trace(sc, ctrl.name)
+
+
+def derive(p: bp.BatchParams, model: str, y: np.ndarray) -> dict[str, np.ndarray]:
+    """The derived columns of recorded states y (state rows, then any time and vehicle axes) of
+    plants with parameters p (broadcast over the last axis): position (m), Euler angles and
+    swing (rad; swing 0 without a load), cable length (m) and tension (N), kinetic energies (J)."""
+    if model == "euler":
+        euler, rates = y[12:15], bp.body_rates_from_euler_rates(y[12:15], y[15:18])
     else:
-        step_rotors = plant.step_rotors
-
-        def step(thrust: float, torque: tuple[float, float, float]) -> None:
-            step_rotors(rotors_from_wrench(airframe, thrust, torque))
-    dt, ref_at, update, sensors, estimates = sc.dt, sc.reference, ctrl.update, plant.sensors, ctrl.estimates
-    steps = int(round(sc.duration / dt))
-    # the loop records only the raw state and the reference point (packed into bytes: no Python
-    # object per step for the garbage collector to walk), the estimates and the thrust of each
-    # step; every derived column is computed from them after the run, vectorised
-    pack = Struct(f"{len(plant.y) + 3}d").pack
-    rows: list[bytes] = []
-    record, ests, thrusts = rows.append, [], array("d")
-    for i in range(steps):
-        t = i * dt
-        ref = ref_at(t)
-        record(pack(*plant.y, *ref.pos))
-        ests.append(estimates())
-        cmd = update(Measurement(t, *sensors()), ref, dt)
-        thrusts.append(cmd.thrust)
-        step(cmd.thrust, cmd.torque)
-    record(pack(*plant.y, *ref_at(steps * dt).pos))
-    ests.append(estimates())
-    thrusts.append(np.nan)
-    name = controller if isinstance(controller, str) else ctrl.name
-    table = np.frombuffer(b"".join(rows)).reshape(steps + 1, -1).T
-    return Trace(sc, name, _columns(plant, table[:-3], table[-3:], ests, np.frombuffer(thrusts), dt))
-
-
-def _columns(plant: Plant, y: np.ndarray, refs: np.ndarray, ests: list[dict[str, float]], thrusts: np.ndarray,
-             dt: float) -> np.ndarray:
-    """The Trace table (rows of COLUMNS) of recorded states y (state rows, steps), reference positions
-    (3, steps), estimates and thrusts, as the plant's outputs and the controller's estimates give them."""
-    p = BatchParams([plant.params])
-    if plant.model == "euler":
-        euler, rates = y[12:15], body_rates_from_euler_rates(y[12:15], y[15:18])
-    else:
-        euler, rates = euler_from_quaternion(y[12:16]), y[16:19]
-    length, n, ldot = cable_geometry(y)
-    n_rows = y.shape[1]
-    swing = swing_of(n) if plant.params.has_load else np.zeros((2, n_rows))
-    force = [e.get("cable_force", np.nan) for e in ests]
-    est_length = [e.get("cable_length", np.nan) for e in ests]
-    cols = (np.arange(n_rows) * dt, y[0], y[1], y[2], *refs, *euler, *swing, length,
-            cable_tension(p, length, ldot), force, est_length, *kinetic_energy(p, y, rates), thrusts)
-    return np.column_stack([np.asarray(c, dtype=float) for c in cols])
+        euler, rates = bp.euler_from_quaternion(y[12:16]), y[16:19]
+    length, n, ldot = bp.cable_geometry(y)
+    swing = np.where(p.has_load, bp.swing_of(n), 0.0)
+    ke = bp.kinetic_energy(p, y, rates)
+    return {"x": y[0], "y": y[1], "z": y[2], "phi": euler[0], "theta": euler[1], "psi": euler[2],
+            "alpha": swing[0], "beta": swing[1], "cable_length": length, "tension": bp.cable_tension(p, length, ldot),
+            "ke_quad": ke[0], "ke_load": ke[1], "ke_total": ke[2]}
