@@ -1,4 +1,9 @@
-"""Figures of merit of a recorded run (the paper's Tables 4 to 13), from a Trace.
+"""Figures of merit of recorded runs (the paper's Tables 4 to 13): one function per figure,
+used for one run (`qspse.simulate.Trace`: `qspse case`, `qspse paper`) and for a batch of runs
+(`qspse.simulate.BatchTrace`, time along axis 0 and the vehicles along axis 1: `qspse campaign`).
+
+For one run a figure is a float, or None where it does not apply; for a batch it is an array
+(N,) with NaN there (`as_optional` turns one element into float or None).
 
 - overshoot (m) per axis: for a move to a set point, the largest excursion beyond the
   target in the direction of travel; for holding a set point (case 2), the largest
@@ -16,61 +21,82 @@
 from __future__ import annotations
 
 import math
+from typing import Union
 
 import numpy as np
 
-from qspse.simulate import Trace
+from qspse.simulate import BatchTrace, Trace
 
 #: kinetic-energy threshold of the "adjusting time", J (quadrotor of 2 kg: 3.2 cm/s)
 ENERGY_THRESHOLD_J = 1e-3
 PHASE_WINDOW_S = (5.0, 15.0)
 HOLD_FROM_S = 10.0
+RISE_FRACTION = 0.9
+
+AnyTrace = Union[Trace, BatchTrace]
+Figure = Union[float, np.ndarray, None]  #: one run: float or None; a batch: (N,) with NaN for None
 
 
-def overshoot(tr: Trace, axis: str) -> float | None:
+def as_optional(v: float) -> float | None:
+    """A figure's number as float, None for NaN (not applicable)."""
+    v = float(v)
+    return None if math.isnan(v) else v
+
+
+def _figure(v) -> Figure:
+    """One run's figure (0-d) as float or None; a batch's as an array."""
+    v = np.asarray(v, dtype=float)
+    return as_optional(v) if v.ndim == 0 else v
+
+
+def _loaded(tr: AnyTrace, v: Figure) -> Figure:
+    """v where a load hangs, not applicable elsewhere."""
+    return None if v is None else _figure(np.where(tr.has_load, v, np.nan))
+
+
+def overshoot(tr: AnyTrace, axis: str) -> Figure:
     """Overshoot of one position axis ('x', 'y', 'z'), m; None for tracking scenarios."""
     target = tr.scenario.target
     if target is None:
         return None
     x = tr[axis]
-    xd = target["xyz".index(axis)]
-    span = xd - x[0]
-    if abs(span) < 1e-9:
-        return float(np.max(np.abs(x - xd)))
-    return float(max(0.0, np.max((x - xd) * math.copysign(1.0, span))))
+    d = x - target["xyz".index(axis)]
+    span = -d[0]
+    beyond = np.maximum(0.0, np.max(d * np.copysign(1.0, span), axis=0))
+    return _figure(np.where(np.abs(span) < 1e-9, np.max(np.abs(d), axis=0), beyond))
 
 
-def max_swing_deg(tr: Trace, angle: str) -> float | None:
-    """Largest |alpha| or |beta|, deg (after the first zero crossing when the load is released)."""
-    if not tr.scenario.params.has_load:
-        return None
+def max_swing_deg(tr: AnyTrace, angle: str) -> Figure:
+    """Largest |alpha| or |beta|, deg (after the first zero crossing when the load is released;
+    the last value when it never crosses); None without a load."""
     a = tr[angle]
+    mag = np.abs(a)
     if tr.scenario.swing_after_release:
-        crossed = np.nonzero(np.sign(a) != np.sign(a[0]))[0]
-        a = a[crossed[0]:] if crossed.size else a[-1:]
-    return float(np.degrees(np.max(np.abs(a))))
+        crossed = np.logical_or.accumulate(np.sign(a) != np.sign(a[0]), axis=0)
+        peak = np.where(crossed[-1], np.max(np.where(crossed, mag, 0.0), axis=0), mag[-1])
+    else:
+        peak = np.max(mag, axis=0)
+    return _loaded(tr, np.degrees(peak))
 
 
-def adjusting_time(tr: Trace, column: str, threshold: float = ENERGY_THRESHOLD_J) -> float | None:
-    """Last time (s) the kinetic energy in `column` exceeds the threshold; None if never settled."""
+def adjusting_time(tr: AnyTrace, column: str, threshold: float = ENERGY_THRESHOLD_J) -> Figure:
+    """Last time (s) the kinetic energy in `column` exceeds the threshold; None if never settled
+    or for tracking scenarios."""
     if tr.scenario.target is None:
         return None
-    e = tr[column]
-    above = np.nonzero(e > threshold)[0]
-    if above.size == 0:
-        return 0.0
-    if above[-1] == len(e) - 1:
-        return None
-    return float(tr["t"][above[-1] + 1])
+    above = tr[column] > threshold
+    rows = len(above)
+    after_last = rows - np.argmax(above[::-1], axis=0)  # the row after the last one above
+    t = tr["t"][np.minimum(after_last, rows - 1)]
+    return _figure(np.where(above[-1], np.nan, np.where(np.any(above, axis=0), t, 0.0)))
 
 
-def value_at(tr: Trace, column: str, t: float) -> float | None:
-    """A column's value at time t (s); None where it is not a number."""
-    v = float(tr[column][int(np.argmin(np.abs(tr["t"] - t)))])
-    return None if math.isnan(v) else v
+def value_at(tr: AnyTrace, column: str, t: float) -> Figure:
+    """A column's value at the row nearest time t (s); None where it is not a number."""
+    return _figure(tr[column][int(np.argmin(np.abs(tr["t"] - t)))])
 
 
-def phase_lag_s(tr: Trace, axis: str, omega: float = 1.0) -> float | None:
+def phase_lag_s(tr: AnyTrace, axis: str, omega: float = 1.0) -> Figure:
     """Time by which position axis lags its reference at frequency omega (rad/s); None if no sine."""
     if tr.scenario.target is not None:
         return None
@@ -78,31 +104,42 @@ def phase_lag_s(tr: Trace, axis: str, omega: float = 1.0) -> float | None:
     sel = (t >= PHASE_WINDOW_S[0]) & (t <= PHASE_WINDOW_S[1])
     basis = np.column_stack([np.sin(omega * t[sel]), np.cos(omega * t[sel]), np.ones(sel.sum()), t[sel]])
 
-    def phase(y: np.ndarray) -> float:
+    def phase(y: np.ndarray) -> np.ndarray:
         a, b, _, _ = np.linalg.lstsq(basis, y[sel], rcond=None)[0]
-        return math.atan2(b, a)
+        return np.arctan2(b, a)
 
     d = phase(tr[f"{axis}_ref"]) - phase(tr[axis])
-    return float(((d + math.pi) % (2.0 * math.pi) - math.pi) / omega)
+    return _figure(((d + math.pi) % (2.0 * math.pi) - math.pi) / omega)
 
 
-def hold_error_m(tr: Trace, since: float = HOLD_FROM_S) -> float | None:
+def hold_error_m(tr: AnyTrace, since: float = HOLD_FROM_S) -> Figure:
     """Largest distance (m) from the reference after `since` seconds; None when no sample is that late."""
     sel = tr["t"] >= since
     if not np.any(sel):
         return None
-    d = np.stack([tr[a][sel] - tr[f"{a}_ref"][sel] for a in "xyz"])
-    return float(np.max(np.sqrt(np.sum(d * d, axis=0))))
+    d2 = sum((tr[a][sel] - tr[f"{a}_ref"][sel]) ** 2 for a in "xyz")
+    return _figure(np.sqrt(np.max(d2, axis=0)))
 
 
-def summary(tr: Trace) -> dict:
-    """All figures of one run, in the JSON shape of `qspse case --json` (None where n/a)."""
+def rise_time_s(tr: AnyTrace, fraction: float = RISE_FRACTION) -> Figure:
+    """First time (s) the distance to a set point falls below (1 - fraction) of its initial value;
+    None when tracking, when starting on the set point or when it never does."""
+    target = tr.scenario.target
+    if target is None:
+        return None
+    d = np.sqrt(sum((tr[a] - target[i]) ** 2 for i, a in enumerate("xyz")))
+    below = d <= (1.0 - fraction) * d[0]
+    rises = (d[0] >= 1e-9) & np.any(below, axis=0)
+    return _figure(np.where(rises, tr["t"][np.argmax(below, axis=0)], np.nan))
+
+
+def summary(tr: AnyTrace) -> dict:
+    """All figures of a run (or a batch), in the JSON shape of `qspse case --json` (None where n/a)."""
     sc = tr.scenario
-    load = sc.params.has_load
     te = sc.estimate_time
 
     def est(column_est: str, column_true: str) -> dict:
-        return {"estimated": value_at(tr, column_est, te), "actual": value_at(tr, column_true, te) if load else None}
+        return {"estimated": value_at(tr, column_est, te), "actual": _loaded(tr, value_at(tr, column_true, te))}
 
     return {
         "case": int(sc.key) if sc.key.isdigit() else sc.key,
@@ -112,24 +149,34 @@ def summary(tr: Trace) -> dict:
         "cable_force_N": est("force_est", "tension"),
         "cable_length_m": est("length_est", "cable_length"),
         "adjusting_time_s": {"position": adjusting_time(tr, "ke_quad"),
-                             "swing": adjusting_time(tr, "ke_load") if load else None,
+                             "swing": _loaded(tr, adjusting_time(tr, "ke_load")),
                              "system": adjusting_time(tr, "ke_total")},
         "phase_lag_s": {a: phase_lag_s(tr, a) for a in "xy"},
     }
 
 
-def rise_time_s(tr: Trace, fraction: float = 0.9) -> float | None:
-    """First time (s) the distance to a set point falls below (1 - fraction) of its initial value."""
-    if tr.scenario.target is None:
-        return None
-    d = np.sqrt(sum((tr[a] - tr.scenario.target[i]) ** 2 for i, a in enumerate("xyz")))
-    if d[0] < 1e-9:
-        return None
-    below = np.nonzero(d <= (1.0 - fraction) * d[0])[0]
-    return float(tr["t"][below[0]]) if below.size else None
-
-
-def extras(tr: Trace) -> dict:
+def extras(tr: AnyTrace) -> dict:
     """Figures beyond the paper's tables: hold error after 10 s (m), 90 % rise time (s), threshold (J)."""
     return {"hold_error_m": hold_error_m(tr) if tr.scenario.target is not None else None,
             "rise_time_s": rise_time_s(tr), "energy_threshold_J": ENERGY_THRESHOLD_J}
+
+
+def flat(figures: dict) -> dict:
+    """A summary (or extras) dict flattened to one level ('overshoot_m.x', ...), without case and controller."""
+    out = {}
+    for key, value in figures.items():
+        if key in ("case", "controller"):
+            continue
+        if isinstance(value, dict):
+            out.update({f"{key}.{sub}": v for sub, v in value.items()})
+        else:
+            out[key] = value
+    return out
+
+
+def rows(tr: BatchTrace) -> list[dict]:
+    """One flat row of figures per vehicle of a batch: flat(summary) then extras, float or None."""
+    figures = {**flat(summary(tr)), **extras(tr)}
+    n = len(tr.has_load)
+    columns = {k: None if v is None else np.broadcast_to(np.asarray(v, dtype=float), (n,)) for k, v in figures.items()}
+    return [{k: None if c is None else as_optional(c[v]) for k, c in columns.items()} for v in range(n)]

@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from qspse.campaign import KEY_FIGURES, NUMERIC_AXES, Axis, Campaign, markdown_summary, timed_campaign
+from qspse.campaign import DEFAULT_AXES, KEY_FIGURES, NUMERIC_AXES, Axis, Campaign, markdown_summary, timed_campaign
 
 HELP = "fly a campaign of runs (grids or seeded random draws) in-process on every core; write table and plots"
 
@@ -34,8 +34,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--controller", default=str(d.controller),
                         help="controller name or comma list crossed as a grid (default nftsmc; nftsmc, lsmc, pid-lqr, energy)")
     for opt, name, text in _AXIS_OPTIONS:
-        parser.add_argument(opt, default=str(getattr(d, name)),
-                            help=f"{text}: V fixed, LO:HI uniform range, A,B,C grid levels (default {getattr(d, name)})")
+        default = (f"the scenario's where it sets its own, else {DEFAULT_AXES[name]}" if name in DEFAULT_AXES
+                   else "the scenario's")
+        parser.add_argument(opt, default=None,
+                            help=f"{text}: V fixed, LO:HI uniform range, A,B,C grid levels (default {default})")
     parser.add_argument("--plant", choices=["paper", "rigid"], default="paper",
                         help="plant setup: paper (Euler form, forward Euler, torques; default) or rigid "
                              "(quaternion rigid body, motor lag, semi-implicit, rotor speeds through the allocation)")
@@ -47,11 +49,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _campaign(args: argparse.Namespace) -> Campaign:
-    """The Campaign the options describe; ValueError with the option at fault."""
+    """The Campaign the options describe (an axis not given stays the scenario's); ValueError with the option at fault."""
     axes = {}
     for opt, name, _ in _AXIS_OPTIONS:
+        text = getattr(args, opt[2:])
+        if text is None:
+            continue
         try:
-            axes[name] = Axis.parse(getattr(args, name if name != "swing_deg" else "swing"))
+            axes[name] = Axis.parse(text)
         except ValueError as exc:
             raise ValueError(f"{opt}: {exc}") from None
     gains = {}
@@ -105,7 +110,8 @@ def write_plots(rows: list[dict], c: Campaign, out: Path) -> list[Path]:
 
     columns = {"mass": "mass_kg", "stiffness": "k_N_m", "damping": "c_Ns_m", "swing_deg": "alpha0_deg",
                "wind": "wind_e_m_s", "gust": "gust_m_s"}
-    varied = [columns[n] for n in NUMERIC_AXES if getattr(c, n).is_range or len(getattr(c, n).levels) > 1]
+    axes = c.axes()
+    varied = [columns[n] for n in NUMERIC_AXES if axes[n] is not None and (axes[n].is_range or len(axes[n].levels) > 1)]
     figures = [k for k in KEY_FIGURES if any(r.get(k) is not None for r in rows)]
     controllers = sorted({r["controller"] for r in rows})
     paths = []

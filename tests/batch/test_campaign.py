@@ -65,6 +65,15 @@ def test_draws_are_seeded_within_ranges_and_cycle_the_grid():
     assert all(math.hypot(*d.swing) == pytest.approx(math.radians(10.0)) for d in a)
 
 
+def test_axes_left_none_are_the_scenarios():
+    released = draws(Campaign(case="2", runs=3))
+    assert all(d.swing == (math.pi / 4, math.pi / 4) for d in released)  # case 2's release, not a 0 deg default
+    assert len({d.mass for d in released}) == 3  # load and cable drawn from the default ranges
+    assert all(d.mass == 0.0 for d in draws(Campaign(case="noload", runs=3)))  # noload keeps m = 0
+    assert all(d.wind_mean == (0.0, 0.0, 0.0) and d.gust == 0.0 for d in released)  # still air, as the scenario
+    assert draws(Campaign(case="2", runs=3, swing_deg=Axis(levels=(0.0,))))[0].swing == (0.0, 0.0)  # given: flown
+
+
 def test_axis_parsing():
     assert Axis.parse("0.5") == Axis(levels=(0.5,))
     assert Axis.parse("0.2:1.0") == Axis(low=0.2, high=1.0)

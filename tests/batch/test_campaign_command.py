@@ -2,8 +2,11 @@
 from __future__ import annotations
 
 import csv
+import math
 import subprocess
 import sys
+
+import pytest
 
 
 def qspse(*args: str) -> subprocess.CompletedProcess:
@@ -34,3 +37,22 @@ def test_bad_options_are_refused_with_a_reason(tmp_path):
         assert r.returncode == 2, args
         assert reason in r.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_options_not_given_leave_the_scenario_as_it_is(tmp_path):
+    """No --swing: case 2 still releases its load from alpha = beta = 45 deg; no --mass: noload stays without a load."""
+    released = qspse("campaign", "--case", "2", "--runs", "2", "--duration", "0.2", "--workers", "1", "--no-plots",
+                     "--out", str(tmp_path / "c2"))
+    assert released.returncode == 0, released.stderr
+    for row in csv.DictReader((tmp_path / "c2" / "metrics.csv").open()):
+        assert float(row["alpha0_deg"]) == float(row["beta0_deg"]) == 45.0
+        assert 0.2 <= float(row["mass_kg"]) <= 1.0  # the default load range still varies the load
+    unloaded = qspse("campaign", "--case", "noload", "--runs", "2", "--duration", "0.2", "--workers", "1",
+                     "--no-plots", "--out", str(tmp_path / "nl"))
+    assert unloaded.returncode == 0, unloaded.stderr
+    for row in csv.DictReader((tmp_path / "nl" / "metrics.csv").open()):
+        assert float(row["mass_kg"]) == 0.0 and row["max_swing_deg.alpha"] == ""  # no load, no swing figure
+    swung = qspse("campaign", "--case", "2", "--runs", "1", "--duration", "0.2", "--swing", "10", "--workers", "1",
+                  "--no-plots", "--out", str(tmp_path / "s"))
+    row = next(csv.DictReader((tmp_path / "s" / "metrics.csv").open()))
+    assert math.hypot(float(row["alpha0_deg"]), float(row["beta0_deg"])) == pytest.approx(10.0, abs=1e-9)  # given: it wins

@@ -8,7 +8,10 @@ import pytest
 
 from qspse.metrics import adjusting_time, hold_error_m, max_swing_deg, overshoot, phase_lag_s
 from qspse.scenarios import SCENARIOS, scenario, spiral
-from qspse.simulate import COLUMNS, Trace
+from qspse.simulate import COLUMNS, Trace, make_plant
+from sitl.core import SimCore
+from sitl.options import SimOptions
+from sitl.scenario import STARTS
 
 
 def synthetic(key: str, **cols) -> Trace:
@@ -78,3 +81,12 @@ def test_spiral_derivatives_are_consistent():
         for i in range(3):
             assert (b.pos[i] - a.pos[i]) / h == pytest.approx(a.vel[i], abs=1e-4)
             assert (b.vel[i] - a.vel[i]) / h == pytest.approx(a.acc[i], abs=1e-4)
+
+
+@pytest.mark.parametrize("key, start", [("1", "case1"), ("2", "case2"), ("2p", "case2p"), ("3", "case3")])
+def test_in_process_cases_start_where_the_simulator_process_starts(key, start):
+    """qspse case N and python -m sitl --scenario caseN: the same initial state and the same swing pulses."""
+    sim = SimCore(SimOptions(scenario=start)).plant
+    mine = make_plant(scenario(key), "rigid")
+    assert mine.y == pytest.approx(sim.y, abs=1e-12)
+    assert scenario(key).pulses == STARTS[start].swing_pulses
