@@ -1,7 +1,7 @@
-"""In-process speed (issue 6, goals 1 and 3): prints figures, asserts nothing.
+"""In-process speed of the single-run and the campaign paths: prints figures, asserts nothing.
 
 1. Closed loop plant + NFTSMC, 1 kHz, case 1 (15 s): steps per second of the single-run path
-   (`qspse.simulate.run`, recording every step) and of the bare loop (no recording; the
+   (`qspse.simulate.run`: the one closed loop, recording every step) and of the bare loop (no recording; the
    measurement from `Plant.sensors`, a Measurement and a Command every step), next
    to RotorPy 3 flying its own quadrotor (Crazyflie parameters) with its SE3 controller to a
    hover point at 1 kHz, measured in the same run (skipped, with the reason, if rotorpy is absent).
@@ -77,7 +77,7 @@ def rotorpy_rate(seconds: float) -> tuple[float | None, str]:
 
 
 def batch_rate(n: int, seconds: float) -> float:
-    """Vehicle-steps/s of fly_batch with n vehicles of case 1 in this process."""
+    """Vehicle-steps/s of fly_batch (qspse.simulate.run_batch and the figures) with n vehicles of case 1 in this process."""
     c = Campaign(runs=n, duration=seconds)
     t0 = time.perf_counter()
     fly_batch(c.base(), draws(c))

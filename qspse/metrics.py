@@ -21,7 +21,6 @@ For one run a figure is a float, or None where it does not apply; for a batch it
 from __future__ import annotations
 
 import math
-from typing import Union
 
 import numpy as np
 
@@ -33,8 +32,8 @@ PHASE_WINDOW_S = (5.0, 15.0)
 HOLD_FROM_S = 10.0
 RISE_FRACTION = 0.9
 
-AnyTrace = Union[Trace, BatchTrace]
-Figure = Union[float, np.ndarray, None]  #: one run: float or None; a batch: (N,) with NaN for None
+AnyTrace = Trace | BatchTrace
+Figure = float | np.ndarray | None  #: one run: float or None; a batch: (N,) with NaN for None
 
 
 def as_optional(v: float) -> float | None:

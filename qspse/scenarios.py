@@ -11,8 +11,8 @@ origin; '2p' the same with the swing pulse of `sitl.scenario.CASE2_PULSE`; 3 the
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
-from typing import Callable
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 from autopilot.control.base import Reference
 from sitl.options import SimOptions

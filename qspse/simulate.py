@@ -19,9 +19,10 @@ tension.
 from __future__ import annotations
 
 from array import array
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from struct import Struct
-from typing import Callable, Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 

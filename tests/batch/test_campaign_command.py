@@ -54,5 +54,6 @@ def test_options_not_given_leave_the_scenario_as_it_is(tmp_path):
         assert float(row["mass_kg"]) == 0.0 and row["max_swing_deg.alpha"] == ""  # no load, no swing figure
     swung = qspse("campaign", "--case", "2", "--runs", "1", "--duration", "0.2", "--swing", "10", "--workers", "1",
                   "--no-plots", "--out", str(tmp_path / "s"))
+    assert swung.returncode == 0, swung.stderr
     row = next(csv.DictReader((tmp_path / "s" / "metrics.csv").open()))
     assert math.hypot(float(row["alpha0_deg"]), float(row["beta0_deg"])) == pytest.approx(10.0, abs=1e-9)  # given: it wins

@@ -1,4 +1,4 @@
-"""Issue 3 acceptance: the paper's scenarios flown in-process, outcomes asserted with tolerances."""
+"""Acceptance: the paper's scenarios flown in-process, outcomes asserted with tolerances."""
 from __future__ import annotations
 
 import numpy as np
@@ -87,7 +87,7 @@ def test_no_load_hover_holds_within_1_cm(fly):
 
 
 def test_anti_swing_coupling_sign_damps_and_the_opposite_sign_does_not():
-    """MODEL.md: v = u_xy + u_swing damps; the paper's printed minus sign lets the swing grow."""
+    """v = u_xy + u_swing damps; the paper's printed minus sign lets the swing grow."""
     sc = scenario("2")
     good = run(sc, "nftsmc")
     bad = run(sc, "nftsmc", {"NFT_SW_CPL": -1.0})

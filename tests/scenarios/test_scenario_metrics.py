@@ -6,7 +6,13 @@ import math
 import numpy as np
 import pytest
 
-from qspse.metrics import adjusting_time, hold_error_m, max_swing_deg, overshoot, phase_lag_s
+from qspse.metrics import (
+    adjusting_time,
+    hold_error_m,
+    max_swing_deg,
+    overshoot,
+    phase_lag_s,
+)
 from qspse.scenarios import SCENARIOS, scenario, spiral
 from qspse.simulate import COLUMNS, Trace, make_plant
 from sitl.core import SimCore
