@@ -42,8 +42,8 @@ NUMPY_ENV = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR AVX512F A
                                          "AVX512_CLX AVX512_CNL AVX512_KNL AVX512_KNM"}
 #: vehicles per batch at most: numpy's per-call cost is spread best around here (bench_inprocess)
 MAX_BATCH = 500
-#: memory a batch's kept columns may take, bytes (15 s at 1 kHz: 1.4 MB per vehicle, 350 vehicles)
-BATCH_BYTES = 512 * 2**20
+#: memory a batch's kept columns may take, bytes (15 s at 1 kHz: 1.44 MB per vehicle, MAX_BATCH fit)
+BATCH_BYTES = 768 * 2**20
 Progress = Callable[[int, int], None]  #: called with (vehicle-steps done, vehicle-steps in all)
 
 
@@ -254,9 +254,12 @@ def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | N
         # ValueError for an unknown law or gain, or a law without a batched form, before any work
         batch_controller([make_controller(name, base.params.vehicle_model, c.gains)])
         group = [d for d in all_draws if d.controller == name]
-        # about `workers` jobs in all: a batch's cost is mostly per step, not per vehicle
+        # about `workers` jobs in all: a batch's cost is mostly per step, not per vehicle; more, in
+        # whole rounds of `workers`, when the batches would pass max_batch
         chunks = max(1, round(workers * len(group) / len(all_draws)))
-        size = min(math.ceil(len(group) / chunks), max_batch(base))
+        if math.ceil(len(group) / chunks) > max_batch(base):
+            chunks = workers * math.ceil(len(group) / (workers * max_batch(base)))
+        size = math.ceil(len(group) / chunks)
         jobs += [(c, group[i:i + size]) for i in range(0, len(group), size)]
     total = len(all_draws) * int(round(base.duration / base.dt))
     ctx = mp.get_context("spawn")

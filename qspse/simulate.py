@@ -186,7 +186,7 @@ class Batch:
         n, rows = plant.n, steps + 1
         self.columns = {c: np.empty((rows, n)) for c in BATCH_COLUMNS}
         self.refs = np.empty((rows, 3))
-        self._y = np.empty((CHUNK_STEPS, plant.y.shape[0], n))
+        self._y = np.empty((plant.y.shape[0], CHUNK_STEPS, n))
         self._est = np.empty((CHUNK_STEPS, 2, n))
         self.row = self._k = 0  # rows recorded; rows in the chunk
         has_load, p = plant.p.has_load, plant.p
@@ -210,7 +210,7 @@ class Batch:
     def record(self, ref: Reference) -> None:
         """Keep the state and estimates of this row; derive the chunk's columns when it is full or last."""
         k = self._k
-        self._y[k] = self.plant.y
+        self._y[:, k] = self.plant.y
         est = self.ctrl.estimates()
         self._est[k, 0], self._est[k, 1] = est["cable_force"], est["cable_length"]
         self.refs[self.row] = ref.pos
@@ -221,7 +221,7 @@ class Batch:
     def _flush(self) -> None:
         """Derive the chunk's columns into the kept ones and report the steps done."""
         k, end = self._k, self.row
-        d = derive(self.plant.p, self.plant.model, self._y[:k].transpose(1, 0, 2))
+        d = derive(self.plant.p, self.plant.model, self._y[:, :k])
         d["force_est"], d["length_est"] = self._est[:k, 0], self._est[:k, 1]
         for name, column in self.columns.items():
             column[end - k:end] = d[name]
