@@ -8,23 +8,24 @@ from __future__ import annotations
 from typing import Callable
 
 from common.airframe import VehicleModel
-from common.param_def import ParamDef, real_param
+from common.param_def import ParamDef
 from autopilot.control.base import Command, Controller, Measurement, Reference
-from autopilot.control.energy import energy_defaults, make_energy
-from autopilot.control.pid_lqr import make_pid_lqr, pid_lqr_defaults
-from autopilot.control.sliding_mode import lsmc_defaults, make_lsmc, make_nftsmc, nftsmc_defaults
+from autopilot.control.energy import energy_params, make_energy
+from autopilot.control.pid_lqr import make_pid_lqr, pid_lqr_params
+from autopilot.control.sliding_mode import lsmc_params, make_lsmc, make_nftsmc, nftsmc_params
 
-_LAWS: dict[str, tuple[Callable, Callable[[], dict[str, float]]]] = {
-    "nftsmc": (make_nftsmc, nftsmc_defaults),
-    "pid-lqr": (make_pid_lqr, pid_lqr_defaults),
-    "energy": (make_energy, energy_defaults),
-    "lsmc": (make_lsmc, lsmc_defaults),
+#: name -> (factory, gain declarations); the declarations live next to each law
+_LAWS: dict[str, tuple[Callable, Callable[[], tuple[ParamDef, ...]]]] = {
+    "nftsmc": (make_nftsmc, nftsmc_params),
+    "pid-lqr": (make_pid_lqr, pid_lqr_params),
+    "energy": (make_energy, energy_params),
+    "lsmc": (make_lsmc, lsmc_params),
 }
 CONTROLLER_NAMES = tuple(_LAWS)
 DEFAULT_CONTROLLER = "nftsmc"
 
 
-def _law(name: str) -> tuple[Callable, Callable[[], dict[str, float]]]:
+def _law(name: str) -> tuple[Callable, Callable[[], tuple[ParamDef, ...]]]:
     """The (factory, defaults) pair of a law; ValueError naming the known laws otherwise."""
     try:
         return _LAWS[name]
@@ -40,16 +41,12 @@ def make_controller(name: str, model: VehicleModel, gains: dict[str, float] | No
 
 def gain_defaults(name: str) -> dict[str, float]:
     """Every tunable gain of controller `name`, keyed by MAVLink parameter name (<= 16 chars)."""
-    return _law(name)[1]()
+    return {d.name: float(d.default) for d in gain_params(name)}
 
 
 def gain_params(name: str) -> tuple[ParamDef, ...]:
-    """The declarations (unit, range, description) of controller `name`'s gains."""
-    out = []
-    for gain, default in gain_defaults(name).items():
-        lo, hi = (0.0, max(1e4, 10.0 * default)) if default >= 0 else (10.0 * default, 0.0)
-        out.append(real_param(gain, default, lo, hi, "", f"{name} gain"))
-    return tuple(out)
+    """The declarations (unit, range, description) of controller `name`'s gains, from its module."""
+    return _law(name)[1]()
 
 
 __all__ = ["CONTROLLER_NAMES", "DEFAULT_CONTROLLER", "Command", "Controller", "Measurement",

@@ -1,12 +1,18 @@
-"""Desired attitude from a wanted thrust direction (paper Eq. 50 / 60)."""
+"""Desired attitude from a wanted thrust direction (paper Eq. 50 / 60), torque limits.
+
+Dual form (`common.numeric`): the same functions run on floats and on arrays over vehicles.
+"""
 from __future__ import annotations
 
 import math
 
 from common.airframe import Airframe
+from common.numeric import asin, clamp, cos, hypot, safe_div, select, sin
+
+DUAL_FORM = True
 
 
-def tilt_from_direction(vx: float, vy: float, psi: float, max_tilt: float) -> tuple[float, float]:
+def tilt_from_direction(vx: float, vy: float, psi: float, sin_max_tilt: float) -> tuple[float, float]:
     """Desired (phi_d, theta_d), rad, that point thrust along world (vx, vy, .) at the current yaw psi.
 
     psi must be the measured yaw, not the yaw reference: with the reference, a yaw error
@@ -14,17 +20,15 @@ def tilt_from_direction(vx: float, vy: float, psi: float, max_tilt: float) -> tu
     away from the target (the vehicle diverged on a yaw step of 3 rad with a position step).
 
     (vx, vy) are the wanted horizontal components of R e3 (world ENU); their norm is first
-    limited to sin(max_tilt) so that the commanded tilt never exceeds max_tilt.
+    limited to sin_max_tilt = sin(max tilt) so that the commanded tilt never exceeds it.
     """
-    lim = math.sin(max_tilt)
-    n = math.hypot(vx, vy)
-    if n > lim:
-        vx, vy = vx * lim / n, vy * lim / n
-    sps, cps = math.sin(psi), math.cos(psi)
-    phi_d = math.asin(vx * sps - vy * cps)
-    st = (vx * cps + vy * sps) / math.cos(phi_d)
-    st = st if st < 1.0 else 1.0  # clamps as conditionals: equal to min/max, faster
-    return phi_d, math.asin(st if st > -1.0 else -1.0)
+    lim = sin_max_tilt
+    n = hypot(vx, vy)
+    over = n > lim
+    vx, vy = select(over, safe_div(vx * lim, n), vx), select(over, safe_div(vy * lim, n), vy)
+    sps, cps = sin(psi), cos(psi)
+    phi_d = asin(vx * sps - vy * cps)
+    return phi_d, asin(clamp((vx * cps + vy * sps) / cos(phi_d), -1.0, 1.0))
 
 
 def torque_limits(airframe: Airframe, frac_rp: float, frac_yaw: float) -> tuple[float, float]:
@@ -37,9 +41,4 @@ def torque_limits(airframe: Airframe, frac_rp: float, frac_yaw: float) -> tuple[
 
 def clip_torque(tau_x: float, tau_y: float, tau_z: float, rp_max: float, yaw_max: float) -> tuple[float, float, float]:
     """Torques (N m) clipped to the roll/pitch and yaw limits, body FLU."""
-    # conditionals equal to min(max(tau, -limit), limit), several times faster than the builtins
-    tau_x = -rp_max if -rp_max > tau_x else tau_x
-    tau_y = -rp_max if -rp_max > tau_y else tau_y
-    tau_z = -yaw_max if -yaw_max > tau_z else tau_z
-    return (rp_max if rp_max < tau_x else tau_x, rp_max if rp_max < tau_y else tau_y,
-            yaw_max if yaw_max < tau_z else tau_z)
+    return clamp(tau_x, -rp_max, rp_max), clamp(tau_y, -rp_max, rp_max), clamp(tau_z, -yaw_max, yaw_max)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from math import cos, sin
 
 from mypy_extensions import mypyc_attr
 
@@ -47,3 +48,40 @@ class Controller(ABC):
     def estimates(self) -> dict[str, float]:
         """Online estimates: 'cable_force' (N) and 'cable_length' (m) where the law has them."""
         return {}
+
+
+@mypyc_attr(allow_interpreted_subclasses=True)
+class FormulatedLaw(Controller):
+    """A controller whose arithmetic is one dual-form kernel module (`common.numeric`), so that
+    `autopilot.control.batch` runs the same source over N vehicles.
+
+    The module `kernel` defines `step(constants, state, x, y, z, vx, vy, vz, phi, theta, psi,
+    dphi, dtheta, dpsi, alpha, beta, has_swing, ref, dt) -> (thrust N, tau_x, tau_y, tau_z N m)`
+    (world ENU, Euler angles and their rates in rad and rad/s, swing angles in rad used where
+    has_swing), `new_state(constants)` and `estimates(constants, state) -> (force N, length m)`.
+    Subclasses set the public attributes `constants` (a frozen dataclass, built once from the
+    gains) and `state` (the kernel's mutable state).
+    """
+
+    kernel: str = ""  #: dotted name of the kernel module
+    has_estimates: bool = True  #: False: estimates() is {} (the batch gives NaN)
+
+    def step(self, x: float, y: float, z: float, vx: float, vy: float, vz: float, phi: float, theta: float,
+             psi: float, dphi: float, dtheta: float, dpsi: float, a: float, b: float, has_swing: bool,
+             ref: Reference, dt: float) -> tuple[float, float, float, float]:
+        """The kernel's `step` on this controller's constants and state."""
+        raise NotImplementedError
+
+    def update(self, meas: Measurement, ref: Reference, dt: float) -> Command:
+        """Advance the law by dt seconds: Euler rates from the gyro rates, then the kernel's step."""
+        x, y, z = meas.pos
+        vx, vy, vz = meas.vel
+        phi, theta, psi = meas.euler
+        wp, wq, wr = meas.rates
+        cph, sph, cth = cos(phi), sin(phi), cos(theta)
+        rq = wq * sph + wr * cph  # frames.euler_rates_from_body_rates, written out
+        swing = meas.swing
+        a, b, has_swing = (0.0, 0.0, False) if swing is None else (swing[0], swing[1], True)
+        thrust, tx, ty, tz = self.step(x, y, z, vx, vy, vz, phi, theta, psi, wp + rq * sin(theta) / cth,
+                                       wq * cph - wr * sph, rq / cth, a, b, has_swing, ref, dt)
+        return Command(thrust, (tx, ty, tz))

@@ -13,89 +13,147 @@ Attitude: the LQR loop. Swing rates from the RateObserver, like every law here.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from common.airframe import VehicleModel
-
+from common.numeric import clamp, cos, maximum, select, sin
+from common.param_def import ParamDef, real_param
 from autopilot.control.attitude import tilt_from_direction
-from autopilot.control.base import Command, Controller, Measurement, Reference
-from autopilot.control.gains import merged
-from autopilot.control.lqr_attitude import LqrAttitude, lqr_defaults
-from autopilot.control.observer import RateObserver
+from autopilot.control.base import FormulatedLaw, Reference
+from autopilot.control.gains import defaults_of, merged
+from autopilot.control.lqr_attitude import LqrConstants, lqr_constants, lqr_params, lqr_torque
+from autopilot.control.observer import ObserverGains, ObserverState, observe, observer_gains
+
+DUAL_FORM = True
+
+
+def energy_params() -> tuple[ParamDef, ...]:
+    """Energy-based gains: PD on the coupled signal, altitude surface, adaptation, limits, LQR."""
+    return (
+        # lumped 2.5 kg: 1.55 rad/s; case 1 rises as fast as NFTSMC
+        real_param("ENG_KP", 6.0, 1e-3, 100.0, "N/m", "stiffness on the coupled position signal (> 0: passivity)"),
+        real_param("ENG_KD", 7.7, 1e-3, 100.0, "N s/m", "damping on the coupled velocity signal (> 0: passivity)"),
+        real_param("ENG_LAMBDA", 0.0, -1.0, 1.0, "", "weight of the cable vector in the coupled signal (0: plain PD)"),
+        real_param("ENG_Z_LAM", 1.5, 1e-3, 20.0, "1/s", "altitude surface slope"),
+        real_param("ENG_Z_K", 6.0, 0.0, 100.0, "N s/m", "altitude surface gain"),
+        real_param("ENG_GAMMA", 0.5, 0.0, 100.0, "kg s^2/m^2", "adaptation gain of the total mass"),
+        real_param("ENG_TILT_MAX", 0.6, 0.01, 1.5, "rad", "limit on the commanded tilt, < pi/2"),
+        real_param("ENG_OBS_W0", 40.0, 0.1, 500.0, "rad/s", "swing-rate observer bandwidth (w0 dt < 1)"),
+        real_param("ENG_TQ_RP", 0.4, 0.01, 1.0, "", "roll/pitch torque limit, fraction of the rotors' authority"),
+        real_param("ENG_TQ_YAW", 0.3, 0.01, 1.0, "", "yaw torque limit, fraction of the rotors' authority"),
+        *lqr_params(),
+    )
 
 
 def energy_defaults() -> dict[str, float]:
-    """Energy-based gains: PD on the coupled signal, altitude surface, adaptation, limits, LQR."""
-    return {
-        "ENG_KP": 6.0,  # N/m   (lumped 2.5 kg: 1.55 rad/s; case 1 rises as fast as NFTSMC)
-        "ENG_KD": 7.7,  # N s/m (damping ratio 1)
-        "ENG_LAMBDA": 0.0,  # weight of the cable vector in the coupled signal (0: plain passivity law)
-        "ENG_Z_LAM": 1.5,  # 1/s, altitude surface slope
-        "ENG_Z_K": 6.0,  # N s/m, altitude surface gain
-        "ENG_GAMMA": 0.5,  # kg s^2/m^2, adaptation gain of the total mass
-        "ENG_TILT_MAX": 0.6,  # rad
-        "ENG_OBS_W0": 40.0,  # rad/s, swing-rate observer bandwidth
-        "ENG_TQ_RP": 0.4,  # roll/pitch torque limit, fraction of the rotors' authority
-        "ENG_TQ_YAW": 0.3,  # yaw torque limit, fraction of the rotors' authority
-        **lqr_defaults(),
-    }
+    """Energy-based gains by parameter name (energy_params' defaults)."""
+    return defaults_of(energy_params())
 
 
-class EnergyController(Controller):
+@dataclass(frozen=True, slots=True)
+class EnergyConstants:
+    """The energy law's constants (SI units): quadrotor mass, cable, gains, limits, observer, LQR."""
+
+    M: float  #: kg
+    L0: float  #: m
+    kc: float  #: N/m
+    grav: float  #: m/s^2
+    thrust_max: float  #: N
+    kp: float
+    kd: float
+    lam: float
+    lz: float
+    kz: float
+    gamma: float
+    sin_tilt_max: float
+    obs: ObserverGains
+    att: LqrConstants
+
+
+def energy_constants(model: VehicleModel, g: dict[str, float]) -> EnergyConstants:
+    """The constants of the energy law for a vehicle model and a full gain table."""
+    a = model.airframe
+    return EnergyConstants(a.M, model.payload.L0, model.payload.k, a.g, a.max_thrust, g["ENG_KP"], g["ENG_KD"],
+                           g["ENG_LAMBDA"], g["ENG_Z_LAM"], g["ENG_Z_K"], g["ENG_GAMMA"],
+                           math.sin(g["ENG_TILT_MAX"]), observer_gains(g["ENG_OBS_W0"]),
+                           lqr_constants(a, g, g["ENG_TQ_RP"], g["ENG_TQ_YAW"]))
+
+
+class EnergyState:
+    """Total-mass estimate m_hat (kg) and the swing-rate observers."""
+
+    __slots__ = ("m_hat", "obs_a", "obs_b")
+
+    def __init__(self, c: EnergyConstants) -> None:
+        self.m_hat = c.M
+        self.obs_a = ObserverState(c.M)
+        self.obs_b = ObserverState(c.M)
+
+
+def new_state(c: EnergyConstants) -> EnergyState:
+    """Mass estimate at the quadrotor's own mass, observers cleared."""
+    return EnergyState(c)
+
+
+def estimates(c: EnergyConstants, s: EnergyState) -> tuple[float, float]:
+    """Static cable force (N) and length (m) implied by the estimated load mass."""
+    force = maximum(s.m_hat - c.M, 0.0) * c.grav
+    return force, c.L0 + force / c.kc
+
+
+def step(c: EnergyConstants, st: EnergyState, x: float, y: float, z: float, vx: float, vy: float, vz: float,
+         phi: float, theta: float, psi: float, dphi: float, dtheta: float, dpsi: float, a: float, b: float,
+         has_swing: bool, ref: Reference, dt: float) -> tuple[float, float, float, float]:
+    """One step: thrust (N) and body torques (N m)."""
+    m_hat, grav = st.m_hat, c.grav
+    ez, ezd = ref.pos[2] - z, ref.vel[2] - vz
+    sigma = ezd + c.lz * ez
+    yz = grav + ref.acc[2] + c.lz * ezd
+    uz = clamp((m_hat * yz + c.kz * sigma) / maximum(cos(phi) * cos(theta), 0.5), 0.0, c.thrust_max)
+    st.m_hat = maximum(m_hat + c.gamma * sigma * yz * dt, 0.5 * c.M)
+
+    da = observe(c.obs, st.obs_a, a, dt, has_swing)
+    db = observe(c.obs, st.obs_b, b, dt, has_swing)
+    lam = c.lam * (c.L0 + maximum(m_hat - c.M, 0.0) * grav / c.kc)
+    ca, sa, cb, sb = cos(a), sin(a), cos(b), sin(b)
+    cx = select(has_swing, x + lam * sa * cb, x)
+    cy = select(has_swing, y + lam * sb, y)
+    cvx = select(has_swing, vx + lam * (ca * cb * da - sa * sb * db), vx)
+    cvy = select(has_swing, vy + lam * cb * db, vy)
+    fx = m_hat * ref.acc[0] - c.kp * (cx - ref.pos[0]) - c.kd * (cvx - ref.vel[0])
+    fy = m_hat * ref.acc[1] - c.kp * (cy - ref.pos[1]) - c.kd * (cvy - ref.vel[1])
+    us = maximum(uz, 1e-3)
+    phi_d, theta_d = tilt_from_direction(fx / us, fy / us, psi, c.sin_tilt_max)
+    tx, ty, tz = lqr_torque(c.att, phi, theta, psi, dphi, dtheta, dpsi, phi_d, theta_d, ref.yaw)
+    return uz, tx, ty, tz
+
+
+class EnergyController(FormulatedLaw):
     """Passivity / energy-coupling horizontal law, adaptive-mass altitude law, LQR attitude."""
 
     name = "energy"
+    kernel = "autopilot.control.energy"
 
     def __init__(self, model: VehicleModel, gains: dict[str, float] | None = None) -> None:
-        g = self.gains = merged(energy_defaults(), gains)
-        self.M, self.L0, self.kc, self.grav = model.airframe.M, model.payload.L0, model.payload.k, model.airframe.g
-        self.thrust_max = model.airframe.max_thrust
-        self.kp, self.kd, self.lam = g["ENG_KP"], g["ENG_KD"], g["ENG_LAMBDA"]
-        self.lz, self.kz, self.gamma = g["ENG_Z_LAM"], g["ENG_Z_K"], g["ENG_GAMMA"]
-        self.tilt_max = g["ENG_TILT_MAX"]
-        self.att = LqrAttitude(model.airframe, g, g["ENG_TQ_RP"], g["ENG_TQ_YAW"])
-        self._obs_a, self._obs_b = RateObserver(g["ENG_OBS_W0"]), RateObserver(g["ENG_OBS_W0"])
-        self.reset()
+        self.gains = merged(energy_defaults(), gains)
+        self.constants = energy_constants(model, self.gains)
+        self.state = EnergyState(self.constants)
 
     def reset(self) -> None:
         """Total-mass estimate back to the quadrotor's own mass; observers cleared."""
-        self.m_hat = self.M
-        self._obs_a.reset()
-        self._obs_b.reset()
+        self.state = EnergyState(self.constants)
 
     def estimates(self) -> dict[str, float]:
         """Static cable force (N) and length (m) implied by the estimated load mass."""
-        force = max(self.m_hat - self.M, 0.0) * self.grav
-        return {"cable_force": force, "cable_length": self.L0 + force / self.kc}
+        force, length = estimates(self.constants, self.state)
+        return {"cable_force": force, "cable_length": length}
 
-    def update(self, meas: Measurement, ref: Reference, dt: float) -> Command:
-        """One step: thrust (N) and body torques (N m)."""
-        (x, y, z), (vx, vy, vz) = meas.pos, meas.vel
-        m_hat, grav = self.m_hat, self.grav
-        ez, ezd = ref.pos[2] - z, ref.vel[2] - vz
-        sigma = ezd + self.lz * ez
-        yz = grav + ref.acc[2] + self.lz * ezd
-        phi, theta, _ = meas.euler
-        cc = max(math.cos(phi) * math.cos(theta), 0.5)
-        uz = min(max((m_hat * yz + self.kz * sigma) / cc, 0.0), self.thrust_max)
-        self.m_hat = max(m_hat + self.gamma * sigma * yz * dt, 0.5 * self.M)
-
-        cx, cy, cvx, cvy = x, y, vx, vy
-        if meas.swing is not None:
-            a, b = meas.swing
-            da = self._obs_a.update(a, dt)
-            db = self._obs_b.update(b, dt)
-            L = self.L0 + max(m_hat - self.M, 0.0) * grav / self.kc
-            ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
-            lam = self.lam * L
-            cx += lam * sa * cb
-            cy += lam * sb
-            cvx += lam * (ca * cb * da - sa * sb * db)
-            cvy += lam * cb * db
-        fx = m_hat * ref.acc[0] - self.kp * (cx - ref.pos[0]) - self.kd * (cvx - ref.vel[0])
-        fy = m_hat * ref.acc[1] - self.kp * (cy - ref.pos[1]) - self.kd * (cvy - ref.vel[1])
-        us = max(uz, 1e-3)
-        phi_d, theta_d = tilt_from_direction(fx / us, fy / us, meas.euler[2], self.tilt_max)
-        return Command(uz, self.att.torque(meas.euler, meas.rates, phi_d, theta_d, ref.yaw))
+    def step(self, x: float, y: float, z: float, vx: float, vy: float, vz: float, phi: float, theta: float,
+             psi: float, dphi: float, dtheta: float, dpsi: float, a: float, b: float, has_swing: bool,
+             ref: Reference, dt: float) -> tuple[float, float, float, float]:
+        """The kernel's step on this controller's constants and state."""
+        return step(self.constants, self.state, x, y, z, vx, vy, vz, phi, theta, psi, dphi, dtheta, dpsi, a, b,
+                    has_swing, ref, dt)
 
 
 def make_energy(model: VehicleModel, gains: dict[str, float] | None = None) -> EnergyController:

@@ -7,26 +7,36 @@ the vehicle's own inertia, never typed in.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+from math import pi
+
 import numpy as np
 from scipy.linalg import solve_continuous_are
-from common.frames import euler_rates_from_body_rates, wrap_pi
-from common.airframe import Airframe
 
+from common.airframe import Airframe
+from common.param_def import ParamDef, real_param
 from autopilot.control.attitude import clip_torque, torque_limits
-from autopilot.control.base import Vec3
+
+DUAL_FORM = True
+
+
+def lqr_params() -> tuple[ParamDef, ...]:
+    """LQR weights: roll and pitch (LQR_Q_ANG, LQR_Q_RATE), yaw (LQR_YAW_Q_*, softer: the yaw
+    torque limit allows only 2.65 rad/s^2, and the roll/pitch weights make a 3 rad yaw step a
+    limit cycle against it), and the torque weight LQR_R. The Riccati equation needs Q_ANG > 0
+    (the angle observable in the cost) and R > 0."""
+    return (
+        real_param("LQR_Q_ANG", 400.0, 1e-3, 1e6, "1/rad^2", "LQR roll/pitch angle-error weight"),
+        real_param("LQR_Q_RATE", 1.0, 0.0, 1e4, "s^2/rad^2", "LQR roll/pitch rate weight"),
+        real_param("LQR_YAW_Q_ANG", 0.1, 1e-3, 1e6, "1/rad^2", "LQR yaw angle-error weight"),
+        real_param("LQR_YAW_Q_RATE", 0.03, 0.0, 1e4, "s^2/rad^2", "LQR yaw rate weight"),
+        real_param("LQR_R", 1.0, 1e-3, 1e3, "1/(N m)^2", "LQR torque weight"),
+    )
 
 
 def lqr_defaults() -> dict[str, float]:
-    """LQR weights: roll and pitch (LQR_Q_ANG, LQR_Q_RATE), yaw (LQR_YAW_Q_*, softer: the yaw
-    torque limit allows only 2.65 rad/s^2, and the roll/pitch weights make a 3 rad yaw step a
-    limit cycle against it), and the torque weight LQR_R."""
-    return {
-        "LQR_Q_ANG": 400.0,  # 1/rad^2
-        "LQR_Q_RATE": 1.0,  # s^2/rad^2
-        "LQR_YAW_Q_ANG": 0.1,  # 1/rad^2
-        "LQR_YAW_Q_RATE": 0.03,  # s^2/rad^2
-        "LQR_R": 1.0,  # 1/(N m)^2
-    }
+    """The LQR weights by parameter name (lqr_params' defaults)."""
+    return {d.name: float(d.default) for d in lqr_params()}
 
 
 def lqr_axis_gain(inertia: float, q_ang: float, q_rate: float, r: float) -> tuple[float, float]:
@@ -38,22 +48,40 @@ def lqr_axis_gain(inertia: float, q_ang: float, q_rate: float, r: float) -> tupl
     return float(k[0, 0]), float(k[0, 1])
 
 
-class LqrAttitude:
-    """Torques (N m, body FLU) that hold a desired (phi, theta, psi) by per-axis LQR."""
+@dataclass(frozen=True, slots=True)
+class LqrConstants:
+    """Per-axis LQR gains (k angle N m/rad, k rate N m s/rad), inertia (kg m^2), torque limits (N m)."""
 
-    def __init__(self, airframe: Airframe, gains: dict[str, float], frac_rp: float, frac_yaw: float) -> None:
-        """gains: the LQR_* weights of lqr_defaults(); torque limits as fractions of the rotors' authority."""
-        self.I = (airframe.Ixx, airframe.Iyy, airframe.Izz)
-        self.rp_max, self.yaw_max = torque_limits(airframe, frac_rp, frac_yaw)
-        q, qy, r = (gains["LQR_Q_ANG"], gains["LQR_Q_RATE"]), (gains["LQR_YAW_Q_ANG"], gains["LQR_YAW_Q_RATE"]), gains["LQR_R"]
-        self.k = (lqr_axis_gain(airframe.Ixx, *q, r), lqr_axis_gain(airframe.Iyy, *q, r), lqr_axis_gain(airframe.Izz, *qy, r))
+    k1: float
+    k2: float
+    k3: float
+    k4: float
+    k5: float
+    k6: float
+    ixx: float
+    iyy: float
+    izz: float
+    rp_max: float
+    yaw_max: float
 
-    def torque(self, euler: Vec3, rates: Vec3, phi_d: float, theta_d: float, psi_d: float) -> Vec3:
-        """LQR torque for the attitude error plus cancellation of the Euler cross-coupling, clipped."""
-        dphi, dtheta, dpsi = euler_rates_from_body_rates(euler, rates)
-        ixx, iyy, izz = self.I
-        (k1, k2), (k3, k4), (k5, k6) = self.k
-        return clip_torque(k1 * (phi_d - euler[0]) - k2 * dphi - dtheta * dpsi * (iyy - izz),
-                           k3 * (theta_d - euler[1]) - k4 * dtheta - dphi * dpsi * (izz - ixx),
-                           k5 * wrap_pi(psi_d - euler[2]) - k6 * dpsi - dphi * dtheta * (ixx - iyy),
-                           self.rp_max, self.yaw_max)
+
+def lqr_constants(airframe: Airframe, gains: dict[str, float], frac_rp: float, frac_yaw: float) -> LqrConstants:
+    """The LQR attitude loop of an airframe: gains the LQR_* weights of lqr_defaults(); torque
+    limits as fractions of the rotors' authority."""
+    rp_max, yaw_max = torque_limits(airframe, frac_rp, frac_yaw)
+    q, qy, r = (gains["LQR_Q_ANG"], gains["LQR_Q_RATE"]), (gains["LQR_YAW_Q_ANG"], gains["LQR_YAW_Q_RATE"]), gains["LQR_R"]
+    k1, k2 = lqr_axis_gain(airframe.Ixx, q[0], q[1], r)
+    k3, k4 = lqr_axis_gain(airframe.Iyy, q[0], q[1], r)
+    k5, k6 = lqr_axis_gain(airframe.Izz, qy[0], qy[1], r)
+    return LqrConstants(k1, k2, k3, k4, k5, k6, airframe.Ixx, airframe.Iyy, airframe.Izz, rp_max, yaw_max)
+
+
+def lqr_torque(c: LqrConstants, phi: float, theta: float, psi: float, dphi: float, dtheta: float, dpsi: float,
+               phi_d: float, theta_d: float, psi_d: float) -> tuple[float, float, float]:
+    """LQR torques (N m, body FLU) for the attitude error (rad; Euler rates rad/s) plus cancellation
+    of the Euler cross-coupling, clipped."""
+    ixx, iyy, izz = c.ixx, c.iyy, c.izz
+    return clip_torque(c.k1 * (phi_d - phi) - c.k2 * dphi - dtheta * dpsi * (iyy - izz),
+                       c.k3 * (theta_d - theta) - c.k4 * dtheta - dphi * dpsi * (izz - ixx),
+                       c.k5 * ((psi_d - psi + pi) % (2.0 * pi) - pi) - c.k6 * dpsi - dphi * dtheta * (ixx - iyy),
+                       c.rp_max, c.yaw_max)

@@ -15,33 +15,82 @@ smooth swing reference, not on measurements); `x` is the filtered value.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from common.numeric import select, zeros_like
+
+DUAL_FORM = True
+
+
+@dataclass(frozen=True, slots=True)
+class ObserverGains:
+    """Constants of one observer: w0^2 (rad^2/s^2) and 2 zeta w0 (rad/s)."""
+
+    w0w0: float
+    zw2: float
+
+
+def observer_gains(w0: float, zeta: float = 1.0) -> ObserverGains:
+    """The constants of an observer of bandwidth w0 (rad/s) and damping zeta."""
+    return ObserverGains(w0 * w0, 2.0 * zeta * w0)
+
+
+class ObserverState:
+    """Filtered value x, rate v, second derivative acc, and started (1.0 once a sample was fed)."""
+
+    __slots__ = ("x", "v", "acc", "started")
+
+    def __init__(self, like: float) -> None:
+        """A cleared observer; `like` gives the shape (a float, or an array over vehicles)."""
+        self.x = zeros_like(like)
+        self.v = zeros_like(like)
+        self.acc = zeros_like(like)
+        self.started = zeros_like(like)
+
+
+def observe(c: ObserverGains, o: ObserverState, y: float, dt: float, active: bool) -> float:
+    """Feed sample y taken dt seconds after the previous, where `active` holds; returns the rate.
+
+    The first sample sets x = y with zero rate; semi-implicit Euler after (stable for w0 dt < 1:
+    w0 = 40 rad/s at dt = 1 ms gives 0.04).
+    """
+    run = active & (o.started > 0.5)
+    r = y - o.x
+    acc = c.w0w0 * r
+    v = o.v + acc * dt
+    x = o.x + (v + c.zw2 * r) * dt
+    o.x = select(run, x, select(active, y, o.x))
+    o.v = select(run, v, o.v)
+    o.acc = select(run, acc, o.acc)
+    o.started = select(active, 1.0, o.started)
+    return o.v
+
 
 class RateObserver:
     """Estimates a signal's rate from its samples; time enters only through dt."""
 
-    __slots__ = ("w0", "zeta", "x", "v", "acc", "_started", "_w0w0", "_zw2")
+    __slots__ = ("w0", "zeta", "c", "s")
 
     def __init__(self, w0: float = 40.0, zeta: float = 1.0) -> None:
         self.w0 = w0
         self.zeta = zeta
-        self._w0w0, self._zw2 = w0 * w0, 2.0 * zeta * w0
-        self.reset()
+        self.c = observer_gains(w0, zeta)
+        self.s = ObserverState(0.0)
 
     def reset(self) -> None:
         """Forget the state; the next sample initialises it with zero rate."""
-        self.x = 0.0
-        self.v = 0.0
-        self.acc = 0.0  #: v_hat_dot = w0^2 (y - x_hat): the second derivative, filtered alike
-        self._started = False
+        self.s = ObserverState(0.0)
+
+    @property
+    def x(self) -> float:
+        """Filtered value."""
+        return self.s.x
+
+    @property
+    def acc(self) -> float:
+        """v_hat_dot = w0^2 (y - x_hat): the second derivative, filtered alike."""
+        return self.s.acc
 
     def update(self, y: float, dt: float) -> float:
         """Feed one sample y taken dt seconds after the previous; returns the rate (the value is `x`)."""
-        if not self._started:
-            self.x, self.v, self._started = y, 0.0, True
-            return 0.0
-        r = y - self.x
-        self.acc = acc = self._w0w0 * r
-        # semi-implicit Euler: stable for w0 dt < 1 (w0 = 40 rad/s at dt = 1 ms gives 0.04)
-        self.v = v = self.v + acc * dt
-        self.x += (v + self._zw2 * r) * dt
-        return v
+        return observe(self.c, self.s, y, dt, True)

@@ -4,74 +4,136 @@ The load mass is known (as the paper gives it to its baselines): the thrust carr
 (M + m) g and the PID's wanted acceleration is applied to the whole mass. The PID acts on
 the tracking error only (no acceleration feed-forward of the reference), as a PID does. No anti-swing
 term: the load swings freely and is damped only through the cable damper and the motion.
+Dual form (`common.numeric`): `step` runs on floats and on arrays over vehicles.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from common.airframe import VehicleModel
-
+from common.numeric import clamp, cos, maximum, zeros_like
+from common.param_def import ParamDef, real_param
 from autopilot.control.attitude import tilt_from_direction
-from autopilot.control.base import Command, Controller, Measurement, Reference
-from autopilot.control.gains import merged
-from autopilot.control.lqr_attitude import LqrAttitude, lqr_defaults
-from autopilot.control.sliding import clip
+from autopilot.control.base import FormulatedLaw, Reference
+from autopilot.control.gains import defaults_of, merged
+from autopilot.control.lqr_attitude import LqrConstants, lqr_constants, lqr_params, lqr_torque
+
+DUAL_FORM = True
+
+
+def pid_lqr_params() -> tuple[ParamDef, ...]:
+    """PID-LQR gains: position PID by pole placement (s + w)^3, attitude LQR weights, limits."""
+    wxy, wz = 0.8, 1.5  # rad/s: triple closed-loop pole of the lumped mass at -w
+    return (
+        real_param("PID_XY_P", 3.0 * wxy ** 2, 0.0, 100.0, "1/s^2", "horizontal PID proportional gain"),
+        real_param("PID_XY_I", wxy ** 3, 0.0, 100.0, "1/s^3", "horizontal PID integral gain"),
+        real_param("PID_XY_D", 3.0 * wxy, 0.0, 100.0, "1/s", "horizontal PID derivative gain"),
+        real_param("PID_Z_P", 3.0 * wz ** 2, 0.0, 100.0, "1/s^2", "altitude PID proportional gain"),
+        real_param("PID_Z_I", wz ** 3, 0.0, 100.0, "1/s^3", "altitude PID integral gain"),
+        real_param("PID_Z_D", 3.0 * wz, 0.0, 100.0, "1/s", "altitude PID derivative gain"),
+        real_param("PID_I_MAX", 0.1, 0.0, 10.0, "m s", "limit of each error integral (anti-windup)"),
+        real_param("PID_TILT_MAX", 0.6, 0.01, 1.5, "rad", "limit on the commanded tilt, < pi/2"),
+        real_param("PID_TQ_RP", 0.4, 0.01, 1.0, "", "roll/pitch torque limit, fraction of the rotors' authority"),
+        real_param("PID_TQ_YAW", 0.3, 0.01, 1.0, "", "yaw torque limit, fraction of the rotors' authority"),
+        *lqr_params(),
+    )
 
 
 def pid_lqr_defaults() -> dict[str, float]:
-    """PID-LQR gains: position PID by pole placement (s + w)^3, attitude LQR weights, limits."""
-    wxy, wz = 0.8, 1.5  # rad/s: triple closed-loop pole of the lumped mass at -w
-    return {
-        "PID_XY_P": 3.0 * wxy ** 2,  # 1/s^2
-        "PID_XY_I": wxy ** 3,  # 1/s^3
-        "PID_XY_D": 3.0 * wxy,  # 1/s
-        "PID_Z_P": 3.0 * wz ** 2,
-        "PID_Z_I": wz ** 3,
-        "PID_Z_D": 3.0 * wz,
-        "PID_I_MAX": 0.1,  # m s, limit of each error integral (anti-windup)
-        "PID_TILT_MAX": 0.6,  # rad
-        "PID_TQ_RP": 0.4,  # roll/pitch torque limit, fraction of the rotors' authority
-        "PID_TQ_YAW": 0.3,  # yaw torque limit, fraction of the rotors' authority
-        **lqr_defaults(),
-    }
+    """PID-LQR gains by parameter name (pid_lqr_params' defaults)."""
+    return defaults_of(pid_lqr_params())
 
 
-class PidLqrController(Controller):
+@dataclass(frozen=True, slots=True)
+class PidLqrConstants:
+    """The PID-LQR law's constants: lumped mass (kg), gravity (m/s^2), thrust limit (N), PID gains, limits."""
+
+    mass: float
+    grav: float
+    thrust_max: float
+    p_xy: float
+    i_xy: float
+    d_xy: float
+    p_z: float
+    i_z: float
+    d_z: float
+    i_max: float  #: m s
+    sin_tilt_max: float
+    att: LqrConstants
+
+
+def pid_lqr_constants(model: VehicleModel, g: dict[str, float]) -> PidLqrConstants:
+    """The constants of the PID-LQR law for a vehicle model and a full gain table."""
+    a = model.airframe
+    return PidLqrConstants(a.M + model.payload.m, a.g, a.max_thrust, g["PID_XY_P"], g["PID_XY_I"], g["PID_XY_D"],
+                           g["PID_Z_P"], g["PID_Z_I"], g["PID_Z_D"], g["PID_I_MAX"], math.sin(g["PID_TILT_MAX"]),
+                           lqr_constants(a, g, g["PID_TQ_RP"], g["PID_TQ_YAW"]))
+
+
+class PidLqrState:
+    """The error integrals (m s), world ENU."""
+
+    __slots__ = ("ix", "iy", "iz")
+
+    def __init__(self, c: PidLqrConstants) -> None:
+        self.ix = zeros_like(c.mass)
+        self.iy = zeros_like(c.mass)
+        self.iz = zeros_like(c.mass)
+
+
+def new_state(c: PidLqrConstants) -> PidLqrState:
+    """Zero integrals."""
+    return PidLqrState(c)
+
+
+def estimates(c: PidLqrConstants, s: PidLqrState) -> tuple[float, float]:
+    """No estimates: (NaN, NaN)."""
+    return math.nan + zeros_like(c.mass), math.nan + zeros_like(c.mass)
+
+
+def step(c: PidLqrConstants, st: PidLqrState, x: float, y: float, z: float, vx: float, vy: float, vz: float,
+         phi: float, theta: float, psi: float, dphi: float, dtheta: float, dpsi: float, a: float, b: float,
+         has_swing: bool, ref: Reference, dt: float) -> tuple[float, float, float, float]:
+    """PID wanted acceleration -> thrust (N) and tilt; LQR torques (N m, body FLU) for the tilt (swing unused)."""
+    ex, ey, ez = ref.pos[0] - x, ref.pos[1] - y, ref.pos[2] - z
+    im = c.i_max
+    st.ix = ix = clamp(st.ix + ex * dt, -im, im)
+    st.iy = iy = clamp(st.iy + ey * dt, -im, im)
+    st.iz = iz = clamp(st.iz + ez * dt, -im, im)
+    ax = c.p_xy * ex + c.i_xy * ix + c.d_xy * (ref.vel[0] - vx)
+    ay = c.p_xy * ey + c.i_xy * iy + c.d_xy * (ref.vel[1] - vy)
+    az = c.p_z * ez + c.i_z * iz + c.d_z * (ref.vel[2] - vz)
+    mass = c.mass
+    uz = clamp(mass * (c.grav + az) / maximum(cos(phi) * cos(theta), 0.5), 0.0, c.thrust_max)
+    us = maximum(uz, 1e-3)
+    phi_d, theta_d = tilt_from_direction(mass * ax / us, mass * ay / us, psi, c.sin_tilt_max)
+    tx, ty, tz = lqr_torque(c.att, phi, theta, psi, dphi, dtheta, dpsi, phi_d, theta_d, ref.yaw)
+    return uz, tx, ty, tz
+
+
+class PidLqrController(FormulatedLaw):
     """PID position loop over an LQR attitude loop, load mass known."""
 
     name = "pid-lqr"
+    kernel = "autopilot.control.pid_lqr"
+    has_estimates = False
 
     def __init__(self, model: VehicleModel, gains: dict[str, float] | None = None) -> None:
-        g = self.gains = merged(pid_lqr_defaults(), gains)
-        self.mass, self.grav = model.airframe.M + model.payload.m, model.airframe.g
-        self.thrust_max = model.airframe.max_thrust
-        self.kxy = (g["PID_XY_P"], g["PID_XY_I"], g["PID_XY_D"])
-        self.kz = (g["PID_Z_P"], g["PID_Z_I"], g["PID_Z_D"])
-        self.i_max, self.tilt_max = g["PID_I_MAX"], g["PID_TILT_MAX"]
-        self.att = LqrAttitude(model.airframe, g, g["PID_TQ_RP"], g["PID_TQ_YAW"])
-        self.reset()
+        self.gains = merged(pid_lqr_defaults(), gains)
+        self.constants = pid_lqr_constants(model, self.gains)
+        self.state = PidLqrState(self.constants)
 
     def reset(self) -> None:
         """Zero the error integrals."""
-        self.ix = self.iy = self.iz = 0.0
+        self.state = PidLqrState(self.constants)
 
-    def update(self, meas: Measurement, ref: Reference, dt: float) -> Command:
-        """PID wanted acceleration -> thrust and tilt; LQR torques for the tilt."""
-        (x, y, z), (vx, vy, vz) = meas.pos, meas.vel
-        ex, ey, ez = ref.pos[0] - x, ref.pos[1] - y, ref.pos[2] - z
-        im = self.i_max
-        self.ix, self.iy, self.iz = clip(self.ix + ex * dt, im), clip(self.iy + ey * dt, im), clip(self.iz + ez * dt, im)
-        p, i, d = self.kxy
-        ax = p * ex + i * self.ix + d * (ref.vel[0] - vx)
-        ay = p * ey + i * self.iy + d * (ref.vel[1] - vy)
-        p, i, d = self.kz
-        az = p * ez + i * self.iz + d * (ref.vel[2] - vz)
-        phi, theta, _ = meas.euler
-        cc = max(math.cos(phi) * math.cos(theta), 0.5)
-        uz = min(max(self.mass * (self.grav + az) / cc, 0.0), self.thrust_max)
-        us = max(uz, 1e-3)
-        phi_d, theta_d = tilt_from_direction(self.mass * ax / us, self.mass * ay / us, meas.euler[2], self.tilt_max)
-        return Command(uz, self.att.torque(meas.euler, meas.rates, phi_d, theta_d, ref.yaw))
+    def step(self, x: float, y: float, z: float, vx: float, vy: float, vz: float, phi: float, theta: float,
+             psi: float, dphi: float, dtheta: float, dpsi: float, a: float, b: float, has_swing: bool,
+             ref: Reference, dt: float) -> tuple[float, float, float, float]:
+        """The kernel's step on this controller's constants and state."""
+        return step(self.constants, self.state, x, y, z, vx, vy, vz, phi, theta, psi, dphi, dtheta, dpsi, a, b,
+                    has_swing, ref, dt)
 
 
 def make_pid_lqr(model: VehicleModel, gains: dict[str, float] | None = None) -> PidLqrController:

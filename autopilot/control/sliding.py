@@ -3,11 +3,16 @@
 Every channel is a second-order system `xi_ddot = f + g u` with error `e = xi_d - xi`.
 A channel law returns the wanted acceleration term `w` (so that `xi_ddot = xi_ddot_d + w`),
 the sliding variable `s`, and `ds/de_dot` (the factor the adaptive laws need).
+`surface` is written once for floats and arrays (`common.numeric`).
 """
 from __future__ import annotations
 
-from math import pow
+from dataclasses import dataclass
 from typing import NamedTuple
+
+from common.numeric import clamp, power, safe_div
+
+DUAL_FORM = True
 
 
 def sig(x: float, a: float) -> float:
@@ -19,20 +24,12 @@ def sig(x: float, a: float) -> float:
 
 def sat(x: float) -> float:
     """Saturation: x clipped to [-1, 1] (the boundary-layer replacement of sgn)."""
-    if x > 1.0:
-        return 1.0
-    if x < -1.0:
-        return -1.0
-    return x
+    return clamp(x, -1.0, 1.0)
 
 
 def clip(x: float, limit: float) -> float:
     """x clipped to [-limit, limit]."""
-    if x > limit:
-        return limit
-    if x < -limit:
-        return -limit
-    return x
+    return clamp(x, -limit, limit)
 
 
 class ChannelGains(NamedTuple):
@@ -47,57 +44,68 @@ class ChannelGains(NamedTuple):
     delta: float  #: boundary-layer width on s
 
 
-class ChannelLaw:
-    """One channel's sliding-mode law, its constants derived once from the channel's gains."""
+@dataclass(frozen=True, slots=True)
+class Channel:
+    """Constants of one channel's law, derived once from its gains; `terminal` picks the surface."""
 
-    __slots__ = ()
+    terminal: bool  #: True: s = e + c1 sig(e)^mu1 + c2 sig(e_dot)^mu2; False: s = e_dot + c1 e
+    c1: float
+    c2: float
+    k: float
+    eps: float
+    delta: float  #: boundary-layer width on s
+    c1mu1: float  #: c1 mu1
+    c2mu2: float  #: c2 mu2
+    mu1m1: float  #: mu1 - 1
+    mu2m1: float  #: mu2 - 1
 
-    def evaluate(self, e: float, e_dot: float) -> tuple[float, float, float]:
-        """(w, s, ds/de_dot) for the error e and its rate e_dot (channel units)."""
-        raise NotImplementedError
+
+def channel(g: ChannelGains, terminal: bool) -> Channel:
+    """The constants of one channel's law (terminal or linear surface)."""
+    return Channel(terminal, g.c1, g.c2, g.k, g.eps, g.delta, g.c1 * g.mu1, g.c2 * g.mu2,
+                   g.mu1 - 1.0, g.mu2 - 1.0)
 
 
-class NftChannel(ChannelLaw):
-    """Nonsingular fast terminal law: s = e + c1 sig(e)^mu1 + c2 sig(e_dot)^mu2.
+def surface(c: Channel, e: float, e_dot: float) -> tuple[float, float, float]:
+    """(w, s, ds/de_dot) of the channel for error e and its rate e_dot (channel units).
 
-    Two powers an evaluation (the hot path): with pe = |e|^(mu1-1) and pd = |e_dot|^(mu2-1),
+    Terminal, two powers an evaluation: with pe = |e|^(mu1-1), pd = |e_dot|^(mu2-1),
     sig(e)^mu1 = e pe, sig(e_dot)^mu2 = e_dot pd, ds/de_dot = c2 mu2 pd, and the equivalent
-    term sig(e_dot)^(2-mu2) (1 + c1 mu1 |e|^(mu1-1)) / (c2 mu2) = e_dot (1 + c1 mu1 pe) / (ds/de_dot),
-    0 at e_dot = 0.
+    term sig(e_dot)^(2-mu2) (1 + c1 mu1 pe) / (c2 mu2) = e_dot (1 + c1 mu1 pe) / (ds/de_dot),
+    0 at e_dot = 0. Linear: s = e_dot + lambda e (lambda = c1), ds/de_dot = 1.
     """
+    if c.terminal:  # one law per batch: a plain bool in both forms
+        pe = power(abs(e), c.mu1m1)
+        pd = power(abs(e_dot), c.mu2m1)
+        s = e + c.c1 * (e * pe) + c.c2 * (e_dot * pd)
+        ds = c.c2mu2 * pd
+        w = safe_div(e_dot * (1.0 + c.c1mu1 * pe), ds) + c.k * s + c.eps * clamp(s / c.delta, -1.0, 1.0)
+        return w, s, ds
+    s = e_dot + c.c1 * e
+    return c.c1 * e_dot + c.k * s + c.eps * clamp(s / c.delta, -1.0, 1.0), s, 1.0
 
-    __slots__ = ("terms",)
+
+class NftChannel:
+    """Nonsingular fast terminal law of one channel (`surface` with a terminal Channel)."""
+
+    __slots__ = ("c",)
 
     def __init__(self, g: ChannelGains) -> None:
-        #: (c1, c2, k, eps, delta, c1 mu1, c2 mu2, mu1 - 1, mu2 - 1): a plain tuple, fastest to unpack
-        self.terms: tuple[float, float, float, float, float, float, float, float, float] = (
-            g.c1, g.c2, g.k, g.eps, g.delta, g.c1 * g.mu1, g.c2 * g.mu2, g.mu1 - 1.0, g.mu2 - 1.0)
+        self.c = channel(g, True)
 
     def evaluate(self, e: float, e_dot: float) -> tuple[float, float, float]:
         """(w, s, ds/de_dot) of the terminal surface."""
-        c1, c2, k, eps, delta, c1mu1, c2mu2, mu1m1, mu2m1 = self.terms
-        # math.pow, not **: the same C pow for a non-negative base, and typed float (compiled natively)
-        pe = pow(abs(e), mu1m1)
-        pd = pow(abs(e_dot), mu2m1)
-        s = e + c1 * (e * pe) + c2 * (e_dot * pd)
-        ds = c2mu2 * pd
-        r = s / delta
-        w = ((e_dot * (1.0 + c1mu1 * pe) / ds if ds else 0.0)
-             + k * s + eps * (1.0 if r > 1.0 else -1.0 if r < -1.0 else r))
-        return w, s, ds
+        return surface(self.c, e, e_dot)
 
 
-class LinearChannel(ChannelLaw):
-    """Conventional linear sliding-mode law: s = e_dot + lambda e (lambda = c1), ds/de_dot = 1."""
+class LinearChannel:
+    """Conventional linear sliding-mode law of one channel (`surface` with a linear Channel)."""
 
-    __slots__ = ("terms",)
+    __slots__ = ("c",)
 
     def __init__(self, g: ChannelGains) -> None:
-        #: (lambda, k, eps, delta)
-        self.terms: tuple[float, float, float, float] = (g.c1, g.k, g.eps, g.delta)
+        self.c = channel(g, False)
 
     def evaluate(self, e: float, e_dot: float) -> tuple[float, float, float]:
         """(w, s, 1) of the linear surface."""
-        lam, k, eps, delta = self.terms
-        s = e_dot + lam * e
-        return lam * e_dot + k * s + eps * sat(s / delta), s, 1.0
+        return surface(self.c, e, e_dot)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from autopilot.control import Measurement, Reference, make_controller
-from autopilot.control.batch import BatchSlidingMode, batch_controller
+from autopilot.control.batch import BatchLaw, batch_controller
 from sitl.physics import PlantParams
 from sitl.physics.batch import euler_rates_from_body_rates
 
@@ -51,7 +51,7 @@ def test_batch_controller_matches_single_controllers(law):
 
 def test_mixed_laws_in_one_batch_are_refused():
     p = PlantParams()
-    with pytest.raises(ValueError, match="one sliding-mode law"):
-        BatchSlidingMode([make_controller("nftsmc", p.vehicle_model), make_controller("lsmc", p.vehicle_model)])
+    with pytest.raises(ValueError, match="one law"):
+        BatchLaw([make_controller("nftsmc", p.vehicle_model), make_controller("lsmc", p.vehicle_model)])
     with pytest.raises(ValueError, match="no batched form"):
         batch_controller([make_controller("nftsmc", p.vehicle_model), make_controller("pid-lqr", p.vehicle_model)])

@@ -99,13 +99,13 @@ def test_lqr_gain_matches_the_double_integrator_solution():
 
 @pytest.mark.parametrize("vx, vy, psi", [(0.2, -0.1, 0.0), (-0.3, 0.25, 0.7), (0.0, 0.4, -2.0)])
 def test_tilt_points_the_thrust_axis_along_the_wanted_direction(vx, vy, psi):
-    phi, theta = tilt_from_direction(vx, vy, psi, max_tilt=1.0)
+    phi, theta = tilt_from_direction(vx, vy, psi, sin_max_tilt=math.sin(1.0))
     a = thrust_direction(phi, theta, psi)
     assert a[0] == pytest.approx(vx, abs=1e-12) and a[1] == pytest.approx(vy, abs=1e-12)
 
 
 def test_tilt_is_limited():
-    phi, theta = tilt_from_direction(3.0, 4.0, 0.3, max_tilt=0.5)
+    phi, theta = tilt_from_direction(3.0, 4.0, 0.3, sin_max_tilt=math.sin(0.5))
     a = thrust_direction(phi, theta, 0.3)
     assert math.acos(a[2]) == pytest.approx(0.5, abs=1e-9)
     assert a[1] / a[0] == pytest.approx(4.0 / 3.0)

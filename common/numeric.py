@@ -1,0 +1,129 @@
+"""One formulation, two number types: the math helpers a dual-form module uses, and its array form.
+
+A control law or the plant's derivative is written once, in a module marked `DUAL_FORM = True`,
+with operators (+ - * / % abs, comparisons, & |) and the helpers below only (no `if` on a
+value, no `and`/`or`/`not`, no in-place updates of inputs). Imported normally it runs on
+Python floats (and mypyc compiles it: the helpers here are typed float); `array_form(name)`
+runs the same source as plain Python with these helpers rebound to their numpy
+counterparts (`common.numeric_array`), so every float becomes an array over vehicles
+(shape (N,)), bit for bit the same arithmetic vehicle by vehicle.
+"""
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import math
+import os
+import sys
+from types import ModuleType
+
+DUAL_FORM = True
+_ARRAY_SUFFIX = "__array_form"
+
+
+def select(cond: bool, a: float, b: float) -> float:
+    """a where cond holds, else b (numpy.where over vehicles)."""
+    return a if cond else b
+
+
+def maximum(a: float, b: float) -> float:
+    """The larger of a and b (numpy.maximum)."""
+    return a if a > b else b
+
+
+def minimum(a: float, b: float) -> float:
+    """The smaller of a and b (numpy.minimum)."""
+    return a if a < b else b
+
+
+def clamp(x: float, lo: float, hi: float) -> float:
+    """x limited to [lo, hi]: min(max(x, lo), hi)."""
+    x = lo if lo > x else x
+    return hi if hi < x else x
+
+
+def safe_div(a: float, b: float) -> float:
+    """a / b, and 0 where b == 0."""
+    return a / b if b != 0.0 else 0.0
+
+
+def zeros_like(a: float) -> float:
+    """0.0 of a's shape."""
+    return 0.0
+
+
+def power(x: float, a: float) -> float:
+    """x ** a for x >= 0 (C pow)."""
+    return math.pow(x, a)
+
+
+def sqrt(x: float) -> float:
+    """Square root."""
+    return math.sqrt(x)
+
+
+def sin(x: float) -> float:
+    """Sine, rad."""
+    return math.sin(x)
+
+
+def cos(x: float) -> float:
+    """Cosine, rad."""
+    return math.cos(x)
+
+
+def asin(x: float) -> float:
+    """Arc sine, rad."""
+    return math.asin(x)
+
+
+def atan2(y: float, x: float) -> float:
+    """Four-quadrant arc tangent, rad."""
+    return math.atan2(y, x)
+
+
+def hypot(x: float, y: float) -> float:
+    """sqrt(x^2 + y^2)."""
+    return math.hypot(x, y)
+
+
+def exp(x: float) -> float:
+    """e ** x."""
+    return math.exp(x)
+
+
+#: the helpers a dual-form module may use; common.numeric_array defines each for arrays
+HELPERS = ("select", "maximum", "minimum", "clamp", "safe_div", "zeros_like", "power", "sqrt", "sin", "cos",
+           "asin", "atan2", "hypot", "exp")
+
+
+def array_form(name: str) -> ModuleType:
+    """Module `name` (marked DUAL_FORM) run from its source as plain Python over numpy arrays.
+
+    Its helpers are rebound to `common.numeric_array`'s, and every function or class it imported
+    from another dual-form module to that module's array form. Built once per process.
+    """
+    key = name + _ARRAY_SUFFIX
+    if key in sys.modules:
+        return sys.modules[key]
+    scalar = importlib.import_module(name)
+    if not getattr(scalar, "DUAL_FORM", False):
+        raise ValueError(f"{name} is not a dual-form module")
+    if name == __name__:
+        return importlib.import_module("common.numeric_array")
+    source = os.path.splitext(str(scalar.__file__))[0].split(".cpython")[0] + ".py"
+    if not os.path.exists(source):
+        source = os.path.join(os.path.dirname(str(scalar.__file__)), name.rsplit(".", 1)[-1] + ".py")
+    spec = importlib.util.spec_from_file_location(key, source)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[key] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    for attr, value in list(vars(module).items()):
+        origin = getattr(value, "__module__", None)
+        if attr.startswith("__") or origin in (None, key) or not (callable(value)):
+            continue
+        owner = sys.modules.get(origin)
+        if owner is not None and getattr(owner, "DUAL_FORM", False):
+            setattr(module, attr, getattr(array_form(origin), getattr(value, "__name__", attr)))
+    return module

@@ -1,0 +1,29 @@
+"""The helpers of `common.numeric` over numpy arrays (vehicles on the last axis): what a
+dual-form module's array form (`common.numeric.array_form`) calls."""
+from __future__ import annotations
+
+import numpy as np
+
+select = np.where
+maximum = np.maximum
+minimum = np.minimum
+power = np.power
+sqrt = np.sqrt
+sin = np.sin
+cos = np.cos
+asin = np.arcsin
+atan2 = np.arctan2
+hypot = np.hypot
+exp = np.exp
+zeros_like = np.zeros_like
+
+
+def clamp(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """x limited to [lo, hi]: min(max(x, lo), hi)."""
+    return np.minimum(np.maximum(x, lo), hi)
+
+
+def safe_div(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a / b, and 0 where b == 0."""
+    a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    return np.divide(a, b, out=np.zeros_like(a), where=b != 0.0)
