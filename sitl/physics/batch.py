@@ -1,5 +1,6 @@
-"""N plants stepped together: numpy over vehicles, the equations of `dynamics.py` and the step
-of `integrators.py` in the same floating-point order, so each vehicle matches a `Plant`.
+"""N plants stepped together: the equations of `dynamics.py` and the step of `integrators.py`
+run over numpy arrays (their array form, `common.numeric.array_form`: one source for both), so
+each vehicle matches a `Plant` operation for operation.
 
 Scope: both attitude models ("euler", the paper's Eq. 15, and "rigid", quaternion with motor
 lag), torques applied directly (`step_wrench`) or rotor speeds (`step_rotors`), no ground,
@@ -11,17 +12,19 @@ velocity, then the model's attitude rows, then four rotor speeds); world ENU, SI
 from __future__ import annotations
 
 from dataclasses import fields
-from math import tau
 from typing import Sequence
 
 import numpy as np
 
+from common.numeric import array_form
 from sitl.physics.dynamics import ATT, ATT_SIZE
-from sitl.physics.disturbances import _GUST_FREQS, ForcePulse, Pulse, SwingPulse, Wind
+from sitl.physics.disturbances import ForcePulse, Pulse, SwingPulse, Wind
 from sitl.physics.params import PlantParams
 
 BATCH_INTEGRATORS = ("euler", "semi-implicit")
-_SCALE_GUST = len(_GUST_FREQS) ** 0.5
+_dyn = array_form("sitl.physics.dynamics")  #: the equations of motion over arrays
+_int = array_form("sitl.physics.integrators")
+_dist = array_form("sitl.physics.disturbances")
 
 
 class BatchParams:
@@ -34,17 +37,9 @@ class BatchParams:
         self.m_safe = np.where(self.has_load, self.m, 1.0)  #: load mass with 1 kg where there is none
 
 
-def drag_loss(v: np.ndarray, K1: np.ndarray, K2: np.ndarray) -> np.ndarray:
-    """Smooth part of the drag per axis, (K2/2 |v| + K1) v, N, to subtract (as Dynamics.translational)."""
-    return (0.5 * K2 * np.abs(v) + K1) * v
-
-
 def thrust_direction(euler: np.ndarray) -> np.ndarray:
     """Body z axis in world ENU, shape (3, N), of Z-Y-X Euler angles of shape (3, N)."""
-    cph, sph = np.cos(euler[0]), np.sin(euler[0])
-    cth, sth = np.cos(euler[1]), np.sin(euler[1])
-    cps, sps = np.cos(euler[2]), np.sin(euler[2])
-    return np.array([cph * sth * cps + sph * sps, cph * sth * sps - sph * cps, cph * cth])
+    return np.array(_dyn.euler_z_axis(euler[0], euler[1], euler[2]))
 
 
 def body_rates_from_euler_rates(euler: np.ndarray, rates: np.ndarray) -> np.ndarray:
@@ -86,10 +81,9 @@ class BatchWind:
         """Wind velocity of every vehicle at time t (s), shape (3, N), as Wind.at."""
         if not self.gusty:
             return self.mean
-        total = 0
-        for j, f in enumerate(_GUST_FREQS):
-            total = total + np.sin(tau * f * t + self.phases[:, j])
-        return np.where(self.gust == 0.0, self.mean, self.mean + self.gust / _SCALE_GUST * total)
+        ph, scale = self.phases, self.gust / _dist.GUST_SCALE
+        gusty = np.array([_dist.gust_axis(self.mean[i], scale, ph[i, 0], ph[i, 1], ph[i, 2], t) for i in range(3)])
+        return np.where(self.gust == 0.0, self.mean, gusty)
 
 
 class BatchPlant:
@@ -164,37 +158,17 @@ class BatchPlant:
             thrust, torque = self._thrust, self._torque
         else:
             thrust, torque = wrench_from_rotors(p, y[r:r + 4])
-        k = np.empty_like(y)
         w = self.wind.at(t)
-        v, vl = y[3:6], y[9:12]
-        rel, rel_l = (v, vl) if self.wind.calm else (v - w, vl - w)
-        a = thrust_direction(y[12:15]) if self.model == "euler" else _quaternion_z_axis(y[12:16])
-        acc = (thrust * a - T * n - drag_loss(rel, p.quad_K1, p.quad_K2)) / p.M
-        acc[2] -= p.g
-        f = T * n - drag_loss(rel_l, p.K1, p.K2) - np.sign(rel_l) * p.K0  # Coulomb part: 0 where K0 = 0
+        extra = 0.0
         for pulse in self.pulses:
-            extra = _pulse_force(pulse, t, n, length, p.m)
-            if extra is not None:
-                f = f + extra
-        acc_l = f / p.m_safe
-        acc_l[2] -= p.g
-        k[0:3], k[3:6], k[6:9] = v, acc, vl
-        k[9:12] = np.where(p.has_load, acc_l, acc)
-        jo = p.J_rp * (y[r] + y[r + 1] - y[r + 2] - y[r + 3])
-        if self.model == "euler":
-            dphi, dtheta, dpsi = y[15], y[16], y[17]
-            k[12:15] = y[15:18]
-            k[15] = (torque[0] + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx
-            k[16] = (torque[1] + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy
-            k[17] = (torque[2] + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz
-        else:
-            qw, qx, qy, qz, wp, wq, wr = y[12:19]
-            k[12:16] = 0.5 * _omega_q(y[12:16], wp, wq, wr)
-            k[16] = (torque[0] + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx
-            k[17] = (torque[1] + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy
-            k[18] = (torque[2] + (p.Ixx - p.Iyy) * wp * wq) / p.Izz
-        k[r:] = 0.0 if self._cmd is None else (self._cmd - y[r:]) / p.tau_motor
-        return k
+            f = _pulse_force(pulse, t, n, length, p.m)
+            if f is not None:
+                extra = extra + f
+        ex = np.zeros((3, self.n)) + extra
+        lag = self._cmd is not None
+        return np.array(_dyn.state_derivative(p, self.model == "euler", y, thrust, torque[0], torque[1], torque[2], T,
+                                              n[0], n[1], n[2], w[0], w[1], w[2], ex[0], ex[1], ex[2], lag,
+                                              self._cmd if lag else None))
 
     # --- stepping -----------------------------------------------------------------------
 
@@ -227,30 +201,15 @@ class BatchPlant:
         self.y, self.t, self._geo = y, self.t + self.dt, None
 
     def _semi_implicit(self, y: np.ndarray, geo: tuple, h: float) -> np.ndarray:
-        """One symplectic-Euler step with the cable tension implicit along the cable (as integrators.py)."""
+        """One symplectic-Euler step with the cable tension implicit along the cable (integrators.py's)."""
         p = self.p
         k = self._deriv(y, geo, 0.0)
         length, n, ldot = geo
-        inv_mu = 1.0 / p.M + 1.0 / p.m_safe
         arel = n[0] * (k[3] - k[9]) + n[1] * (k[4] - k[10]) + n[2] * (k[5] - k[11])
-        u1 = (ldot + h * arel - h * inv_mu * p.k * (length - p.L0)) / (1.0 + h * inv_mu * (p.c + h * p.k))
-        T = p.k * (length + h * u1 - p.L0) + p.c * u1
-        T = np.where(p.has_load & (length > 0.0) & (length + h * u1 > p.L0) & (T > 0.0), T, 0.0)
-        out = y.copy()
-        out[3:6] = vq = y[3:6] + h * (k[3:6] - T / p.M * n)
-        out[0:3] = y[0:3] + h * vq
-        out[9:12] = vl = y[9:12] + h * (k[9:12] + np.where(p.has_load, T / p.m_safe, 0.0) * n)
-        out[6:9] = y[6:9] + h * vl
-        if self.model == "euler":
-            out[15:18] = w = y[15:18] + h * k[15:18]
-            out[12:15] = y[12:15] + h * w
-        else:
-            out[16:19] = w = y[16:19] + h * k[16:19]
-            q = y[12:16] + 0.5 * h * _omega_q(y[12:16], *w)
-            out[12:16] = q * (1.0 / np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]))
-        if self._cmd is not None:
-            out[self.r:] = self._cmd + (y[self.r:] - self._cmd) * np.exp(-h / p.tau_motor)
-        return out
+        T = _int.implicit_tension(p, h, length, n[0], n[1], n[2], ldot, arel)
+        lag = self._cmd is not None
+        return np.array(_int.semi_implicit_update(p, self.model == "euler", y, k, h, T, n[0], n[1], n[2], lag,
+                                                  self._cmd if lag else None))
 
     # --- outputs ------------------------------------------------------------------------
 
@@ -312,27 +271,13 @@ def kinetic_energy(p: BatchParams, y: np.ndarray, body_rates: np.ndarray) -> tup
 
 
 def cable_tension(p: BatchParams, length: np.ndarray, ldot: np.ndarray) -> np.ndarray:
-    """Cable tension (N), zero when slack, pushing or without a load, as dynamics.cable_tension."""
-    t = p.k * (length - p.L0) + p.c * ldot
-    return np.where(p.has_load & (length > p.L0) & (t > 0.0), t, 0.0)
+    """Cable tension (N), zero when slack, pushing or without a load (dynamics.cable_tension)."""
+    return np.broadcast_to(_dyn.cable_tension(p, length, ldot), np.shape(length))
 
 
 def swing_of(n: np.ndarray) -> np.ndarray:
     """Swing angles (alpha, beta), rad, shape (2, N), of cable unit vectors n (3, N), as Dynamics.swing_of."""
     return np.array([np.arctan2(n[0], n[2]), np.arcsin(np.clip(n[1], -1.0, 1.0))])
-
-
-def _omega_q(q: np.ndarray, wp, wq, wr) -> np.ndarray:
-    """Twice the time derivative (4, N) of quaternions (w, x, y, z) turning at body rates (p, q, r), 1/s."""
-    qw, qx, qy, qz = q
-    return np.array([-qx * wp - qy * wq - qz * wr, qw * wp + qy * wr - qz * wq,
-                     qw * wq - qx * wr + qz * wp, qw * wr + qx * wq - qy * wp])
-
-
-def _quaternion_z_axis(q: np.ndarray) -> np.ndarray:
-    """Body z axis in world ENU, shape (3, N), of quaternions (w, x, y, z) body to world."""
-    qw, qx, qy, qz = q
-    return np.array([2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy)])
 
 
 def quaternion_from_euler(euler: np.ndarray) -> np.ndarray:
@@ -361,17 +306,9 @@ def wrench_from_rotors(p: BatchParams, w: np.ndarray) -> tuple[np.ndarray, np.nd
 
 
 def cable_geometry(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Cable length (N,), unit vector (3, N) and length rate (N,) of a state (22, N), as dynamics.cable_geometry."""
-    d = y[0:3] - y[6:9]
-    length = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-    degenerate = length < 1e-12
-    n = d / np.where(degenerate, 1.0, length)
-    if np.any(degenerate):
-        n[:, degenerate] = ((0.0,), (0.0,), (1.0,))
-        length = np.where(degenerate, 0.0, length)
-    dv = y[3:6] - y[9:12]
-    ldot = np.where(degenerate, 0.0, n[0] * dv[0] + n[1] * dv[1] + n[2] * dv[2])
-    return length, n, ldot
+    """Cable length (N,), unit vector (3, N) and length rate (N,) of a state (rows, N) (dynamics.cable_geometry)."""
+    length, nx, ny, nz, ldot = _dyn.cable_geometry(y)
+    return length, np.array([nx, ny, nz]), ldot
 
 
 def _pulse_force(pulse: Pulse, t: float, n: np.ndarray, length: np.ndarray, m: np.ndarray) -> np.ndarray | None:
@@ -382,7 +319,5 @@ def _pulse_force(pulse: Pulse, t: float, n: np.ndarray, length: np.ndarray, m: n
         return np.asarray(pulse.force, dtype=float).reshape(3, 1)
     if not isinstance(pulse, SwingPulse):
         raise TypeError(f"unsupported pulse {pulse!r}")
-    alpha, beta = np.arctan2(n[0], n[2]), np.arcsin(np.clip(n[1], -1.0, 1.0))
-    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
-    fa, fb = -m * length * cb * pulse.alpha_acc, -m * length * pulse.beta_acc
-    return np.array([fa * ca - fb * sa * sb, fb * cb, -fa * sa - fb * ca * sb])
+    alpha, beta = swing_of(n)
+    return np.array(_dist.swing_pulse_force(pulse.alpha_acc, pulse.beta_acc, alpha, beta, length, m))

@@ -3,11 +3,30 @@ from __future__ import annotations
 
 import random
 from dataclasses import dataclass, field
-from math import cos, sin, tau
+from math import tau
 
+from common.numeric import cos, sin
+
+DUAL_FORM = True
 Vec3 = tuple[float, float, float]
 
 _GUST_FREQS = (0.31, 0.83, 1.9)  # gust component frequencies, Hz
+_F0, _F1, _F2 = _GUST_FREQS
+GUST_SCALE = len(_GUST_FREQS) ** 0.5  #: the gust amplitude is shared by the components: gust / GUST_SCALE each
+
+
+def gust_axis(mean: float, scale: float, ph0: float, ph1: float, ph2: float, t: float) -> float:
+    """Wind along one axis at time t (s), m/s: mean + scale (sum of the gust components of phases ph0..ph2)."""
+    return mean + scale * (sin(tau * _F0 * t + ph0) + sin(tau * _F1 * t + ph1) + sin(tau * _F2 * t + ph2))
+
+
+def swing_pulse_force(alpha_acc: float, beta_acc: float, alpha: float, beta: float, length: float,
+                      m: float) -> tuple[float, float, float]:
+    """Force -m L (cos b alpha_acc e_alpha + beta_acc e_beta) on a load (N, world ENU) that adds
+    alpha_acc, beta_acc (rad/s^2) to the swing accelerations at swing (alpha, beta) rad, cable L m."""
+    ca, sa, cb, sb = cos(alpha), sin(alpha), cos(beta), sin(beta)
+    fa, fb = -m * length * cb * alpha_acc, -m * length * beta_acc
+    return fa * ca - fb * sa * sb, fb * cb, -fa * sa - fb * ca * sb
 
 
 @dataclass(frozen=True)
@@ -27,11 +46,10 @@ class Wind:
         """Wind velocity at time t (s), world ENU, m/s."""
         if self.gust == 0.0:
             return self.mean
-        scale = self.gust / len(_GUST_FREQS) ** 0.5
-        return tuple(
-            self.mean[i] + scale * sum(sin(tau * f * t + ph) for f, ph in zip(_GUST_FREQS, self._phases[i]))
-            for i in range(3)
-        )
+        scale, ph = self.gust / GUST_SCALE, self._phases
+        return (gust_axis(self.mean[0], scale, ph[0][0], ph[0][1], ph[0][2], t),
+                gust_axis(self.mean[1], scale, ph[1][0], ph[1][1], ph[1][2], t),
+                gust_axis(self.mean[2], scale, ph[2][0], ph[2][1], ph[2][2], t))
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,9 +81,7 @@ class SwingPulse:
         """
         if not self.start <= t < self.start + self.duration:
             return None
-        ca, sa, cb, sb = cos(alpha), sin(alpha), cos(beta), sin(beta)
-        fa, fb = -m * length * cb * self.alpha_acc, -m * length * self.beta_acc
-        return (fa * ca - fb * sa * sb, fb * cb, -fa * sa - fb * ca * sb)
+        return swing_pulse_force(self.alpha_acc, self.beta_acc, alpha, beta, length, m)
 
 
 Pulse = ForcePulse | SwingPulse

@@ -1,4 +1,4 @@
-"""Equations of motion of the quadrotor-cable-load system (MODEL.md section 3), pure functions of state.
+"""Equations of motion of the quadrotor-cable-load system, pure functions of state, written once.
 
 State vector layout (a flat list of floats, world ENU, SI units):
   0-2 quadrotor position, 3-5 its velocity, 6-8 load position, 9-11 load velocity,
@@ -6,17 +6,25 @@ State vector layout (a flat list of floats, world ENU, SI units):
   - "euler" (paper Eq. 15): phi, theta, psi, and their time derivatives (12-17); rotors 18-21
   - "rigid": quaternion qw, qx, qy, qz (body to world), body FLU rates p, q, r (12-18); rotors 19-22
 The cable is a spring-damper that never pushes: T = max(0, k (L - L0) + c L_dot) when L > L0.
+
+Dual form (`common.numeric`): `cable_geometry`, `cable_tension`, `accelerations`,
+`state_derivative` and the rest run on a state of floats (a list, `Dynamics`) and, through
+`common.numeric.array_form`, on a state of rows over vehicles (`sitl.physics.batch`).
 """
 from __future__ import annotations
 
-from math import asin, atan2, cos, sin, sqrt
+from math import asin, atan2
 from typing import Sequence
 
 from common import frames
 from common.allocation import wrench_from_rotors
+from common.numeric import maximum, safe_div, select, sqrt, zeros_like
+from common.numeric import cos as ncos
+from common.numeric import sin as nsin
 from sitl.physics.disturbances import Pulse, Wind
 from sitl.physics.params import PlantParams
 
+DUAL_FORM = True
 Vec3 = tuple[float, float, float]
 
 P, V, PL, VL, ATT = 0, 3, 6, 9, 12
@@ -25,33 +33,111 @@ ATT_SIZE = {"euler": 6, "rigid": 7}
 
 def drag(v: float, K0: float, K1: float, K2: float) -> float:
     """Drag force along one axis opposing velocity v (m/s): -(K2/2 v^2 + K1 |v| + K0) sgn(v), N."""
-    if v > 0.0:
-        return -(0.5 * K2 * v * v + K1 * v + K0)
-    if v < 0.0:
-        return 0.5 * K2 * v * v - K1 * v + K0
-    return 0.0
+    return select(v > 0.0, -(0.5 * K2 * v * v + K1 * v + K0), select(v < 0.0, 0.5 * K2 * v * v - K1 * v + K0, 0.0))
 
 
 def cable_geometry(y: list[float]) -> tuple[float, float, float, float, float]:
-    """Cable length L (m), unit vector n from load to quadrotor, and L_dot (m/s)."""
+    """Cable length L (m), unit vector n from load to quadrotor, and L_dot (m/s) of state y
+    (L = 0, n = e3, L_dot = 0 when the two coincide)."""
     dx, dy, dz = y[0] - y[6], y[1] - y[7], y[2] - y[8]
     length = sqrt(dx * dx + dy * dy + dz * dz)
-    if length < 1e-12:
-        return 0.0, 0.0, 0.0, 1.0, 0.0
-    nx, ny, nz = dx / length, dy / length, dz / length
-    return length, nx, ny, nz, nx * (y[3] - y[9]) + ny * (y[4] - y[10]) + nz * (y[5] - y[11])
+    ok = length >= 1e-12
+    d = select(ok, length, 1.0)
+    nx, ny, nz = select(ok, dx / d, 0.0), select(ok, dy / d, 0.0), select(ok, dz / d, 1.0)
+    ldot = select(ok, nx * (y[3] - y[9]) + ny * (y[4] - y[10]) + nz * (y[5] - y[11]), 0.0)
+    return select(ok, length, 0.0), nx, ny, nz, ldot
 
 
 def cable_tension(p: PlantParams, length: float, length_rate: float) -> float:
     """Cable tension (N): k (L - L0) + c L_dot when taut and pulling, else 0 (it never pushes)."""
-    if not p.has_load or length <= p.L0:
-        return 0.0
     t = p.k * (length - p.L0) + p.c * length_rate
-    return t if t > 0.0 else 0.0
+    return select(p.has_load & (length > p.L0), maximum(t, 0.0), 0.0)
+
+
+def swing_of(nx: float, ny: float, nz: float) -> tuple[float, float]:
+    """Swing angles (alpha, beta), rad, of the cable direction n = (sin a cos b, sin b, cos a cos b)."""
+    ny = ny if ny < 1.0 else 1.0  # equal to max(-1, min(1, ny)), faster than the builtins
+    return atan2(nx, nz), asin(ny if ny > -1.0 else -1.0)
+
+
+def euler_z_axis(phi: float, theta: float, psi: float) -> tuple[float, float, float]:
+    """Body z axis in world ENU of Z-Y-X Euler angles (rad)."""
+    cph, sph, cth, sth, cps, sps = ncos(phi), nsin(phi), ncos(theta), nsin(theta), ncos(psi), nsin(psi)
+    return cph * sth * cps + sph * sps, cph * sth * sps - sph * cps, cph * cth
+
+
+def quaternion_z_axis(qw: float, qx: float, qy: float, qz: float) -> tuple[float, float, float]:
+    """Body z axis in world ENU of a unit quaternion (w, x, y, z), body to world."""
+    return 2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy)
+
+
+def quaternion_rate(qw: float, qx: float, qy: float, qz: float, wp: float, wq: float,
+                    wr: float) -> tuple[float, float, float, float]:
+    """Twice the time derivative of a quaternion (w, x, y, z) turning at body FLU rates (p, q, r), 1/s."""
+    return (-qx * wp - qy * wq - qz * wr, qw * wp + qy * wr - qz * wq,
+            qw * wq - qx * wr + qz * wp, qw * wr + qx * wq - qy * wp)
+
+
+def accelerations(p: PlantParams, y: list[float], u1: float, a0: float, a1: float, a2: float, T: float, nx: float,
+                  ny: float, nz: float, wx: float, wy: float, wz: float, ex: float, ey: float,
+                  ez: float) -> tuple[float, float, float, float, float, float]:
+    """Accelerations (m/s^2, world ENU) of the quadrotor and the load: thrust u1 (N) along the body z
+    axis (a0, a1, a2), cable tension T (N) along n (load to quadrotor), drag in the wind
+    (wx, wy, wz) m/s, gravity, and an extra force (ex, ey, ez) N on the load. Without a load,
+    the load point moves with the quadrotor."""
+    qx, qy, qz = y[3] - wx, y[4] - wy, y[5] - wz
+    M, k1, k2 = p.M, p.quad_K1, 0.5 * p.quad_K2
+    ax = (u1 * a0 - T * nx - (k2 * abs(qx) + k1) * qx) / M
+    ay = (u1 * a1 - T * ny - (k2 * abs(qy) + k1) * qy) / M
+    az = (u1 * a2 - T * nz - (k2 * abs(qz) + k1) * qz) / M - p.g
+    lx, ly, lz = y[9] - wx, y[10] - wy, y[11] - wz
+    k0, k1, k2 = p.K0, p.K1, 0.5 * p.K2
+    fx = T * nx - (k2 * abs(lx) + k1) * lx + drag(lx, k0, 0.0, 0.0) + ex
+    fy = T * ny - (k2 * abs(ly) + k1) * ly + drag(ly, k0, 0.0, 0.0) + ey
+    fz = T * nz - (k2 * abs(lz) + k1) * lz + drag(lz, k0, 0.0, 0.0) + ez
+    m, has_load = p.m, p.has_load
+    return (ax, ay, az, select(has_load, safe_div(fx, m), ax), select(has_load, safe_div(fy, m), ay),
+            select(has_load, safe_div(fz, m) - p.g, az))
+
+
+def state_derivative(p: PlantParams, euler_model: bool, y: list[float], u1: float, tx: float, ty: float, tz: float,
+                     T: float, nx: float, ny: float, nz: float, wx: float, wy: float, wz: float, ex: float,
+                     ey: float, ez: float, lag: bool, cmd: tuple[float, ...]) -> list[float]:
+    """Full state derivative in the layout of this module: thrust u1 (N), body torques (N m), tension T
+    (N) along n, wind (m/s), extra load force (N); lag: rotors follow cmd (rad/s) with tau_motor."""
+    r = ATT + (6 if euler_model else 7)
+    if euler_model:
+        a0, a1, a2 = euler_z_axis(y[12], y[13], y[14])
+    else:
+        a0, a1, a2 = quaternion_z_axis(y[12], y[13], y[14], y[15])
+    ax, ay, az, alx, aly, alz = accelerations(p, y, u1, a0, a1, a2, T, nx, ny, nz, wx, wy, wz, ex, ey, ez)
+    jo = p.J_rp * (y[r] + y[r + 1] - y[r + 2] - y[r + 3])
+    out = [y[3], y[4], y[5], ax, ay, az, y[9], y[10], y[11], alx, aly, alz]
+    if euler_model:  # paper Eq. 15
+        dphi, dtheta, dpsi = y[15], y[16], y[17]
+        out += [dphi, dtheta, dpsi,
+                (tx + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx,
+                (ty + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy,
+                (tz + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz]
+    else:  # rigid body, quaternion, rotor gyroscopic torque
+        wp, wq, wr = y[16], y[17], y[18]
+        d0, d1, d2, d3 = quaternion_rate(y[12], y[13], y[14], y[15], wp, wq, wr)
+        out += [0.5 * d0, 0.5 * d1, 0.5 * d2, 0.5 * d3,
+                (tx + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx,
+                (ty + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy,
+                (tz + (p.Ixx - p.Iyy) * wp * wq) / p.Izz]
+    if lag:
+        tau = p.tau_motor
+        out += [(cmd[0] - y[r]) / tau, (cmd[1] - y[r + 1]) / tau, (cmd[2] - y[r + 2]) / tau,
+                (cmd[3] - y[r + 3]) / tau]
+    else:
+        zero = zeros_like(y[0])
+        out += [zero, zero, zero, zero]
+    return out
 
 
 class Dynamics:
-    """Right-hand side of the ODE for one attitude model, with the current inputs held."""
+    """Right-hand side of the ODE for one attitude model, with the current inputs held (one vehicle)."""
 
     def __init__(self, params: PlantParams, model: str, wind: Wind | None, pulses: Sequence[Pulse]) -> None:
         if model not in ATT_SIZE:
@@ -59,6 +145,7 @@ class Dynamics:
         self.p = params
         self.airframe = params.airframe
         self.model = model
+        self.euler_model = model == "euler"
         self.rotor_index = ATT + ATT_SIZE[model]
         self.size = self.rotor_index + 4
         self.wind = wind
@@ -67,64 +154,17 @@ class Dynamics:
         self.thrust = 0.0
         self.torque: Vec3 = (0.0, 0.0, 0.0)
         self.rotor_cmd: tuple[float, ...] | None = None  # rotor lag active when set (rigid model)
-        self.deriv = self._deriv_euler if model == "euler" else self._deriv_rigid
 
     def thrust_direction(self, y: list[float]) -> Vec3:
         """Body z axis in world ENU for state y."""
         if self.model == "euler":
             return frames.thrust_direction(y[12], y[13], y[14])
-        qw, qx, qy, qz = y[12], y[13], y[14], y[15]
-        return (2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
-
-    def translational(self, t: float, y: list[float], u1: float, a: Vec3, tension: float | None) -> list[float]:
-        """Derivatives of positions and velocities of both masses (12 values); tension None: from the state."""
-        p = self.p
-        vx, vy, vz, vlx, vly, vlz = y[3], y[4], y[5], y[9], y[10], y[11]
-        dx, dy, dz = y[0] - y[6], y[1] - y[7], y[2] - y[8]
-        length = sqrt(dx * dx + dy * dy + dz * dz)
-        if length > 1e-12:
-            nx, ny, nz = dx / length, dy / length, dz / length
-        else:
-            nx, ny, nz = 0.0, 0.0, 1.0
-        if tension is not None:
-            T = tension
-        elif length > p.L0 and self.has_load:
-            T = p.k * (length - p.L0) + p.c * (nx * (vx - vlx) + ny * (vy - vly) + nz * (vz - vlz))
-            if T < 0.0:
-                T = 0.0
-        else:
-            T = 0.0
-        if self.wind is not None:
-            wx, wy, wz = self.wind.at(t)
-            qx, qy, qz = vx - wx, vy - wy, vz - wz
-        else:
-            wx = wy = wz = 0.0
-            qx, qy, qz = vx, vy, vz
-        M, k1, k2 = p.M, p.quad_K1, 0.5 * p.quad_K2
-        ax = (u1 * a[0] - T * nx - (k2 * abs(qx) + k1) * qx) / M
-        ay = (u1 * a[1] - T * ny - (k2 * abs(qy) + k1) * qy) / M
-        az = (u1 * a[2] - T * nz - (k2 * abs(qz) + k1) * qz) / M - p.g
-        if not self.has_load:
-            return [vx, vy, vz, ax, ay, az, vlx, vly, vlz, ax, ay, az]
-        lx, ly, lz = vlx - wx, vly - wy, vlz - wz
-        k0, k1, k2 = p.K0, p.K1, 0.5 * p.K2
-        fx = T * nx - (k2 * abs(lx) + k1) * lx
-        fy = T * ny - (k2 * abs(ly) + k1) * ly
-        fz = T * nz - (k2 * abs(lz) + k1) * lz
-        if k0:
-            fx, fy, fz = fx + drag(lx, k0, 0.0, 0.0), fy + drag(ly, k0, 0.0, 0.0), fz + drag(lz, k0, 0.0, 0.0)
-        for pulse in self.pulses:
-            extra = pulse.force_on_load(t, *self.swing_of(nx, ny, nz), length, p.m)
-            if extra is not None:
-                fx, fy, fz = fx + extra[0], fy + extra[1], fz + extra[2]
-        m = p.m
-        return [vx, vy, vz, ax, ay, az, vlx, vly, vlz, fx / m, fy / m, fz / m - p.g]
+        return quaternion_z_axis(y[12], y[13], y[14], y[15])
 
     @staticmethod
     def swing_of(nx: float, ny: float, nz: float) -> tuple[float, float]:
-        """Swing angles (alpha, beta), rad, of the cable direction n = (sin a cos b, sin b, cos a cos b)."""
-        ny = ny if ny < 1.0 else 1.0  # equal to max(-1, min(1, ny)), faster than the builtins
-        return atan2(nx, nz), asin(ny if ny > -1.0 else -1.0)
+        """Swing angles (alpha, beta), rad, of the cable direction n."""
+        return swing_of(nx, ny, nz)
 
     def wrench(self, y: list[float]) -> tuple[float, Vec3]:
         """Thrust (N) and torques (N m) acting now: from the lagged rotors, or the held inputs."""
@@ -133,51 +173,22 @@ class Dynamics:
         r = self.rotor_index
         return wrench_from_rotors(self.airframe, y[r : r + 4])
 
-    def rotor_derivative(self, y: list[float]) -> list[float]:
-        """Rotor speed derivatives (rad/s^2): first-order lag towards the commands, or 0."""
+    def deriv(self, t: float, y: list[float], tension: float | None = None) -> list[float]:
+        """Full state derivative at time t (s); tension None: the cable's, from the state."""
+        p = self.p
+        u1, (tx, ty, tz) = self.wrench(y)
+        length, nx, ny, nz, ldot = cable_geometry(y)
+        T = cable_tension(p, length, ldot) if tension is None else tension
+        wx, wy, wz = (0.0, 0.0, 0.0) if self.wind is None else self.wind.at(t)
+        ex = ey = ez = 0.0
+        if self.has_load:
+            for pulse in self.pulses:
+                extra = pulse.force_on_load(t, *swing_of(nx, ny, nz), length, p.m)
+                if extra is not None:
+                    ex, ey, ez = ex + extra[0], ey + extra[1], ez + extra[2]
         cmd = self.rotor_cmd
-        if cmd is None:
-            return [0.0, 0.0, 0.0, 0.0]
-        r, tau = self.rotor_index, self.p.tau_motor
-        return [(cmd[0] - y[r]) / tau, (cmd[1] - y[r + 1]) / tau, (cmd[2] - y[r + 2]) / tau, (cmd[3] - y[r + 3]) / tau]
-
-    def _deriv_euler(self, t: float, y: list[float], tension: float | None = None) -> list[float]:
-        """Full state derivative, Euler-angle attitude model (paper Eq. 15)."""
-        p = self.p
-        u1, (tx, ty, tz) = (self.thrust, self.torque) if self.rotor_cmd is None else self.wrench(y)
-        phi, theta, psi, dphi, dtheta, dpsi = y[12], y[13], y[14], y[15], y[16], y[17]
-        cph, sph, cth, sth, cps, sps = cos(phi), sin(phi), cos(theta), sin(theta), cos(psi), sin(psi)
-        a = (cph * sth * cps + sph * sps, cph * sth * sps - sph * cps, cph * cth)
-        out = self.translational(t, y, u1, a, tension)
-        jo = p.J_rp * (y[18] + y[19] - y[20] - y[21])
-        out += (
-            dphi, dtheta, dpsi,
-            (tx + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx,
-            (ty + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy,
-            (tz + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz,
-        )
-        out += self.rotor_derivative(y) if self.rotor_cmd is not None else _ZERO4
-        return out
-
-    def _deriv_rigid(self, t: float, y: list[float], tension: float | None = None) -> list[float]:
-        """Full state derivative, rigid-body (quaternion) attitude model with rotor gyroscopic torque."""
-        p = self.p
-        u1, (tx, ty, tz) = (self.thrust, self.torque) if self.rotor_cmd is None else self.wrench(y)
-        qw, qx, qy, qz, wp, wq, wr = y[12], y[13], y[14], y[15], y[16], y[17], y[18]
-        a = (2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
-        out = self.translational(t, y, u1, a, tension)
-        jo = p.J_rp * (y[19] + y[20] - y[21] - y[22])
-        out += (
-            0.5 * (-qx * wp - qy * wq - qz * wr),
-            0.5 * (qw * wp + qy * wr - qz * wq),
-            0.5 * (qw * wq - qx * wr + qz * wp),
-            0.5 * (qw * wr + qx * wq - qy * wp),
-            (tx + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx,
-            (ty + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy,
-            (tz + (p.Ixx - p.Iyy) * wp * wq) / p.Izz,
-        )
-        out += self.rotor_derivative(y) if self.rotor_cmd is not None else _ZERO4
-        return out
+        return state_derivative(p, self.euler_model, y, u1, tx, ty, tz, T, nx, ny, nz, wx, wy, wz, ex, ey, ez,
+                                cmd is not None, _ZERO4 if cmd is None else cmd)
 
 
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)

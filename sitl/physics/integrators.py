@@ -6,13 +6,20 @@
   damping and spring modes inside RK4's stability region (h lambda < 2.5), so any load is stable.
 - "semi-implicit" (default): symplectic Euler with the cable force solved implicitly along
   the cable: unconditionally stable for the cable, one derivative evaluation per step.
+  `implicit_tension` and `semi_implicit_update` are dual form (`common.numeric`): the batched
+  plant runs the same source over vehicles.
 """
 from __future__ import annotations
 
-from math import ceil, exp, sqrt
+from math import ceil
+from math import sqrt as fsqrt
 from typing import Callable
 
-from sitl.physics.dynamics import Dynamics, cable_geometry
+from common.numeric import exp, maximum, safe_div, select, sqrt
+from sitl.physics.dynamics import Dynamics, cable_geometry, quaternion_rate
+from sitl.physics.params import PlantParams
+
+DUAL_FORM = True
 
 INTEGRATORS = ("semi-implicit", "rk4", "euler")
 
@@ -49,26 +56,26 @@ def rk4_substeps(dyn: Dynamics, h: float) -> int:
     if not p.has_load:
         return 1
     inv_mu = 1.0 / p.m + 1.0 / p.M
-    stiffest = max(p.c * inv_mu, sqrt(p.k * inv_mu))
+    stiffest = max(p.c * inv_mu, fsqrt(p.k * inv_mu))
     return max(1, ceil(h * stiffest / 2.5))
 
 
-def semi_implicit_step(dyn: Dynamics, t: float, y: list[float], h: float) -> list[float]:
-    """One symplectic-Euler step of length h (s) with the cable tension implicit along the cable."""
-    p, has_load = dyn.p, dyn.has_load
-    k = dyn.deriv(t, y, 0.0)  # every force but the cable's
-    T = 0.0
-    length, nx, ny, nz, ldot = cable_geometry(y)
-    if has_load and length > 0.0:
-        inv_mu = 1.0 / p.M + 1.0 / p.m
-        arel = nx * (k[3] - k[9]) + ny * (k[4] - k[10]) + nz * (k[5] - k[11])
-        u1 = (ldot + h * arel - h * inv_mu * p.k * (length - p.L0)) / (1.0 + h * inv_mu * (p.c + h * p.k))
-        if length + h * u1 > p.L0:
-            T = p.k * (length + h * u1 - p.L0) + p.c * u1
-            T = T if T > 0.0 else 0.0
+def implicit_tension(p: PlantParams, h: float, length: float, nx: float, ny: float, nz: float, ldot: float,
+                     arel: float) -> float:
+    """Cable tension (N) over a step of h (s) solved implicitly along the cable: length L (m), unit
+    vector n, L_dot (m/s), arel (m/s^2) the relative acceleration along n of every force but the cable's."""
+    inv_mu = 1.0 / p.M + safe_div(1.0, p.m)
+    u1 = (ldot + h * arel - h * inv_mu * p.k * (length - p.L0)) / (1.0 + h * inv_mu * (p.c + h * p.k))
+    T = p.k * (length + h * u1 - p.L0) + p.c * u1
+    return select(p.has_load & (length > 0.0) & (length + h * u1 > p.L0), maximum(T, 0.0), 0.0)
+
+
+def semi_implicit_update(p: PlantParams, euler_model: bool, y: list[float], k: list[float], h: float, T: float,
+                         nx: float, ny: float, nz: float, lag: bool, cmd: tuple[float, ...]) -> list[float]:
+    """The state after a symplectic-Euler step of h (s): k the derivative without the cable force,
+    T (N) the implicit tension along n; velocities first, positions from the new velocities."""
     out = list(y)
-    tq, tl = T / p.M, T / p.m if has_load else 0.0
-    # velocities first, positions from the new velocities (written out per axis: the hot path)
+    tq, tl = T / p.M, safe_div(T, p.m)
     out[3] = vx = y[3] + h * (k[3] - tq * nx)
     out[4] = vy = y[4] + h * (k[4] - tq * ny)
     out[5] = vz = y[5] + h * (k[5] - tq * nz)
@@ -77,27 +84,24 @@ def semi_implicit_step(dyn: Dynamics, t: float, y: list[float], h: float) -> lis
     out[10] = vy = y[10] + h * (k[10] + tl * ny)
     out[11] = vz = y[11] + h * (k[11] + tl * nz)
     out[6], out[7], out[8] = y[6] + h * vx, y[7] + h * vy, y[8] + h * vz
-    if dyn.model == "euler":
+    if euler_model:
         for i in range(3):
             out[15 + i] = w = y[15 + i] + h * k[15 + i]
             out[12 + i] = y[12 + i] + h * w
+        r = 18
     else:
         wp, wq, wr = y[16] + h * k[16], y[17] + h * k[17], y[18] + h * k[18]
         out[16], out[17], out[18] = wp, wq, wr
         qw, qx, qy, qz = y[12], y[13], y[14], y[15]
         hh = 0.5 * h
-        qw, qx, qy, qz = (
-            qw + hh * (-qx * wp - qy * wq - qz * wr),
-            qx + hh * (qw * wp + qy * wr - qz * wq),
-            qy + hh * (qw * wq - qx * wr + qz * wp),
-            qz + hh * (qw * wr + qx * wq - qy * wp),
-        )
+        d0, d1, d2, d3 = quaternion_rate(qw, qx, qy, qz, wp, wq, wr)
+        qw, qx, qy, qz = qw + hh * d0, qx + hh * d1, qy + hh * d2, qz + hh * d3
         s = 1.0 / sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
         out[12], out[13], out[14], out[15] = qw * s, qx * s, qy * s, qz * s
-    cmd = dyn.rotor_cmd
-    if cmd is not None:
-        r, decay = dyn.rotor_index, exp(-h / p.tau_motor)
-        c1, c2, c3, c4 = cmd
+        r = 19
+    if lag:
+        decay = exp(-h / p.tau_motor)
+        c1, c2, c3, c4 = cmd[0], cmd[1], cmd[2], cmd[3]
         out[r] = c1 + (y[r] - c1) * decay
         out[r + 1] = c2 + (y[r + 1] - c2) * decay
         out[r + 2] = c3 + (y[r + 2] - c3) * decay
@@ -105,6 +109,21 @@ def semi_implicit_step(dyn: Dynamics, t: float, y: list[float], h: float) -> lis
     return out
 
 
+def semi_implicit_step(dyn: Dynamics, t: float, y: list[float], h: float) -> list[float]:
+    """One symplectic-Euler step of length h (s) with the cable tension implicit along the cable."""
+    p = dyn.p
+    k = dyn.deriv(t, y, 0.0)  # every force but the cable's
+    length, nx, ny, nz, ldot = cable_geometry(y)
+    T = 0.0
+    if dyn.has_load and length > 0.0:
+        arel = nx * (k[3] - k[9]) + ny * (k[4] - k[10]) + nz * (k[5] - k[11])
+        T = implicit_tension(p, h, length, nx, ny, nz, ldot, arel)
+    cmd = dyn.rotor_cmd
+    return semi_implicit_update(p, dyn.euler_model, y, k, h, T, nx, ny, nz, cmd is not None,
+                                _NO_CMD if cmd is None else cmd)
+
+
+_NO_CMD = (0.0, 0.0, 0.0, 0.0)
 Stepper = Callable[[Dynamics, float, list[float], float], list[float]]
 
 
