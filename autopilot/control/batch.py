@@ -48,7 +48,7 @@ class BatchLaw:
         self.has_estimates = controllers[0].has_estimates
         self._kernel = array_form(kernels.pop())
         try:
-            self.constants = stack_constants([c.constants for c in controllers])
+            self.constants = stack_constants([getattr(c, "constants") for c in controllers])
         except ValueError as exc:
             raise ValueError(f"a batch needs controllers of one law: {exc}") from None
         self.reset()

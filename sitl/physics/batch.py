@@ -170,6 +170,10 @@ class BatchPlant:
                                               n[0], n[1], n[2], w[0], w[1], w[2], ex[0], ex[1], ex[2], lag,
                                               self._cmd if lag else None))
 
+    def derivative(self) -> np.ndarray:
+        """Time derivative (rows, N) of the current state with the held inputs (as Dynamics.deriv)."""
+        return self._deriv(self.y, self.geometry(), None)
+
     # --- stepping -----------------------------------------------------------------------
 
     def step_wrench(self, thrust: np.ndarray, torque: np.ndarray) -> None:

@@ -55,3 +55,72 @@ def test_mixed_laws_in_one_batch_are_refused():
         BatchLaw([make_controller("nftsmc", p.vehicle_model), make_controller("lsmc", p.vehicle_model)])
     with pytest.raises(ValueError, match="no batched form"):
         batch_controller([make_controller("nftsmc", p.vehicle_model), make_controller("pid-lqr", p.vehicle_model)])
+
+
+# --- per step: every law, random gains, models, states and references (hypothesis) -----------
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from autopilot.control import gain_params  # noqa: E402
+from common.airframe import Airframe, Payload, VehicleModel  # noqa: E402
+
+N_VEHICLES = 3
+
+
+@st.composite
+def law_gains(draw, law: str) -> dict:
+    """Each gain drawn within its declared range, around its default (0.5x..2x, or its range near 0)."""
+    out = {}
+    for d in gain_params(law):
+        if d.default > 0.0:
+            lo, hi = max(d.min, 0.5 * d.default), min(d.max, 2.0 * d.default)
+        else:
+            lo, hi = max(d.min, -1.0), min(d.max, 1.0)
+        out[d.name] = draw(st.floats(lo, hi, allow_nan=False))
+    return out
+
+
+@st.composite
+def vehicle_model(draw) -> VehicleModel:
+    """An airframe and a declared payload (load present or not)."""
+    air = Airframe(M=draw(st.floats(1.0, 3.0)), Ixx=draw(st.floats(0.01, 0.05)), Iyy=draw(st.floats(0.01, 0.05)),
+                   Izz=draw(st.floats(0.02, 0.08)), w_max=draw(st.floats(900.0, 1500.0)), g=draw(st.floats(9.7, 9.9)))
+    return VehicleModel(air, Payload(m=draw(st.sampled_from([0.0, 0.3, 0.5, 1.0])), L0=draw(st.floats(0.3, 1.0)),
+                                     k=draw(st.floats(8.0, 30.0))))
+
+
+def _vec(draw, n: int, lo: float, hi: float) -> tuple:
+    return tuple(draw(st.floats(lo, hi, allow_nan=False)) for _ in range(n))
+
+
+@pytest.mark.parametrize("law", ["nftsmc", "lsmc", "pid-lqr", "energy"])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_every_step_of_the_batch_equals_the_single_laws(law, data):
+    """Vehicle by vehicle and step by step, the batch's command and estimates equal the single law's (1e-12)."""
+    models = [data.draw(vehicle_model()) for _ in range(N_VEHICLES)]
+    gains = [data.draw(law_gains(law)) for _ in range(N_VEHICLES)]
+    singles = [make_controller(law, m, g) for m, g in zip(models, gains)]
+    batch = batch_controller([make_controller(law, m, g) for m, g in zip(models, gains)])
+    has_swing = np.array([m.payload.m > 0.0 for m in models])
+    dt = data.draw(st.sampled_from([0.001, 0.002, 0.01]))
+    for k in range(3):  # the first step starts the observers, the later ones run them
+        ref = Reference(pos=_vec(data.draw, 3, -3.0, 3.0), vel=_vec(data.draw, 3, -2.0, 2.0),
+                        acc=_vec(data.draw, 3, -3.0, 3.0), yaw=data.draw(st.floats(-3.0, 3.0)))
+        meas = [Measurement(k * dt, _vec(data.draw, 3, -3.0, 3.0), _vec(data.draw, 3, -2.0, 2.0),
+                            _vec(data.draw, 3, -0.6, 0.6), _vec(data.draw, 3, -2.0, 2.0),
+                            _vec(data.draw, 2, -0.8, 0.8) if has_swing[v] else None) for v in range(N_VEHICLES)]
+        euler = np.array([m.euler for m in meas]).T
+        rates = np.array([m.rates for m in meas]).T
+        swing = np.array([m.swing or (0.0, 0.0) for m in meas]).T
+        thrust, torque = batch.update(np.array([m.pos for m in meas]).T, np.array([m.vel for m in meas]).T, euler,
+                                      euler_rates_from_body_rates(euler, rates), swing, has_swing, ref, dt)
+        for v, ctrl in enumerate(singles):
+            cmd = ctrl.update(meas[v], ref, dt)
+            np.testing.assert_allclose([thrust[v], *torque[:, v]], [cmd.thrust, *cmd.torque], rtol=1e-12, atol=1e-12)
+            est = ctrl.estimates()
+            if est:
+                got = batch.estimates()
+                np.testing.assert_allclose([got["cable_force"][v], got["cable_length"][v]],
+                                           [est["cable_force"], est["cable_length"]], rtol=1e-12, atol=1e-12)
