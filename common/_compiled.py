@@ -2,6 +2,7 @@
 
 COMPILED = (
     "common.frames",
+    "common.numeric",
     "common.allocation",
     "common.link.sim_link",
     "common.link.fast_codec",

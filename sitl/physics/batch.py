@@ -267,11 +267,8 @@ class BatchPlant:
 
 def kinetic_energy(p: BatchParams, y: np.ndarray, body_rates: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Kinetic energy (quadrotor translational + rotational, load, total), J, of states y (rows, N) with
-    body rates (3, N) rad/s, as Plant.kinetic_energy."""
-    wp, wq, wr = body_rates
-    quad = 0.5 * p.M * (y[3] ** 2 + y[4] ** 2 + y[5] ** 2) + 0.5 * (p.Ixx * wp * wp + p.Iyy * wq * wq + p.Izz * wr * wr)
-    load = 0.5 * p.m * (y[9] ** 2 + y[10] ** 2 + y[11] ** 2)
-    return quad, load, quad + load
+    body rates (3, N) rad/s (dynamics.kinetic_energy)."""
+    return _dyn.kinetic_energy(p, y, body_rates[0], body_rates[1], body_rates[2])
 
 
 def cable_tension(p: BatchParams, length: np.ndarray, ldot: np.ndarray) -> np.ndarray:
@@ -280,8 +277,8 @@ def cable_tension(p: BatchParams, length: np.ndarray, ldot: np.ndarray) -> np.nd
 
 
 def swing_of(n: np.ndarray) -> np.ndarray:
-    """Swing angles (alpha, beta), rad, shape (2, N), of cable unit vectors n (3, N), as Dynamics.swing_of."""
-    return np.array([np.arctan2(n[0], n[2]), np.arcsin(np.clip(n[1], -1.0, 1.0))])
+    """Swing angles (alpha, beta), rad, shape (2, N), of cable unit vectors n (3, N) (dynamics.swing_of)."""
+    return np.array(_dyn.swing_of(n[0], n[1], n[2]))
 
 
 def quaternion_from_euler(euler: np.ndarray) -> np.ndarray:

@@ -13,12 +13,11 @@ Dual form (`common.numeric`): `cable_geometry`, `cable_tension`, `accelerations`
 """
 from __future__ import annotations
 
-from math import asin, atan2
 from typing import Sequence
 
 from common import frames
 from common.allocation import wrench_from_rotors
-from common.numeric import maximum, safe_div, select, sqrt, zeros_like
+from common.numeric import asin, atan2, clamp, maximum, safe_div, select, sqrt, zeros_like
 from common.numeric import cos as ncos
 from common.numeric import sin as nsin
 from sitl.physics.disturbances import Pulse, Wind
@@ -56,8 +55,15 @@ def cable_tension(p: PlantParams, length: float, length_rate: float) -> float:
 
 def swing_of(nx: float, ny: float, nz: float) -> tuple[float, float]:
     """Swing angles (alpha, beta), rad, of the cable direction n = (sin a cos b, sin b, cos a cos b)."""
-    ny = ny if ny < 1.0 else 1.0  # equal to max(-1, min(1, ny)), faster than the builtins
-    return atan2(nx, nz), asin(ny if ny > -1.0 else -1.0)
+    return atan2(nx, nz), asin(clamp(ny, -1.0, 1.0))
+
+
+def kinetic_energy(p: PlantParams, y: list[float], wp: float, wq: float, wr: float) -> tuple[float, float, float]:
+    """Kinetic energy (quadrotor translational + rotational, load, total), J, of state y with body
+    FLU rates (wp, wq, wr) rad/s."""
+    quad = 0.5 * p.M * (y[3] ** 2 + y[4] ** 2 + y[5] ** 2) + 0.5 * (p.Ixx * wp * wp + p.Iyy * wq * wq + p.Izz * wr * wr)
+    load = 0.5 * p.m * (y[9] ** 2 + y[10] ** 2 + y[11] ** 2)
+    return quad, load, quad + load
 
 
 def euler_z_axis(phi: float, theta: float, psi: float) -> tuple[float, float, float]:

@@ -7,7 +7,7 @@ from typing import Sequence
 from common import frames
 from common.allocation import rotors_from_wrench, wrench_from_rotors
 from sitl.physics.disturbances import Pulse, Wind
-from sitl.physics.dynamics import ATT, Dynamics, cable_geometry, cable_tension
+from sitl.physics.dynamics import ATT, Dynamics, cable_geometry, cable_tension, kinetic_energy
 from sitl.physics.integrators import rk4_substeps, stepper
 from sitl.physics.params import PlantParams
 
@@ -277,11 +277,8 @@ class Plant:
     @property
     def kinetic_energy(self) -> tuple[float, float, float]:
         """Kinetic energy (quadrotor translational + rotational, load, total), J."""
-        p, y = self.params, self.y
         wp, wq, wr = self.body_rates
-        quad = 0.5 * p.M * (y[3] ** 2 + y[4] ** 2 + y[5] ** 2) + 0.5 * (p.Ixx * wp * wp + p.Iyy * wq * wq + p.Izz * wr * wr)
-        load = 0.5 * p.m * (y[9] ** 2 + y[10] ** 2 + y[11] ** 2)
-        return (quad, load, quad + load)
+        return kinetic_energy(self.params, self.y, wp, wq, wr)
 
     @property
     def potential_energy(self) -> float:
