@@ -25,5 +25,5 @@ def clamp(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 
 def safe_div(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a / b, and 0 where b == 0."""
-    a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
-    return np.divide(a, b, out=np.zeros_like(a), where=b != 0.0)
+    nonzero = b != 0.0
+    return np.where(nonzero, a / np.where(nonzero, b, 1.0), 0.0)

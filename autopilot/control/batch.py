@@ -60,8 +60,11 @@ class BatchLaw:
     def estimates(self) -> dict[str, np.ndarray]:
         """Cable force (N) and length (m) estimates of every vehicle, shape (N,); NaN for a law without."""
         force, length = self._kernel.estimates(self.constants, self.state)
-        return {"cable_force": np.broadcast_to(np.asarray(force, dtype=float), (self.n,)),
-                "cable_length": np.broadcast_to(np.asarray(length, dtype=float), (self.n,))}
+        return {"cable_force": self._full(force), "cable_length": self._full(length)}
+
+    def _full(self, value: Any) -> np.ndarray:
+        """value as an array (N,): a kernel's result is a scalar where it does not depend on the vehicle."""
+        return value if np.shape(value) == (self.n,) else np.full(self.n, value, dtype=float)
 
     def update(self, pos: np.ndarray, vel: np.ndarray, euler: np.ndarray, euler_rates: np.ndarray,
                swing: np.ndarray, has_swing: np.ndarray, ref: Reference, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -78,9 +81,8 @@ class BatchLaw:
         a, b = swing
         thrust, tx, ty, tz = self._kernel.step(self.constants, self.state, x, y, z, vx, vy, vz, phi, theta, psi,
                                                dphi, dtheta, dpsi, a, b, np.asarray(has_swing, dtype=bool), ref, dt)
-        n = self.n
-        return (np.broadcast_to(thrust, (n,)),
-                np.array([np.broadcast_to(tx, (n,)), np.broadcast_to(ty, (n,)), np.broadcast_to(tz, (n,))]))
+        full = self._full
+        return full(thrust), np.array([full(tx), full(ty), full(tz)])
 
 
 #: the batched forms of the laws (kept as names: one class for all)

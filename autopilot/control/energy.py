@@ -25,6 +25,7 @@ from autopilot.control.lqr_attitude import LqrConstants, lqr_constants, lqr_para
 from autopilot.control.observer import ObserverGains, ObserverState, observe, observer_gains
 
 DUAL_FORM = True
+_DEFAULTS: dict[str, dict[str, float]] = {}  #: each law's default table, built on first use
 
 
 def energy_params() -> tuple[ParamDef, ...]:
@@ -47,7 +48,10 @@ def energy_params() -> tuple[ParamDef, ...]:
 
 def energy_defaults() -> dict[str, float]:
     """Energy-based gains by parameter name (energy_params' defaults)."""
-    return defaults_of(energy_params())
+    table = _DEFAULTS.get("energy")
+    if table is None:
+        table = _DEFAULTS["energy"] = defaults_of(energy_params())
+    return dict(table)
 
 
 @dataclass(frozen=True, slots=True)

@@ -20,6 +20,7 @@ from autopilot.control.gains import defaults_of, merged
 from autopilot.control.lqr_attitude import LqrConstants, lqr_constants, lqr_params, lqr_torque
 
 DUAL_FORM = True
+_DEFAULTS: dict[str, dict[str, float]] = {}  #: each law's default table, built on first use
 
 
 def pid_lqr_params() -> tuple[ParamDef, ...]:
@@ -42,7 +43,10 @@ def pid_lqr_params() -> tuple[ParamDef, ...]:
 
 def pid_lqr_defaults() -> dict[str, float]:
     """PID-LQR gains by parameter name (pid_lqr_params' defaults)."""
-    return defaults_of(pid_lqr_params())
+    table = _DEFAULTS.get("pid_lqr")
+    if table is None:
+        table = _DEFAULTS["pid_lqr"] = defaults_of(pid_lqr_params())
+    return dict(table)
 
 
 @dataclass(frozen=True, slots=True)

@@ -25,6 +25,7 @@ from autopilot.control.observer import ObserverGains, ObserverState, observe, ob
 from autopilot.control.sliding import Channel, channel, surface
 
 DUAL_FORM = True
+_DEFAULTS: dict[str, dict[str, float]] = {}  #: each law's default table, built on first use
 CHANNELS = ("XY", "Z", "ATT", "YAW", "SWA", "SWB")
 _CHANNEL_WHAT = {"XY": ("horizontal position", "m"), "Z": ("altitude", "m"), "ATT": ("roll/pitch", "rad"),
                  "YAW": ("yaw", "rad"), "SWA": ("swing alpha", "rad"), "SWB": ("swing beta", "rad")}
@@ -89,12 +90,18 @@ def lsmc_params() -> tuple[ParamDef, ...]:
 
 def nftsmc_defaults() -> dict[str, float]:
     """NFTSMC gains by parameter name (nftsmc_params' defaults)."""
-    return defaults_of(nftsmc_params())
+    table = _DEFAULTS.get("nftsmc")
+    if table is None:
+        table = _DEFAULTS["nftsmc"] = defaults_of(nftsmc_params())
+    return dict(table)
 
 
 def lsmc_defaults() -> dict[str, float]:
     """Linear SMC gains by parameter name (lsmc_params' defaults)."""
-    return defaults_of(lsmc_params())
+    table = _DEFAULTS.get("lsmc")
+    if table is None:
+        table = _DEFAULTS["lsmc"] = defaults_of(lsmc_params())
+    return dict(table)
 
 
 def steady_swing(ax: float, ay: float, az: float, g: float) -> tuple[float, float]:
