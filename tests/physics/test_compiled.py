@@ -85,11 +85,11 @@ def test_the_autopilot_says_at_start_which_build_it_runs(tmp_path):
 def test_a_stale_or_missing_extension_sends_every_module_to_its_source_with_a_warning(tmp_path, change, said):
     """A copy of the compiled packages, one source edited after its build (or its extension gone)."""
     root = Path(sitl.__file__).parent.parent
-    for pkg in ("sitl", "autopilot"):
+    for pkg in ("common", "sitl", "autopilot"):
         shutil.copytree(root / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns("__pycache__"))  # keeps mtimes
     for group in root.glob("*__mypyc*"):
         shutil.copy2(group, tmp_path)
-    source = tmp_path / "sitl" / "physics" / "frames.py"
+    source = tmp_path / "common" / "frames.py"
     ext = Path(extension_of(str(source)))
     if change == "edit":
         later = ext.stat().st_mtime + 10.0
