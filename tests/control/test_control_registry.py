@@ -84,3 +84,28 @@ def test_laws_fly_without_a_swing_sensor():
     for name in CONTROLLER_NAMES:
         cmd = make_controller(name, PlantParams(m=0.0).vehicle_model).update(meas, REF, 0.001)
         assert math.isfinite(cmd.thrust)
+
+
+@pytest.mark.parametrize("name", ["nftsmc", "pid-lqr", "energy", "lsmc"])
+def test_gains_are_declared_with_unit_range_and_meaning(name):
+    from autopilot.control import gain_params
+
+    params = gain_params(name)
+    assert [d.name for d in params] == list(gain_defaults(name))
+    for d in params:
+        assert d.min <= d.default <= d.max and d.min < d.max
+        assert len(d.description) > 10 and d.description != f"{name} gain"
+        if d.name.endswith(("_MU1", "_MU2")):
+            assert 1.0 < d.min and d.max < 2.0  # the terminal surface's exponents
+        if d.name.endswith(("_DELTA", "_C1", "_C2", "_LAM", "_OBS_W0", "_SW_W0", "LQR_R", "LQR_Q_ANG", "_KP", "_KD")):
+            assert d.min > 0.0, d.name  # zero divides by zero or loses the law's stability
+        if d.name.endswith("_TILT_MAX"):
+            assert 0.0 < d.min and d.max < math.pi / 2
+
+
+def test_a_batch_of_a_new_law_needs_only_its_kernel():
+    """The batch holds no law of its own: it runs each law's kernel module over arrays."""
+    import autopilot.control.batch as batch
+
+    source = open(batch.__file__).read()
+    assert "surface(" not in source and "lqr_" not in source and "cos(" not in source
