@@ -25,11 +25,6 @@ _CHANNEL_FIELD = {
 _FIELD_UNIT = {"C1": "", "C2": "", "LAM": "1/s", "K": "1/s", "MU1": "", "MU2": ""}
 
 
-def channel_table(prefix: str, fields: dict[str, str], **values: float) -> dict[str, float]:
-    """Parameter-name table of one channel, e.g. channel_table('NFT_XY', NFT_FIELDS, c1=0.2, ...)."""
-    return {f"{prefix}_{suffix}": float(values[field]) for suffix, field in fields.items()}
-
-
 def channel_params(prefix: str, fields: dict[str, str], what: str, unit: str, **values: float) -> tuple[ParamDef, ...]:
     """Declarations of one channel's gains; `what` names the channel, `unit` its error's unit (m, rad)."""
     out = []
