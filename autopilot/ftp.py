@@ -5,6 +5,7 @@ and waits for its FTP timeouts before falling back to PARAM_REQUEST_LIST). This 
 as a file system with nothing in it: TerminateSession and ResetSessions are ACKed; opening,
 reading, listing, CRC and removing say FileNotFound; creating and writing say Fail (read-only).
 """
+
 from __future__ import annotations
 
 import struct

@@ -1,4 +1,5 @@
 """Small JSON files the autopilot keeps across restarts (parameters, the mission), written atomically."""
+
 from __future__ import annotations
 
 import json

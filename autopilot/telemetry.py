@@ -1,4 +1,5 @@
 """Per-link telemetry schedule: which message ids are due at a given time (s, the autopilot's clock)."""
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """Builders of the telemetry messages the autopilot streams (internal ENU/FLU -> MAVLink NED/FRD)."""
+
 from __future__ import annotations
 
 import math
@@ -7,10 +8,10 @@ from pymavlink.dialects.v20.common import MAVLink_message
 
 from autopilot.commander import Commander
 from autopilot.control.base import Measurement, Reference
+from common import frames
 from common.geo import Home, local_to_global
 from common.link.channel import mavlink
 from common.modes import Mode
-from common import frames
 
 M = mavlink
 HEARTBEAT, SYS_STATUS, ATTITUDE, LOCAL_POSITION_NED = 0, 1, 30, 32
@@ -20,23 +21,44 @@ POSITION_TARGET_LOCAL_NED = 85
 
 #: default stream rates on each ground-station link, Hz of the autopilot's (simulated) clock
 DEFAULT_RATES: dict[int, float] = {
-    HEARTBEAT: 1.0, SYS_STATUS: 1.0, ATTITUDE: 20.0, LOCAL_POSITION_NED: 20.0,
-    GLOBAL_POSITION_INT: 5.0, HOME_POSITION: 0.5, EXTENDED_SYS_STATE: 2.0,
-    AUTOPILOT_VERSION: 0.2, NAMED_VALUE_FLOAT: 20.0, GPS_GLOBAL_ORIGIN: 0.0, MISSION_CURRENT: 1.0,
+    HEARTBEAT: 1.0,
+    SYS_STATUS: 1.0,
+    ATTITUDE: 20.0,
+    LOCAL_POSITION_NED: 20.0,
+    GLOBAL_POSITION_INT: 5.0,
+    HOME_POSITION: 0.5,
+    EXTENDED_SYS_STATE: 2.0,
+    AUTOPILOT_VERSION: 0.2,
+    NAMED_VALUE_FLOAT: 20.0,
+    GPS_GLOBAL_ORIGIN: 0.0,
+    MISSION_CURRENT: 1.0,
     POSITION_TARGET_LOCAL_NED: 10.0,
 }
 #: POSITION_TARGET_LOCAL_NED type_mask: position, velocity, acceleration and yaw all given; no yaw rate
 TARGET_MASK = M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
-CAPABILITIES = (M.MAV_PROTOCOL_CAPABILITY_MISSION_INT | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-                | M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
-                | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+CAPABILITIES = (
+    M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+    | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+    | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+)
 FLIGHT_SW_VERSION = (0 << 24) | (1 << 16) | (0 << 8) | 255  #: 0.1.0 release, PX4's encoding
-_SENSORS = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL | M.MAV_SYS_STATUS_SENSOR_3D_MAG
-            | M.MAV_SYS_STATUS_SENSOR_GPS
-            | M.MAV_SYS_STATUS_AHRS)
-_CONTROL = (M.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
-            | M.MAV_SYS_STATUS_SENSOR_YAW_POSITION | M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
-            | M.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
+_SENSORS = (
+    M.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | M.MAV_SYS_STATUS_SENSOR_3D_MAG
+    | M.MAV_SYS_STATUS_SENSOR_GPS
+    | M.MAV_SYS_STATUS_AHRS
+)
+_CONTROL = (
+    M.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+    | M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+    | M.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+    | M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+    | M.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+    | M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+)
 _PREARM = M.MAV_SYS_STATUS_PREARM_CHECK
 _FENCE = M.MAV_SYS_STATUS_GEOFENCE
 
@@ -55,10 +77,10 @@ def base_mode(mode: Mode, armed: bool) -> int:
 
 def heartbeat(cmd: Commander) -> MAVLink_message:
     """HEARTBEAT: quadrotor, PX4 autopilot type, mode in PX4's custom_mode encoding."""
-    status = (M.MAV_STATE_BOOT if cmd.state is None
-              else M.MAV_STATE_ACTIVE if cmd.armed else M.MAV_STATE_STANDBY)
-    return M.MAVLink_heartbeat_message(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4,
-                                       base_mode(cmd.mode, cmd.armed), cmd.mode.custom_mode, status, 3)
+    status = M.MAV_STATE_BOOT if cmd.state is None else M.MAV_STATE_ACTIVE if cmd.armed else M.MAV_STATE_STANDBY
+    return M.MAVLink_heartbeat_message(
+        M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, base_mode(cmd.mode, cmd.armed), cmd.mode.custom_mode, status, 3
+    )
 
 
 def sys_status(sensors_healthy: bool, prearm_ok: bool, fence_enabled: bool, fence_ok: bool) -> MAVLink_message:
@@ -66,8 +88,9 @@ def sys_status(sensors_healthy: bool, prearm_ok: bool, fence_enabled: bool, fenc
     (present; enabled when a limit is set; healthy while not breached)."""
     present = _SENSORS | _CONTROL | _PREARM | _FENCE
     enabled = present & ~(0 if fence_enabled else _FENCE)
-    health = ((_SENSORS if sensors_healthy else 0) | _CONTROL | (_PREARM if prearm_ok else 0)
-              | (_FENCE if fence_ok else 0))
+    health = (
+        (_SENSORS if sensors_healthy else 0) | _CONTROL | (_PREARM if prearm_ok else 0) | (_FENCE if fence_ok else 0)
+    )
     return M.MAVLink_sys_status_message(present, enabled, health, 0, 16800, -1, -1, 0, 0, 0, 0, 0, 0)
 
 
@@ -91,8 +114,9 @@ def position_target_local_ned(t: float, ref: Reference) -> MAVLink_message:
     vx, vy, vz = frames.enu_to_ned(ref.vel)
     ax, ay, az = frames.enu_to_ned(ref.acc)
     yaw = frames.euler_to_frd(0.0, 0.0, ref.yaw)[2]
-    return M.MAVLink_position_target_local_ned_message(_ms(t), M.MAV_FRAME_LOCAL_NED, TARGET_MASK, x, y, z,
-                                                       vx, vy, vz, ax, ay, az, yaw, 0.0)
+    return M.MAVLink_position_target_local_ned_message(
+        _ms(t), M.MAV_FRAME_LOCAL_NED, TARGET_MASK, x, y, z, vx, vy, vz, ax, ay, az, yaw, 0.0
+    )
 
 
 def global_position_int(meas: Measurement, origin: Home, home_z: float) -> MAVLink_message:
@@ -101,22 +125,42 @@ def global_position_int(meas: Measurement, origin: Home, home_z: float) -> MAVLi
     vn, ve, vd = frames.enu_to_ned(meas.vel)
     hdg = round(math.degrees(frames.euler_to_frd(*meas.euler)[2])) % 360 * 100
     return M.MAVLink_global_position_int_message(
-        _ms(meas.t), round(lat * 1e7), round(lon * 1e7), round(alt * 1000), round((meas.pos[2] - home_z) * 1000),
-        _cm(vn), _cm(ve), _cm(vd), hdg)
+        _ms(meas.t),
+        round(lat * 1e7),
+        round(lon * 1e7),
+        round(alt * 1000),
+        round((meas.pos[2] - home_z) * 1000),
+        _cm(vn),
+        _cm(ve),
+        _cm(vd),
+        hdg,
+    )
 
 
 def home_position(home_enu: tuple[float, float, float], origin: Home, t: float) -> MAVLink_message:
     """HOME_POSITION: global and local (NED) home."""
     lat, lon, alt = local_to_global(*home_enu, origin)
     x, y, z = frames.enu_to_ned(home_enu)
-    return M.MAVLink_home_position_message(round(lat * 1e7), round(lon * 1e7), round(alt * 1000), x, y, z,
-                                           [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, round(t * 1e6))
+    return M.MAVLink_home_position_message(
+        round(lat * 1e7),
+        round(lon * 1e7),
+        round(alt * 1000),
+        x,
+        y,
+        z,
+        [1.0, 0.0, 0.0, 0.0],
+        0.0,
+        0.0,
+        0.0,
+        round(t * 1e6),
+    )
 
 
 def gps_global_origin(origin: Home, t: float) -> MAVLink_message:
     """GPS_GLOBAL_ORIGIN: the global position of the local frame's origin."""
-    return M.MAVLink_gps_global_origin_message(round(origin.lat_deg * 1e7), round(origin.lon_deg * 1e7),
-                                               round(origin.alt_m * 1000), round(t * 1e6))
+    return M.MAVLink_gps_global_origin_message(
+        round(origin.lat_deg * 1e7), round(origin.lon_deg * 1e7), round(origin.alt_m * 1000), round(t * 1e6)
+    )
 
 
 def extended_sys_state(landed: int) -> MAVLink_message:
@@ -127,8 +171,9 @@ def extended_sys_state(landed: int) -> MAVLink_message:
 def autopilot_version(sysid: int) -> MAVLink_message:
     """AUTOPILOT_VERSION with the MISSION_INT, COMMAND_INT, PARAM_ENCODE_BYTEWISE, SET_POSITION_TARGET_LOCAL_NED
     and MAVLINK2 capabilities."""
-    return M.MAVLink_autopilot_version_message(CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8,
-                                               0, 0, sysid)
+    return M.MAVLink_autopilot_version_message(
+        CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, sysid
+    )
 
 
 def named_values(meas: Measurement, estimates: dict[str, float]) -> list[MAVLink_message]:

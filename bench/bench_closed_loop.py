@@ -4,6 +4,7 @@ Usage: python bench/bench_closed_loop.py [--case 1] [--repeat 3]
 Reports, per controller, the whole closed loop (qspse.simulate.run: plant step, measurement,
 controller, recording) and the controller's update alone on recorded measurements.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -18,7 +19,9 @@ def controller_rate(name: str, case: str, steps: int) -> float:
     """Controller updates per second on measurements recorded from the scenario's plant."""
     sc = scenario(case)
     plant = make_plant(sc)
-    meas = [Measurement(i * sc.dt, plant.pos, plant.vel, plant.euler, plant.body_rates, plant.swing) for i in range(100)]
+    meas = [
+        Measurement(i * sc.dt, plant.pos, plant.vel, plant.euler, plant.body_rates, plant.swing) for i in range(100)
+    ]
     ref = sc.reference(0.0)
     ctrl = make_controller(name, sc.params.vehicle_model)
     t0 = time.perf_counter()
@@ -37,7 +40,7 @@ def main() -> None:
     print(f"case {args.case}: {steps} steps of {sc.dt * 1e3:g} ms per run, best of {args.repeat}")
     print(f"{'controller':<10} {'closed loop steps/s':>20} {'controller only updates/s':>27}")
     for name in CONTROLLER_NAMES:
-        best = min(_timed(lambda: run(sc, name)) for _ in range(args.repeat))
+        best = min(_timed(lambda name=name: run(sc, name)) for _ in range(args.repeat))
         print(f"{name:<10} {steps / best:>20,.0f} {controller_rate(name, args.case, steps):>27,.0f}")
 
 

@@ -13,6 +13,7 @@
 Run: python bench/bench_inprocess.py [--runs 1000] [--seconds 15] [--check 3] [--profile]
 (QSPSE_PURE=1 in front: the same figures of the Python source, without the mypyc build)
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,10 +28,10 @@ from dataclasses import replace
 import numpy as np
 
 from autopilot.control import Measurement, make_controller
+from common.build import compiled
 from qspse.campaign import Campaign, draws, fly_batch, fly_single, timed_campaign
 from qspse.scenarios import scenario
 from qspse.simulate import make_plant, run
-from common.build import compiled
 
 
 def single_path_rate(seconds: float) -> float:
@@ -92,7 +93,7 @@ def profile(label: str, fn, top: int = 14) -> None:
     pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(top)
     lines = [ln for ln in out.getvalue().splitlines() if ln.strip()]
     print(f"\n-- cProfile: {label} --")
-    print("\n".join(lines[2:top + 6]))
+    print("\n".join(lines[2 : top + 6]))
 
 
 def main() -> None:
@@ -104,8 +105,10 @@ def main() -> None:
     ap.add_argument("--check", type=int, default=3, help="campaign draws re-flown on the single path (default 3)")
     ap.add_argument("--profile", action="store_true", help="cProfile the single loop and a batch")
     args = ap.parse_args()
-    print(f"machine: {os.cpu_count()} cores; numpy {np.__version__}; "
-          f"{'compiled with mypyc' if compiled() else 'pure Python (QSPSE_PURE=1 or not compiled)'}")
+    print(
+        f"machine: {os.cpu_count()} cores; numpy {np.__version__}; "
+        f"{'compiled with mypyc' if compiled() else 'pure Python (QSPSE_PURE=1 or not compiled)'}"
+    )
 
     single = single_path_rate(args.seconds)
     bare = bare_loop(args.seconds)
@@ -128,16 +131,20 @@ def main() -> None:
     rows, wall = timed_campaign(c)
     steps = args.runs * round(args.seconds / 0.001)
     print(f"\n3. campaign: {args.runs} runs of case 1, {args.seconds:g} s at 1 kHz, {os.cpu_count()} workers")
-    print(f"   wall {wall:.1f} s (goal: 1000 x 15 s in 60 s), {steps / wall:,.0f} vehicle-steps/s, "
-          f"{steps / wall / single:.0f}x the single-run path")
+    print(
+        f"   wall {wall:.1f} s (goal: 1000 x 15 s in 60 s), {steps / wall:,.0f} vehicle-steps/s, "
+        f"{steps / wall / single:.0f}x the single-run path"
+    )
     worst = 0.0
     base = c.base()
     for d, row in list(zip(draws(c), rows))[: args.check]:
         want = fly_single(base, d)
         worst = max([worst] + [abs(v - row[k]) for k, v in want.items() if isinstance(v, float) and row[k] is not None])
     worker_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    print(f"   peak resident memory of a campaign worker: {worker_mib:.0f} MiB; this process: "
-          f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
+    print(
+        f"   peak resident memory of a campaign worker: {worker_mib:.0f} MiB; this process: "
+        f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB"
+    )
     print(f"   largest difference from the single-run path over {args.check} draws: {worst:.3g} (goal 1e-9)")
 
     if args.profile:

@@ -17,6 +17,7 @@ Measured in one run:
 
 Run: python bench/bench_lockstep.py [--seconds S] [--instance I]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -123,20 +124,24 @@ def piece_costs_us(frames: int = 6000) -> dict[str, float]:
     from autopilot.commander import Setpoint as Sp
     from autopilot.control import make_controller
     from common.link.channel import MavChannel
-    from common.link.sim_link import SIM_LINK_MESSAGES
+    from common.link.sim_link import SIM_LINK_MESSAGES, FrameAssembler
     from common.link.tlog import TlogWriter
     from common.modes import Mode
-    from common.link.sim_link import FrameAssembler
 
     core = SimCore(SimOptions(scenario="case1"))
     tlog = TlogWriter(open(os.devnull, "wb"), flush_each=False)
     sim = MavChannel("sim", _Memory(), 1, COMPONENT, tlog, robust=False, fast=SIM_LINK_MESSAGES)
     links = [MavChannel(n, _Memory(), 1, COMPONENT, tlog) for n in ("gcs", "api")]
     ap = Autopilot(AutopilotConfig(start_armed=True), sim, links)
-    keys = ("sim: decode HIL_ACTUATOR_CONTROLS + motor input", "sim: physics step (rigid, rotors)",
-            "sim: encode frame (4 messages, 6 every 20 ms)", "autopilot: decode frame",
-            "autopilot: measurement from the messages", "autopilot: control law (nftsmc)",
-            "autopilot: commander, encode, telemetry, log")
+    keys = (
+        "sim: decode HIL_ACTUATOR_CONTROLS + motor input",
+        "sim: physics step (rigid, rotors)",
+        "sim: encode frame (4 messages, 6 every 20 ms)",
+        "autopilot: decode frame",
+        "autopilot: measurement from the messages",
+        "autopilot: control law (nftsmc)",
+        "autopilot: commander, encode, telemetry, log",
+    )
     totals = dict.fromkeys(keys, 0.0)
     clock, wall_ap, recent = time.perf_counter, 0.0, []
 
@@ -241,14 +246,42 @@ class _TalkingGcs(threading.Thread):
     def run(self) -> None:
         mav, t0 = self._mav, time.monotonic()
         while not self.stop.wait(0.02):
-            msgs = [mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3),
-                    mavlink.MAVLink_set_position_target_local_ned_message(
-                        0, self._target, 1, mavlink.MAV_FRAME_LOCAL_NED, SETPOINT_MASK, 2.0, 2.0, -2.0,
-                        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)]
+            msgs = [
+                mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3),
+                mavlink.MAVLink_set_position_target_local_ned_message(
+                    0,
+                    self._target,
+                    1,
+                    mavlink.MAV_FRAME_LOCAL_NED,
+                    SETPOINT_MASK,
+                    2.0,
+                    2.0,
+                    -2.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ),
+            ]
             if time.monotonic() - t0 < 1.0:
-                msgs.append(mavlink.MAVLink_command_long_message(
-                    self._target, 1, mavlink.MAV_CMD_DO_SET_MODE, 0, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                    *Mode.OFFBOARD.value, 0.0, 0.0, 0.0, 0.0))
+                msgs.append(
+                    mavlink.MAVLink_command_long_message(
+                        self._target,
+                        1,
+                        mavlink.MAV_CMD_DO_SET_MODE,
+                        0,
+                        mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                        *Mode.OFFBOARD.value,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                    )
+                )
             try:
                 self._sock.sendto(b"".join(m.pack(mav) for m in msgs), self._addr)
             except OSError:  # the autopilot not up yet
@@ -264,15 +297,49 @@ def lockstep_run(instance: int, seconds: float, autopilot: bool, cpu: int | None
     pin = ("--cpu", str(cpu)) if cpu is not None else ()
     with tempfile.TemporaryDirectory() as tmp:
         truth = f"{tmp}/truth.csv"
-        sim = subprocess.Popen([sys.executable, "-m", "sitl", "--instance", str(instance), "--speed", "max",
-                                "--scenario", "case1", "--duration", str(seconds), "--truth-log", truth,
-                                "--truth-rate", "10", *pin],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        sim = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "sitl",
+                "--instance",
+                str(instance),
+                "--speed",
+                "max",
+                "--scenario",
+                "case1",
+                "--duration",
+                str(seconds),
+                "--truth-log",
+                truth,
+                "--truth-rate",
+                "10",
+                *pin,
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         gcs = None
         if autopilot:
-            other = subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", str(instance), "--armed",
-                                      "--tlog", f"{tmp}/a.tlog", "--param-file", f"{tmp}/p.json", *pin],
-                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            other = subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "autopilot",
+                    "--instance",
+                    str(instance),
+                    "--armed",
+                    "--tlog",
+                    f"{tmp}/a.tlog",
+                    "--param-file",
+                    f"{tmp}/p.json",
+                    *pin,
+                ],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
             gcs = _TalkingGcs(instance)
             gcs.start()
         else:
@@ -306,11 +373,17 @@ def lockstep_run(instance: int, seconds: float, autopilot: bool, cpu: int | None
         return {"speed": None, "why": err.strip().splitlines()[-1] if err.strip() else "no summary"}
     speed = float(match.group(1))
     frames = (last[2] - first[2]) * speed * 1000.0  # frames run while the CPU was sampled
-    per = lambda a, b: 1e6 * (b - a) / frames if frames > 0 else float("nan")  # noqa: E731
-    return {"speed": speed, "wall_us": 1e6 * (last[2] - first[2]) / frames if frames > 0 else float("nan"),
-            "sim": (per(first[0][0], last[0][0]), per(first[0][1], last[0][1])),
-            "peer": (per(first[1][0], last[1][0]), per(first[1][1], last[1][1])),
-            "end": tuple(float(rows[-1][k]) for k in "xyz") if rows else None}
+
+    def per(a: float, b: float) -> float:
+        return 1e6 * (b - a) / frames if frames > 0 else float("nan")
+
+    return {
+        "speed": speed,
+        "wall_us": 1e6 * (last[2] - first[2]) / frames if frames > 0 else float("nan"),
+        "sim": (per(first[0][0], last[0][0]), per(first[0][1], last[0][1])),
+        "peer": (per(first[1][0], last[1][0]), per(first[1][1], last[1][1])),
+        "end": tuple(float(rows[-1][k]) for k in "xyz") if rows else None,
+    }
 
 
 def main() -> None:
@@ -333,8 +406,10 @@ def main() -> None:
         print(f"  {name:52} {us:7.1f} us")
     total = sum(costs.values())
     print(f"  {'sum':52} {total:7.1f} us  -> {1000.0 / total:5.1f}x real time without the link")
-    print(f"  {'sum + a same-core round trip':52} {total + rtts['both on core 0']:7.1f} us  -> bound "
-          f"{1000.0 / (total + rtts['both on core 0']):5.1f}x real time")
+    print(
+        f"  {'sum + a same-core round trip':52} {total + rtts['both on core 0']:7.1f} us  -> bound "
+        f"{1000.0 / (total + rtts['both on core 0']):5.1f}x real time"
+    )
     print("lockstep at 1 kHz, case 1, --speed max (CPU per frame from /proc: user + sys, us):")
     for label, real in (("sitl + stand-in peer", False), ("sitl + python -m autopilot", True)):
         for cpu, where in ((None, "any cores"), (0, "both on core 0")):
@@ -343,8 +418,10 @@ def main() -> None:
                 print(f"  {label:27} {where:15}: not measured ({r['why']})")
                 continue
             end = "" if not real or r["end"] is None else " ended at ({:.2f}, {:.2f}, {:.2f})".format(*r["end"])
-            print(f"  {label:27} {where:15}: {r['speed']:5.2f}x real time, {r['wall_us']:6.1f} us a frame; "
-                  f"sim {r['sim'][0]:5.1f} + {r['sim'][1]:4.1f}, peer {r['peer'][0]:5.1f} + {r['peer'][1]:4.1f}{end}")
+            print(
+                f"  {label:27} {where:15}: {r['speed']:5.2f}x real time, {r['wall_us']:6.1f} us a frame; "
+                f"sim {r['sim'][0]:5.1f} + {r['sim'][1]:4.1f}, peer {r['peer'][0]:5.1f} + {r['peer'][1]:4.1f}{end}"
+            )
 
 
 if __name__ == "__main__":

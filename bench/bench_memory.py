@@ -9,6 +9,7 @@ at the end, the growth in between, and the peak. Linux only (/proc).
 
 Run: python bench/bench_memory.py [--minutes 15] [--sample 10]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -57,17 +58,36 @@ def main() -> None:
     i = free_instance()
     logs = Path(tempfile.mkdtemp(prefix="bench_memory_"))
     procs = {}
-    for name, argv in (("sitl", ["-m", "sitl", "--instance", str(i)]),
-                       ("autopilot", ["-m", "autopilot", "--instance", str(i)])):
-        procs[name] = subprocess.Popen([sys.executable, *argv], stdout=open(logs / f"{name}.log", "w"),
-                                       stderr=subprocess.STDOUT)
+    for name, argv in (
+        ("sitl", ["-m", "sitl", "--instance", str(i)]),
+        ("autopilot", ["-m", "autopilot", "--instance", str(i)]),
+    ):
+        procs[name] = subprocess.Popen(
+            [sys.executable, *argv], stdout=open(logs / f"{name}.log", "w"), stderr=subprocess.STDOUT
+        )
     print(f"instance {i}; logs in {logs}", flush=True)
     try:
-        takeoff = subprocess.run([sys.executable, "-m", "gcs", "--url", f"udpout:127.0.0.1:{18570 + i}",
-                                  "--timeout", "30", "takeoff", "2", "--wait"],
-                                 capture_output=True, text=True, timeout=120)
-        print(f"takeoff exit {takeoff.returncode}: {takeoff.stdout.strip().splitlines()[-1:] or takeoff.stderr[-200:]}",
-              flush=True)
+        takeoff = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "gcs",
+                "--url",
+                f"udpout:127.0.0.1:{18570 + i}",
+                "--timeout",
+                "30",
+                "takeoff",
+                "2",
+                "--wait",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        print(
+            f"takeoff exit {takeoff.returncode}: {takeoff.stdout.strip().splitlines()[-1:] or takeoff.stderr[-200:]}",
+            flush=True,
+        )
         t0 = time.monotonic()
         samples: dict[str, list[tuple[float, int, int]]] = {n: [] for n in procs}
         print(f"{'t (s)':>7} " + " ".join(f"{n + ' RSS/peak (MiB)':>26}" for n in procs), flush=True)
@@ -84,8 +104,12 @@ def main() -> None:
             if t >= args.minutes * 60.0:
                 break
             time.sleep(args.sample)
-        status = subprocess.run([sys.executable, "-m", "gcs", "--url", f"udpout:127.0.0.1:{18570 + i}",
-                                 "--timeout", "30", "status"], capture_output=True, text=True, timeout=60)
+        status = subprocess.run(
+            [sys.executable, "-m", "gcs", "--url", f"udpout:127.0.0.1:{18570 + i}", "--timeout", "30", "status"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         print("vehicle at the end:", " | ".join(status.stdout.strip().splitlines()[:4]))
         print(f"\n{'process':10} {'RSS at 1 min':>13} {'RSS at end':>11} {'growth':>9} {'peak':>9}  (MiB)")
         for name, rows in samples.items():

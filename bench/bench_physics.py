@@ -2,6 +2,7 @@
 
 Run: python bench/bench_physics.py [--seconds S]
 """
+
 from __future__ import annotations
 
 import argparse

@@ -4,6 +4,7 @@ geometry, rotor constants (the mixer is `common.allocation`), and the declared p
 What only the simulated world knows (the true load, cable damping, drag, friction, motor lag)
 is `sitl.physics.PlantParams`, built on these. SI units; body axes FLU.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -31,7 +32,7 @@ class Airframe:
     @property
     def max_thrust(self) -> float:
         """Collective thrust with every rotor at w_max, 4 c_T w_max^2, N."""
-        return 4.0 * self.c_T * self.w_max ** 2
+        return 4.0 * self.c_T * self.w_max**2
 
     def hover_speed(self, carried_mass: float) -> float:
         """Rotor speed that carries M + carried_mass, sqrt((M + m) g / (4 c_T)), rad/s."""

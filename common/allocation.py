@@ -4,10 +4,11 @@ Rotors: 1 front-right (CCW), 2 rear-left (CCW), 3 front-left (CW), 4 rear-right 
 (+-a, +-a) in body FLU with a = d sqrt(2)/2. Rotor i makes thrust F_i = c_T w_i^2 along body z
 and reaction torque -+c_M w_i^2 about body z (a CCW rotor pushes the body clockwise).
 """
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from math import sqrt
-from typing import Sequence
 
 from common.airframe import Airframe
 
@@ -37,5 +38,9 @@ def rotors_from_wrench(p: Airframe, thrust: float, torque: Vec3) -> Speeds:
     w2 = sqrt(f2 * k) if f2 > 0.0 else 0.0
     w3 = sqrt(f3 * k) if f3 > 0.0 else 0.0
     w4 = sqrt(f4 * k) if f4 > 0.0 else 0.0
-    return (w1 if w1 < w_max else w_max, w2 if w2 < w_max else w_max,
-            w3 if w3 < w_max else w_max, w4 if w4 < w_max else w_max)
+    return (
+        w1 if w1 < w_max else w_max,
+        w2 if w2 < w_max else w_max,
+        w3 if w3 < w_max else w_max,
+        w4 if w4 < w_max else w_max,
+    )

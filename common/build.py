@@ -7,6 +7,7 @@ extension, every listed module
 runs from its source, with a warning, until `pip install -e .` compiles again. QSPSE_PURE=1 in
 the environment picks the source too (at install time it skips the compilation).
 """
+
 from __future__ import annotations
 
 import glob
@@ -14,8 +15,14 @@ import os
 import runpy
 import sys
 import warnings
-from importlib.machinery import (BYTECODE_SUFFIXES, EXTENSION_SUFFIXES, SOURCE_SUFFIXES, FileFinder,
-                                 SourceFileLoader, SourcelessFileLoader)
+from importlib.machinery import (
+    BYTECODE_SUFFIXES,
+    EXTENSION_SUFFIXES,
+    SOURCE_SUFFIXES,
+    FileFinder,
+    SourceFileLoader,
+    SourcelessFileLoader,
+)
 
 #: a source this much newer than its extension is an edit, not the order a wheel's files were written in
 STALE_AFTER_S = 2.0
@@ -57,7 +64,8 @@ def _run_from_source(folders: set[str]) -> None:
     """Make the import system load these folders' modules from .py files only (no extensions)."""
     for folder in folders:
         sys.path_importer_cache[folder] = FileFinder(
-            folder, (SourceFileLoader, SOURCE_SUFFIXES), (SourcelessFileLoader, BYTECODE_SUFFIXES))
+            folder, (SourceFileLoader, SOURCE_SUFFIXES), (SourcelessFileLoader, BYTECODE_SUFFIXES)
+        )
 
 
 def compiled() -> bool:
@@ -70,10 +78,16 @@ def compiled() -> bool:
         _state = not missing and not stale and not pure
         if not _state and len(missing) < len(sources):  # some extensions exist: keep them out
             if (stale or missing) and not pure:
-                why = (f"{os.path.relpath(stale[0], _ROOT)} changed after it was compiled" if stale
-                       else f"{os.path.relpath(missing[0], _ROOT)} was not compiled")
-                warnings.warn(f"{why}: running the Python source of the compiled modules "
-                              "(`pip install -e .` compiles again)", RuntimeWarning, stacklevel=2)
+                why = (
+                    f"{os.path.relpath(stale[0], _ROOT)} changed after it was compiled"
+                    if stale
+                    else f"{os.path.relpath(missing[0], _ROOT)} was not compiled"
+                )
+                warnings.warn(
+                    f"{why}: running the Python source of the compiled modules (`pip install -e .` compiles again)",
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
             _run_from_source({os.path.dirname(s) for s in sources})
     return _state
 

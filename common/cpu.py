@@ -5,6 +5,7 @@ VM) it costs more than a frame. Polling instead of sleeping, each process on its
 was measured slower still (4.5-4.9x real time against 9-9.8x on one core): the VM's two
 cores share one physical core's resources, so a polling process halves the other's speed.
 """
+
 from __future__ import annotations
 
 import os
@@ -32,4 +33,3 @@ def pin_to_cpu(cpu: int) -> None:
         raise SystemExit("--cpu: this operating system has no CPU affinity (Linux only)") from None
     except (OSError, ValueError) as e:
         raise SystemExit(f"--cpu {cpu}: cannot run on that core ({e}); allowed: {allowed_cpus()}") from None
-

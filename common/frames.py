@@ -5,6 +5,7 @@ Internal: world x east, y north, z up; body x forward, y left, z up; Z-Y-X Euler
 right, down. So north = y, east = x, down = -z; roll_frd = phi, pitch_frd = -theta,
 yaw_ned = pi/2 - psi; FRD body rates are (p, -q, -r).
 """
+
 from __future__ import annotations
 
 from math import asin, atan2, cos, pi, sin

@@ -6,6 +6,7 @@ and ``local_to_global(x, y, z, home) -> (lat, lon, alt_amsl)``, with (x, y, z) i
 metres relative to home (x east, y north, z up). This is the only projection in the project:
 the autopilot, the mission server and the GCS all call it.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -17,6 +17,7 @@ API:
   (NAV_WAYPOINT in the absolute-altitude GLOBAL frame, followed by more items); such an
   item is stored and downloaded back, never flown and not checked against the geofence.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -24,8 +25,9 @@ from math import hypot, inf, isfinite, isnan, nan
 
 from pymavlink.dialects.v20 import common as mav
 
-from .geo import Home, global_to_local
 from common.frames import ned_to_enu
+
+from .geo import Home, global_to_local
 
 NAV_WAYPOINT = mav.MAV_CMD_NAV_WAYPOINT
 NAV_LOITER_TIME = mav.MAV_CMD_NAV_LOITER_TIME
@@ -80,16 +82,28 @@ class MissionItem:
     current: int = 0
 
     @classmethod
-    def from_msg(cls, msg) -> "MissionItem":
+    def from_msg(cls, msg) -> MissionItem:
         """Item from a decoded MISSION_ITEM_INT or MISSION_ITEM message."""
         x, y = float(msg.x), float(msg.y)
         if msg.get_type() == "MISSION_ITEM_INT":
             scale = INT_SCALE_LOCAL if msg.frame == FRAME_LOCAL_NED else INT_SCALE_GLOBAL
             x, y = x / scale, y / scale
-        return cls(msg.seq, msg.frame, msg.command, msg.param1, msg.param2, msg.param3,
-                   msg.param4, x, y, float(msg.z), msg.autocontinue, msg.current)
+        return cls(
+            msg.seq,
+            msg.frame,
+            msg.command,
+            msg.param1,
+            msg.param2,
+            msg.param3,
+            msg.param4,
+            x,
+            y,
+            float(msg.z),
+            msg.autocontinue,
+            msg.current,
+        )
 
-    def with_seq(self, seq: int) -> "MissionItem":
+    def with_seq(self, seq: int) -> MissionItem:
         """Copy with another sequence number."""
         return replace(self, seq=seq)
 
@@ -103,16 +117,42 @@ class MissionItem:
         else:
             raise ValueError(f"item {self.seq}: x, y = {self.x}, {self.y} cannot go in MISSION_ITEM_INT")
         return mav.MAVLink_mission_item_int_message(
-            target_system, target_component, self.seq, self.frame, self.command, self.current,
-            self.autocontinue, self.param1, self.param2, self.param3, self.param4, xi, yi,
-            self.z, mav.MAV_MISSION_TYPE_MISSION)
+            target_system,
+            target_component,
+            self.seq,
+            self.frame,
+            self.command,
+            self.current,
+            self.autocontinue,
+            self.param1,
+            self.param2,
+            self.param3,
+            self.param4,
+            xi,
+            yi,
+            self.z,
+            mav.MAV_MISSION_TYPE_MISSION,
+        )
 
     def to_float_msg(self, target_system: int, target_component: int) -> mav.MAVLink_mission_item_message:
         """Legacy MISSION_ITEM for this item (x, y as float32)."""
         return mav.MAVLink_mission_item_message(
-            target_system, target_component, self.seq, self.frame, self.command, self.current,
-            self.autocontinue, self.param1, self.param2, self.param3, self.param4, self.x,
-            self.y, self.z, mav.MAV_MISSION_TYPE_MISSION)
+            target_system,
+            target_component,
+            self.seq,
+            self.frame,
+            self.command,
+            self.current,
+            self.autocontinue,
+            self.param1,
+            self.param2,
+            self.param3,
+            self.param4,
+            self.x,
+            self.y,
+            self.z,
+            mav.MAV_MISSION_TYPE_MISSION,
+        )
 
     @property
     def name(self) -> str:
@@ -161,8 +201,7 @@ def item_position(item: MissionItem, home: Home) -> Vec3 | None:
 
 def is_home_placeholder(first: MissionItem, count: int) -> bool:
     """True when item 0 of a count-item mission is a QGC WPL 110 home line (absolute GLOBAL NAV_WAYPOINT)."""
-    return (count > 1 and first.seq == 0 and first.command == NAV_WAYPOINT
-            and first.frame in FRAMES_ABSOLUTE)
+    return count > 1 and first.seq == 0 and first.command == NAV_WAYPOINT and first.frame in FRAMES_ABSOLUTE
 
 
 def _check_xy(item: MissionItem) -> Refusal | None:
@@ -227,9 +266,9 @@ def check_item(item: MissionItem, home: Home, fence: Fence, placeholder: bool = 
     if item.command != NAV_LAND and z < 0.0:
         return Refusal(mav.MAV_MISSION_INVALID_PARAM7, f"altitude {z:.1f} m is below home")
     if fence.max_hor_m > 0.0 and isfinite(x) and hypot(x, y) > fence.max_hor_m:
-        return Refusal(mav.MAV_MISSION_DENIED,
-                       f"{hypot(x, y):.0f} m from home, beyond the {fence.max_hor_m:.0f} m geofence")
+        return Refusal(
+            mav.MAV_MISSION_DENIED, f"{hypot(x, y):.0f} m from home, beyond the {fence.max_hor_m:.0f} m geofence"
+        )
     if fence.max_ver_m > 0.0 and item.command != NAV_LAND and z > fence.max_ver_m:
-        return Refusal(mav.MAV_MISSION_DENIED,
-                       f"{z:.0f} m above home, beyond the {fence.max_ver_m:.0f} m geofence")
+        return Refusal(mav.MAV_MISSION_DENIED, f"{z:.0f} m above home, beyond the {fence.max_ver_m:.0f} m geofence")
     return None

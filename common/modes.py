@@ -1,4 +1,5 @@
 """Flight modes and their PX4 custom_mode encoding (main << 16 | sub << 24)."""
+
 from __future__ import annotations
 
 from enum import Enum

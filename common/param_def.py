@@ -3,6 +3,7 @@
 Every parameter is declared once, next to the code that reads it; the store, the wire protocol
 and the generated metadata all read these declarations.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

@@ -7,6 +7,7 @@ reinterpreted as a float32, not converted. REAL32 values are plain floats.
 API: ``to_wire(value, param_type) -> float`` and ``from_wire(f, param_type) -> int | float``
 for MAV_PARAM_TYPE INT8..INT32, UINT8..UINT32 and REAL32; ``float32(x)`` rounds to float32.
 """
+
 from __future__ import annotations
 
 import struct
@@ -14,9 +15,12 @@ import struct
 from pymavlink.dialects.v20 import common as mav
 
 _INT_FORMATS = {
-    mav.MAV_PARAM_TYPE_UINT8: "<Bxxx", mav.MAV_PARAM_TYPE_INT8: "<bxxx",
-    mav.MAV_PARAM_TYPE_UINT16: "<Hxx", mav.MAV_PARAM_TYPE_INT16: "<hxx",
-    mav.MAV_PARAM_TYPE_UINT32: "<I", mav.MAV_PARAM_TYPE_INT32: "<i",
+    mav.MAV_PARAM_TYPE_UINT8: "<Bxxx",
+    mav.MAV_PARAM_TYPE_INT8: "<bxxx",
+    mav.MAV_PARAM_TYPE_UINT16: "<Hxx",
+    mav.MAV_PARAM_TYPE_INT16: "<hxx",
+    mav.MAV_PARAM_TYPE_UINT32: "<I",
+    mav.MAV_PARAM_TYPE_INT32: "<i",
 }
 INT_TYPES = frozenset(_INT_FORMATS)
 REAL32 = mav.MAV_PARAM_TYPE_REAL32

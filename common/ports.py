@@ -3,6 +3,7 @@
 The one exception, as in PX4: every instance streams to the ground station on 14550, so a
 ground station sees a fleet on one port and tells the vehicles apart by system id.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

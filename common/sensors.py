@@ -2,6 +2,7 @@
 
 World x east, y north, z up (ENU); body x forward, y left, z up (FLU); Z-Y-X Euler angles.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -1,4 +1,5 @@
 """`python -m gcs`: the ground-station command line."""
+
 import sys
 
 from gcs.cli import main

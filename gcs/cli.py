@@ -1,4 +1,5 @@
 """`python -m gcs`: fly and watch a vehicle from the command line (NED metres, degrees for angles)."""
+
 from __future__ import annotations
 
 import argparse
@@ -222,16 +223,25 @@ def cmd_param_set(vehicle: Vehicle, args) -> int:
 def _add_wait(p: argparse.ArgumentParser, tolerance: float | None = None) -> None:
     """--wait / --wait-timeout (and --tolerance) for commands whose outcome can be waited for."""
     p.add_argument("--wait", action="store_true", help="wait until it is done")
-    p.add_argument("--wait-timeout", type=float, default=60.0, help="give up after this much vehicle time, s (default 60)")
+    p.add_argument(
+        "--wait-timeout", type=float, default=60.0, help="give up after this much vehicle time, s (default 60)"
+    )
     if tolerance is not None:
-        p.add_argument("--tolerance", type=float, default=tolerance, help=f"how close counts as there, m (default {tolerance})")
+        p.add_argument(
+            "--tolerance", type=float, default=tolerance, help=f"how close counts as there, m (default {tolerance})"
+        )
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The CLI's argument parser."""
-    parser = argparse.ArgumentParser(prog="python -m gcs", description="Ground station for the qspse vehicle (MAVLink 2).")
-    parser.add_argument("--url", default=DEFAULT_URL,
-                        help=f"pymavlink connection (default {DEFAULT_URL}; e.g. udpout:127.0.0.1:18570 to talk first)")
+    parser = argparse.ArgumentParser(
+        prog="python -m gcs", description="Ground station for the qspse vehicle (MAVLink 2)."
+    )
+    parser.add_argument(
+        "--url",
+        default=DEFAULT_URL,
+        help=f"pymavlink connection (default {DEFAULT_URL}; e.g. udpout:127.0.0.1:18570 to talk first)",
+    )
     parser.add_argument("--timeout", type=float, default=10.0, help="wait this long for the vehicle's heartbeat, s")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("status", help="print a snapshot of the vehicle's state")
@@ -266,26 +276,38 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("rtl", help="return to launch and land")
     _add_wait(p)
     p.set_defaults(run=cmd_rtl)
-    p = sub.add_parser("mode", help="set the flight mode: POSCTL, OFFBOARD, AUTO.TAKEOFF, AUTO.LOITER, "
-                                    "AUTO.MISSION, AUTO.RTL, AUTO.LAND")
+    p = sub.add_parser(
+        "mode",
+        help="set the flight mode: POSCTL, OFFBOARD, AUTO.TAKEOFF, AUTO.LOITER, AUTO.MISSION, AUTO.RTL, AUTO.LAND",
+    )
     p.add_argument("name", metavar="NAME")
     p.set_defaults(run=cmd_mode)
-    p = sub.add_parser("trajectory", help="fly a trajectory by offboard setpoints with velocity and acceleration "
-                                          "feed-forward (spiral defaults to the paper's case 3)")
+    p = sub.add_parser(
+        "trajectory",
+        help="fly a trajectory by offboard setpoints with velocity and acceleration "
+        "feed-forward (spiral defaults to the paper's case 3)",
+    )
     p.add_argument("shape", choices=sorted(TRAJECTORIES))
     p.add_argument("--radius", type=float, default=2.0, help="m (default 2)")
     p.add_argument("--omega", type=float, default=1.0, help="angular rate, rad/s (default 1)")
     p.add_argument("--climb", type=float, default=None, help="climb rate, m/s (default 0.5 for spiral, else 0)")
-    p.add_argument("--center", type=float, nargs=2, default=None, metavar=("N", "E"),
-                   help="centre, local NED m (default: where the curve starts at the vehicle; "
-                        "the paper's case 3 placement is --center 0 0)")
+    p.add_argument(
+        "--center",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("N", "E"),
+        help="centre, local NED m (default: where the curve starts at the vehicle; "
+        "the paper's case 3 placement is --center 0 0)",
+    )
     p.add_argument("--alt", type=float, default=None, help="start altitude, m above the origin (default: current)")
     p.add_argument("--duration", type=float, default=15.0, help="vehicle time, s (default 15)")
     p.add_argument("--yaw", type=float, default=None, help="heading, deg NED (default: keep)")
     p.add_argument("--rate", type=float, default=50.0, help="setpoint rate, Hz (default 50)")
     p.set_defaults(run=cmd_trajectory)
     mission = sub.add_parser("mission", help="mission files: upload, download, run").add_subparsers(
-        dest="mission_command", required=True)
+        dest="mission_command", required=True
+    )
     p = mission.add_parser("upload", help="upload a mission file (.waypoints, .plan or .toml)")
     p.add_argument("file")
     p.set_defaults(run=cmd_mission_upload)
@@ -296,8 +318,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", nargs="?", default=None)
     _add_wait(p)
     p.set_defaults(run=cmd_mission_run)
-    param = sub.add_parser("param", help="parameters: list, get, set").add_subparsers(dest="param_command",
-                                                                                    required=True)
+    param = sub.add_parser("param", help="parameters: list, get, set").add_subparsers(
+        dest="param_command", required=True
+    )
     p = param.add_parser("list", help="print every parameter")
     p.add_argument("--filter", default=None, help="only names containing this text")
     p.set_defaults(run=cmd_param_list)
@@ -308,8 +331,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name")
     p.add_argument("value", type=float)
     p.set_defaults(run=cmd_param_set)
-    p = sub.add_parser("report", add_help=False, help="figures of a flight from an autopilot tlog "
-                                                       "(no vehicle needed; see python -m gcs report --help)")
+    p = sub.add_parser(
+        "report",
+        add_help=False,
+        help="figures of a flight from an autopilot tlog (no vehicle needed; see python -m gcs report --help)",
+    )
     p.add_argument("rest", nargs=argparse.REMAINDER)
     p.set_defaults(offline=lambda args: report_main(args.rest))
     return parser
@@ -328,8 +354,16 @@ def main(argv: list[str] | None = None) -> int:
     try:
         vehicle.wait_vehicle(args.timeout)
         return args.run(vehicle, args)
-    except (TimeoutError, CommandTimeout, CommandRejected, ConnectionError, ValueError, MissionError,
-            MissionFileError, ParamError) as exc:
+    except (
+        TimeoutError,
+        CommandTimeout,
+        CommandRejected,
+        ConnectionError,
+        ValueError,
+        MissionError,
+        MissionFileError,
+        ParamError,
+    ) as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)
         return 1
     finally:

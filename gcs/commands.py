@@ -1,4 +1,5 @@
 """A command awaiting its COMMAND_ACK, re-sent on timeout with a rising confirmation (pure; wall clock s)."""
+
 from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink

@@ -7,22 +7,20 @@ and what the ground stations sent (commands, offboard setpoints). Records are sp
 headers and only the wanted ones are decoded, by pymavlink; the simulator's frames are
 thinned to `truth_rate`. Telemetry sent on two links appears twice and is kept once.
 """
+
 from __future__ import annotations
 
 import math
-import os
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
 
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
-
-from common.ports import SIM_COMPONENT  # noqa: E402
-from common.modes import mode_from_custom  # noqa: E402
-from common import frames  # noqa: E402
+from common import frames
+from common.modes import mode_from_custom
+from common.ports import SIM_COMPONENT
 
 _STAMP = struct.Struct(">Q")
 _ATTITUDE, _LOCAL_POSITION, _NAMED = 30, 32, 251
@@ -154,7 +152,7 @@ def _split(data: bytes):
             continue
         if pos + 8 + length > end:
             return bad, True
-        yield _STAMP.unpack_from(data, pos)[0], data[pos + 8:pos + 8 + length], sysid, compid, msgid
+        yield _STAMP.unpack_from(data, pos)[0], data[pos + 8 : pos + 8 + length], sysid, compid, msgid
         pos += 8 + length
     return bad + (end - pos if pos < end else 0), 0 < end - pos
 
@@ -164,9 +162,24 @@ def read_tlog(path: str | Path, truth_rate: float = 100.0) -> FlightLog:
     data = Path(path).read_bytes()
     mav = mavlink.MAVLink(None)
     mav.robust_parsing = True
-    c = {k: _Collector(w) for k, w in (("tp", 3), ("tv", 3), ("te", 3), ("sw", 2), ("cl", 1), ("ct", 1),
-                                       ("p", 3), ("v", 3), ("e", 3), ("et", 1), ("el", 1), ("sp", 3),
-                                       ("rf", 3))}
+    c = {
+        k: _Collector(w)
+        for k, w in (
+            ("tp", 3),
+            ("tv", 3),
+            ("te", 3),
+            ("sw", 2),
+            ("cl", 1),
+            ("ct", 1),
+            ("p", 3),
+            ("v", 3),
+            ("e", 3),
+            ("et", 1),
+            ("el", 1),
+            ("sp", 3),
+            ("rf", 3),
+        )
+    }
     modes: list[tuple[float, str, bool]] = []
     commands: list[tuple[float, int, tuple[float, ...]]] = []
     texts: list[tuple[float, int, str]] = []
@@ -236,15 +249,35 @@ def read_tlog(path: str | Path, truth_rate: float = 100.0) -> FlightLog:
         elif msgid == _TARGET:
             c["rf"].add(t, tuple(frames.ned_to_enu((msg.x, msg.y, msg.z))))
         elif msgid in (_COMMAND_LONG, _COMMAND_INT):
-            params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z) \
-                if msgid == _COMMAND_INT else tuple(getattr(msg, f"param{k}") for k in range(1, 8))
+            params = (
+                (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
+                if msgid == _COMMAND_INT
+                else tuple(getattr(msg, f"param{k}") for k in range(1, 8))
+            )
             commands.append((ts, msg.command, params))
     s = {k: v.series() for k, v in c.items()}
     return FlightLog(
-        truth_pos=s["tp"], truth_vel=s["tv"], truth_euler=s["te"], swing=s["sw"],
-        cable=_join(s["cl"], s["ct"]), pos=s["p"], vel=s["v"], euler=s["e"], estimates=_join(s["et"], s["el"]),
-        setpoints=s["sp"], references=s["rf"], modes=modes, commands=_dedupe(commands), statustexts=_dedupe(texts), home=home,
-        records=records, bad_bytes=bad, truncated=truncated, end_time=last_stamp * 1e-6, counts=counts)
+        truth_pos=s["tp"],
+        truth_vel=s["tv"],
+        truth_euler=s["te"],
+        swing=s["sw"],
+        cable=_join(s["cl"], s["ct"]),
+        pos=s["p"],
+        vel=s["v"],
+        euler=s["e"],
+        estimates=_join(s["et"], s["el"]),
+        setpoints=s["sp"],
+        references=s["rf"],
+        modes=modes,
+        commands=_dedupe(commands),
+        statustexts=_dedupe(texts),
+        home=home,
+        records=records,
+        bad_bytes=bad,
+        truncated=truncated,
+        end_time=last_stamp * 1e-6,
+        counts=counts,
+    )
 
 
 def _join(a: Series, b: Series) -> Series:

@@ -13,10 +13,11 @@ connection (anything with ``.mav.send(msg)`` and ``.recv_match(blocking=False)``
 ``download() -> list[MissionItem]``, ``clear()``, ``set_current(seq)`` and raises
 ``MissionError`` (with the refusal reason) when the vehicle refuses or does not answer.
 """
+
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
@@ -165,8 +166,9 @@ class MissionDownload(Exchange):
         if len(self.items) == self.count:
             self._finish(True)
             return [mav.MAVLink_mission_ack_message(*self.target, mav.MAV_MISSION_ACCEPTED, self.mission_type)]
-        return self._send([mav.MAVLink_mission_request_int_message(
-            *self.target, len(self.items), self.mission_type)], now)
+        return self._send(
+            [mav.MAVLink_mission_request_int_message(*self.target, len(self.items), self.mission_type)], now
+        )
 
     def _on(self, msg, now: float) -> list:
         kind = msg.get_type()
@@ -220,8 +222,13 @@ class MissionSetCurrent(Exchange):
         return []
 
 
-def run_exchange(conn, exchange: Exchange, clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] = time.sleep, idle: float = 0.01) -> Exchange:
+def run_exchange(
+    conn,
+    exchange: Exchange,
+    clock: Callable[[], float] = time.monotonic,
+    sleep: Callable[[float], None] = time.sleep,
+    idle: float = 0.01,
+) -> Exchange:
     """Drive exchange over conn until done; returns it (look at ok / error)."""
     for m in exchange.start(clock()):
         conn.mav.send(m)
@@ -239,9 +246,16 @@ def run_exchange(conn, exchange: Exchange, clock: Callable[[], float] = time.mon
 class MissionClient:
     """Mission operations on one vehicle over a pymavlink connection; raises MissionError."""
 
-    def __init__(self, conn, target_system: int = 1, target_component: int = 1,
-                 timeout: float = 1.5, retries: int = 5, clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] = time.sleep) -> None:
+    def __init__(
+        self,
+        conn,
+        target_system: int = 1,
+        target_component: int = 1,
+        timeout: float = 1.5,
+        retries: int = 5,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
         self.conn, self.clock, self.sleep = conn, clock, sleep
         self._kw = {"target": (target_system, target_component), "timeout": timeout, "retries": retries}
 

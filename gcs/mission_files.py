@@ -17,6 +17,7 @@ MAV_FRAME_LOCAL_NED items; TAKEOFF and LAND without north / east become
 GLOBAL_RELATIVE_ALT_INT items at 0, 0 ("where the vehicle is"). Writing TOML converts
 global items to local NED about ``home``.
 """
+
 from __future__ import annotations
 
 import json
@@ -28,10 +29,23 @@ from pathlib import Path
 from pymavlink.dialects.v20 import common as mav
 
 from common.geo import DEFAULT_HOME, Home
-from common.mission_items import (DO_CHANGE_SPEED, FRAME_LOCAL_NED, FRAME_MISSION, FRAMES_GLOBAL,
-                                     FRAMES_RELATIVE, NAV_DELAY, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH,
-                                     NAV_TAKEOFF, NAV_WAYPOINT, MissionItem, is_home_placeholder,
-                                     item_position, uses_current_xy)
+from common.mission_items import (
+    DO_CHANGE_SPEED,
+    FRAME_LOCAL_NED,
+    FRAME_MISSION,
+    FRAMES_GLOBAL,
+    FRAMES_RELATIVE,
+    NAV_DELAY,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+    MissionItem,
+    is_home_placeholder,
+    item_position,
+    uses_current_xy,
+)
 
 
 class MissionFileError(ValueError):
@@ -82,8 +96,18 @@ def format_wpl(items: list[MissionItem]) -> str:
     out = [WPL_HEADER]
     for i, it in enumerate(items):
         nums = (it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z)
-        out.append("\t".join([str(i), str(it.current), str(it.frame), str(it.command),
-                              *(repr(float(v)) for v in nums), str(it.autocontinue)]))
+        out.append(
+            "\t".join(
+                [
+                    str(i),
+                    str(it.current),
+                    str(it.frame),
+                    str(it.command),
+                    *(repr(float(v)) for v in nums),
+                    str(it.autocontinue),
+                ]
+            )
+        )
     return "\n".join(out) + "\n"
 
 
@@ -104,14 +128,19 @@ def parse_plan(text: str, where: str = "<plan>") -> MissionFile:
     items = []
     for n, it in enumerate(raw):
         if it.get("type") != "SimpleItem":
-            raise MissionFileError(f"{where}: item {n}: {it.get('type')} ({it.get('complexItemType', '?')}) "
-                                   "is not supported; only SimpleItems")
+            raise MissionFileError(
+                f"{where}: item {n}: {it.get('type')} ({it.get('complexItemType', '?')}) "
+                "is not supported; only SimpleItems"
+            )
         try:
             params = [_num(v) for v in it["params"]]
             if len(params) != 7:
                 raise ValueError(f"{len(params)} params, expected 7")
-            items.append(MissionItem(len(items), int(it["frame"]), int(it["command"]), *params,
-                                     int(bool(it.get("autoContinue", True)))))
+            items.append(
+                MissionItem(
+                    len(items), int(it["frame"]), int(it["command"]), *params, int(bool(it.get("autoContinue", True)))
+                )
+            )
         except (ValueError, KeyError, TypeError) as e:
             raise MissionFileError(f"{where}: item {n}: {e}") from None
     home = None
@@ -127,22 +156,47 @@ def _json_num(v: float) -> float | None:
 
 def format_plan(items: list[MissionItem], home: Home | None = None) -> str:
     """QGroundControl .plan JSON for items (SimpleItems) and a planned home position."""
-    simple = [{"type": "SimpleItem", "command": it.command, "frame": it.frame, "doJumpId": i + 1,
-               "autoContinue": bool(it.autocontinue),
-               "params": [_json_num(v) for v in (it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z)]}
-              for i, it in enumerate(items)]
-    mission = {"version": 2, "firmwareType": mav.MAV_AUTOPILOT_PX4, "vehicleType": mav.MAV_TYPE_QUADROTOR,
-               "cruiseSpeed": 2, "hoverSpeed": 2, "items": simple,
-               "plannedHomePosition": [home.lat_deg, home.lon_deg, home.alt_m] if home else None}
-    plan = {"fileType": "Plan", "version": 1, "groundStation": "qspse", "mission": mission,
-            "geoFence": {"version": 2, "circles": [], "polygons": []},
-            "rallyPoints": {"version": 2, "points": []}}
+    simple = [
+        {
+            "type": "SimpleItem",
+            "command": it.command,
+            "frame": it.frame,
+            "doJumpId": i + 1,
+            "autoContinue": bool(it.autocontinue),
+            "params": [_json_num(v) for v in (it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z)],
+        }
+        for i, it in enumerate(items)
+    ]
+    mission = {
+        "version": 2,
+        "firmwareType": mav.MAV_AUTOPILOT_PX4,
+        "vehicleType": mav.MAV_TYPE_QUADROTOR,
+        "cruiseSpeed": 2,
+        "hoverSpeed": 2,
+        "items": simple,
+        "plannedHomePosition": [home.lat_deg, home.lon_deg, home.alt_m] if home else None,
+    }
+    plan = {
+        "fileType": "Plan",
+        "version": 1,
+        "groundStation": "qspse",
+        "mission": mission,
+        "geoFence": {"version": 2, "circles": [], "polygons": []},
+        "rallyPoints": {"version": 2, "points": []},
+    }
     return json.dumps(plan, indent=2) + "\n"
 
 
 # -- local-NED TOML ------------------------------------------------------------------------
-TOML_TYPES = {"takeoff": NAV_TAKEOFF, "waypoint": NAV_WAYPOINT, "loiter": NAV_LOITER_TIME,
-              "land": NAV_LAND, "rtl": NAV_RETURN_TO_LAUNCH, "delay": NAV_DELAY, "speed": DO_CHANGE_SPEED}
+TOML_TYPES = {
+    "takeoff": NAV_TAKEOFF,
+    "waypoint": NAV_WAYPOINT,
+    "loiter": NAV_LOITER_TIME,
+    "land": NAV_LAND,
+    "rtl": NAV_RETURN_TO_LAUNCH,
+    "delay": NAV_DELAY,
+    "speed": DO_CHANGE_SPEED,
+}
 _KEYS = {
     "takeoff": {"alt", "down", "north", "east", "yaw"},
     "waypoint": {"alt", "down", "north", "east", "yaw", "hold", "radius"},
@@ -244,8 +298,9 @@ def _toml_lines(it: MissionItem, kind: str, home: Home | None) -> list[str]:
     if kind != "land":
         lines.append(f"alt = {_fmt(alt)}")
     if kind == "waypoint":
-        lines += [f"{key} = {_fmt(v)}" for key, v in (("hold", it.param1), ("radius", it.param2))
-                  if v and not math.isnan(v)]
+        lines += [
+            f"{key} = {_fmt(v)}" for key, v in (("hold", it.param1), ("radius", it.param2)) if v and not math.isnan(v)
+        ]
     if kind == "loiter":
         lines.append(f"time = {_fmt(it.param1)}")
     elif not math.isnan(it.param4):

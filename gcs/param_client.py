@@ -11,10 +11,11 @@ Shell: ``ParamClient(conn, target_system=1, target_component=1)`` with ``fetch_a
 ``get(name)``, ``set(name, value)``; raises ``ParamError``. Values are decoded PX4-style
 (INT32 bytewise in the float field, ``common.param_encoding``).
 """
+
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
@@ -74,7 +75,7 @@ class ParamFetch(_ParamExchange):
     def _resend(self) -> list:
         if self.count is None:
             return [mav.MAVLink_param_request_list_message(*self.target)]
-        return [self._read_msg(index=i) for i in self._missing()[:self.per_retry]]
+        return [self._read_msg(index=i) for i in self._missing()[: self.per_retry]]
 
 
 class _OneParam(_ParamExchange):
@@ -104,7 +105,8 @@ class ParamRead(_OneParam):
 
     def _on(self, msg, now: float) -> list:
         if msg.get_type() == "PARAM_VALUE" and (
-                msg.param_id == self.name if self.index < 0 else msg.param_index == self.index):
+            msg.param_id == self.name if self.index < 0 else msg.param_index == self.index
+        ):
             self._record(msg)
             return self._finish(True)
         return []
@@ -120,8 +122,14 @@ class ParamWrite(_OneParam):
         self.name, self.value, self.param_type = name, value, param_type
 
     def start(self, now: float) -> list:
-        return self._send([mav.MAVLink_param_set_message(
-            *self.target, self.name.encode(), to_wire(self.value, self.param_type), self.param_type)], now)
+        return self._send(
+            [
+                mav.MAVLink_param_set_message(
+                    *self.target, self.name.encode(), to_wire(self.value, self.param_type), self.param_type
+                )
+            ],
+            now,
+        )
 
     def _on(self, msg, now: float) -> list:
         if msg.get_type() != "PARAM_VALUE" or msg.param_id != self.name:
@@ -137,9 +145,16 @@ class ParamWrite(_OneParam):
 class ParamClient:
     """Parameter operations on one vehicle over a pymavlink connection; raises ParamError."""
 
-    def __init__(self, conn, target_system: int = 1, target_component: int = 1,
-                 timeout: float = 1.5, retries: int = 5, clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] = time.sleep) -> None:
+    def __init__(
+        self,
+        conn,
+        target_system: int = 1,
+        target_component: int = 1,
+        timeout: float = 1.5,
+        retries: int = 5,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
         self.conn, self.clock, self.sleep = conn, clock, sleep
         self._kw = {"target": (target_system, target_component), "timeout": timeout, "retries": retries}
         self.types: dict[str, int] = {}

@@ -4,6 +4,7 @@ Position vs the autopilot's reference and the offboard set points, attitude, swi
 force and length estimates vs the simulator's truth, kinetic energy; world ENU, SI units, degrees for
 angles, vehicle time in s. Mode changes are marked on every time plot.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -13,14 +14,14 @@ import sys
 from pathlib import Path
 
 import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from common.airframe import DEFAULT_AIRFRAME, DEFAULT_PAYLOAD
+from gcs.commands import command_name
+from gcs.flight_log import FlightLog, read_tlog
 
-from gcs.commands import command_name  # noqa: E402
-from gcs.flight_log import FlightLog, read_tlog  # noqa: E402
-from common.airframe import DEFAULT_AIRFRAME, DEFAULT_PAYLOAD  # noqa: E402
+matplotlib.use("Agg")  # files only; pyplot picks its backend at the first figure, so after its import is in time
 
 FIGURES = ("position", "path", "attitude", "swing", "cable", "energy")  #: PNG names, in page order
 
@@ -29,8 +30,17 @@ def _modes(ax, log: FlightLog) -> None:
     """Dotted vertical lines at mode changes, labelled at the top."""
     for t, mode, armed in log.modes:
         ax.axvline(t, color="0.6", lw=0.7, ls=":")
-        ax.text(t, 1.0, f" {mode}{'' if armed else ' (disarmed)'}", transform=ax.get_xaxis_transform(),
-                rotation=90, va="top", ha="left", fontsize=6, color="0.4")
+        ax.text(
+            t,
+            1.0,
+            f" {mode}{'' if armed else ' (disarmed)'}",
+            transform=ax.get_xaxis_transform(),
+            rotation=90,
+            va="top",
+            ha="left",
+            fontsize=6,
+            color="0.4",
+        )
 
 
 def _time_figure(log: FlightLog, rows: int, title: str):
@@ -126,7 +136,10 @@ def _facts(log: FlightLog, path: Path) -> list[tuple[str, str]]:
     sw = np.degrees(np.max(np.abs(log.swing.v), axis=0)) if len(log.swing) else (math.nan, math.nan)
     return [
         ("tlog", str(path)),
-        ("records", f"{log.records} ({log.bad_bytes} bad bytes, {'cut short at the end' if log.truncated else 'complete'})"),
+        (
+            "records",
+            f"{log.records} ({log.bad_bytes} bad bytes, {'cut short at the end' if log.truncated else 'complete'})",
+        ),
         ("simulated time", span),
         ("modes", " &rarr; ".join(html.escape(m) for _t, m, _a in log.modes) or "none"),
         ("max swing alpha, beta", f"{sw[0]:.1f}, {sw[1]:.1f} deg"),
@@ -137,8 +150,10 @@ def _facts(log: FlightLog, path: Path) -> list[tuple[str, str]]:
 
 def _index(log: FlightLog, path: Path, images: list[str]) -> str:
     facts = "\n".join(f"<tr><th>{k}</th><td>{v}</td></tr>" for k, v in _facts(log, path))
-    cmds = "\n".join(f"<li>{t:.2f} s {command_name(cmd)} ({', '.join(f'{x:g}' for x in params)})</li>"
-                     for t, cmd, params in log.commands)
+    cmds = "\n".join(
+        f"<li>{t:.2f} s {command_name(cmd)} ({', '.join(f'{x:g}' for x in params)})</li>"
+        for t, cmd, params in log.commands
+    )
     texts = "\n".join(f"<li>{t:.2f} s [{sev}] {html.escape(text)}</li>" for t, sev, text in log.statustexts)
     imgs = "\n".join(f'<h2>{name}</h2>\n<img src="{name}.png" alt="{name}">' for name in images)
     return f"""<!DOCTYPE html>
@@ -167,9 +182,14 @@ the first autopilot HEARTBEAT in a new mode (heartbeats are 1 Hz, so a mark can 
 def write_report(log: FlightLog, tlog_path: Path, out: Path, mass: float, load_mass: float) -> list[Path]:
     """Write the PNGs and index.html of a read flight log into out; returns the files written."""
     out.mkdir(parents=True, exist_ok=True)
-    makers = {"position": lambda: _position(log), "path": lambda: _path(log), "attitude": lambda: _attitude(log),
-              "swing": lambda: _swing(log), "cable": lambda: _cable(log),
-              "energy": lambda: _energy(log, mass, load_mass)}
+    makers = {
+        "position": lambda: _position(log),
+        "path": lambda: _path(log),
+        "attitude": lambda: _attitude(log),
+        "swing": lambda: _swing(log),
+        "cable": lambda: _cable(log),
+        "energy": lambda: _energy(log, mass, load_mass),
+    }
     written = []
     for name in FIGURES:
         fig = makers[name]()
@@ -187,9 +207,21 @@ def main(argv: list[str] | None = None) -> int:
     """`report LOG [--out DIR] [--mass M] [--load-mass m]`: write the report; 1 on an unreadable log."""
     p = argparse.ArgumentParser(prog="python -m gcs report", description=__doc__)
     p.add_argument("log", type=Path, help="the autopilot's .tlog")
-    p.add_argument("--out", type=Path, default=None, help="folder for the PNGs and index.html (default: LOG's name + _report)")
-    p.add_argument("--mass", type=float, default=DEFAULT_AIRFRAME.M, help=f"quadrotor mass for the kinetic energy, kg (default {DEFAULT_AIRFRAME.M})")
-    p.add_argument("--load-mass", type=float, default=DEFAULT_PAYLOAD.m, help=f"load mass for the kinetic energy, kg (default {DEFAULT_PAYLOAD.m})")
+    p.add_argument(
+        "--out", type=Path, default=None, help="folder for the PNGs and index.html (default: LOG's name + _report)"
+    )
+    p.add_argument(
+        "--mass",
+        type=float,
+        default=DEFAULT_AIRFRAME.M,
+        help=f"quadrotor mass for the kinetic energy, kg (default {DEFAULT_AIRFRAME.M})",
+    )
+    p.add_argument(
+        "--load-mass",
+        type=float,
+        default=DEFAULT_PAYLOAD.m,
+        help=f"load mass for the kinetic energy, kg (default {DEFAULT_PAYLOAD.m})",
+    )
     args = p.parse_args(argv)
     try:
         log = read_tlog(args.log)
@@ -197,8 +229,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: cannot read {args.log}: {exc.strerror or exc}", file=sys.stderr)
         return 1
     if len(log.truth_pos) == 0:
-        print(f"error: {args.log}: no simulator frames (LOCAL_POSITION_NED from component 51) in "
-              f"{log.records} records; is it an autopilot tlog?", file=sys.stderr)
+        print(
+            f"error: {args.log}: no simulator frames (LOCAL_POSITION_NED from component 51) in "
+            f"{log.records} records; is it an autopilot tlog?",
+            file=sys.stderr,
+        )
         return 1
     out = args.out or args.log.with_name(args.log.stem + "_report")
     write_report(log, args.log, out, args.mass, args.load_mass)

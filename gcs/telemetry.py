@@ -1,4 +1,5 @@
 """What the ground station knows about the vehicle, updated from received MAVLink messages (pure)."""
+
 from __future__ import annotations
 
 import math

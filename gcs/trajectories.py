@@ -2,6 +2,7 @@
 
 `spiral` with its defaults is the paper's case 3 reference, (2 sin t, 2 cos t, 0.5 t).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable

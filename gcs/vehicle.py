@@ -4,25 +4,24 @@ Wire frames are NED / FRD. Link-level waits (ACKs, heartbeats) run on the wall c
 for flight progress and the offboard trajectory clock run on the vehicle's time_boot_ms, so a
 simulator in fast lockstep neither trips a timeout nor stretches a trajectory.
 """
+
 from __future__ import annotations
 
 import math
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil  # noqa: E402
-from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink
 
-from common.ports import GCS_COMPONENT, GCS_LISTEN_URL, GCS_SYSTEM  # noqa: E402
-from common.geo import Home, local_to_global  # noqa: E402
-from common.modes import Mode, mode_from_label  # noqa: E402
-from gcs.commands import CommandTimeout, PendingCommand, command_name, result_name  # noqa: E402
-from gcs.telemetry import Telemetry  # noqa: E402
-from gcs.trajectories import Shape, TrajectoryPoint  # noqa: E402
-from common import frames  # noqa: E402
+from common import frames
+from common.geo import Home, local_to_global
+from common.modes import Mode, mode_from_label
+from common.ports import GCS_COMPONENT, GCS_LISTEN_URL, GCS_SYSTEM
+from gcs.commands import CommandTimeout, PendingCommand, command_name, result_name
+from gcs.telemetry import Telemetry
+from gcs.trajectories import Shape, TrajectoryPoint
 
 DEFAULT_URL = GCS_LISTEN_URL
 HEARTBEAT_PERIOD_S = 1.0
@@ -77,11 +76,13 @@ class Vehicle:
         self._t0 = clock()
 
     @classmethod
-    def connect(cls, url: str = DEFAULT_URL, source_system: int = GCS_SYSTEM,
-                source_component: int = GCS_COMPONENT) -> Vehicle:
+    def connect(
+        cls, url: str = DEFAULT_URL, source_system: int = GCS_SYSTEM, source_component: int = GCS_COMPONENT
+    ) -> Vehicle:
         """Open a pymavlink connection (e.g. 'udpin:0.0.0.0:14550', 'udpout:127.0.0.1:18570') and greet."""
-        conn = mavutil.mavlink_connection(url, source_system=source_system, source_component=source_component,
-                                          dialect="common", autoreconnect=True)
+        conn = mavutil.mavlink_connection(
+            url, source_system=source_system, source_component=source_component, dialect="common", autoreconnect=True
+        )
         vehicle = cls(conn)
         vehicle.tick()
         return vehicle
@@ -125,8 +126,12 @@ class Vehicle:
         end = self.clock() + timeout
         while self.clock() < end:
             msg = self.read(0.1)
-            if (msg is not None and msg.get_type() == "HEARTBEAT"
-                    and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID and msg.type != mavlink.MAV_TYPE_GCS):
+            if (
+                msg is not None
+                and msg.get_type() == "HEARTBEAT"
+                and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID
+                and msg.type != mavlink.MAV_TYPE_GCS
+            ):
                 self.target_system = msg.get_srcSystem()
                 self.target_component = msg.get_srcComponent()
                 self.conn.target_system, self.conn.target_component = self.target_system, self.target_component
@@ -168,8 +173,9 @@ class Vehicle:
         now = self.clock()
         if now >= self._next_heartbeat:
             self._next_heartbeat = now + HEARTBEAT_PERIOD_S
-            self.conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
-                                         mavlink.MAV_STATE_ACTIVE)
+            self.conn.mav.heartbeat_send(
+                mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE
+            )
         if self._stream is not None:
             boot = self.telemetry.time_boot
             period = 1.0 / self.stream_rate
@@ -181,9 +187,17 @@ class Vehicle:
         """Send one SET_POSITION_TARGET_LOCAL_NED (position, velocity, acceleration feed-forward, yaw)."""
         boot_ms = int((self.clock() - self._t0) * 1e3) & 0xFFFFFFFF
         self.conn.mav.set_position_target_local_ned_send(
-            boot_ms, self.target_system or 1, self.target_component, mavlink.MAV_FRAME_LOCAL_NED,
+            boot_ms,
+            self.target_system or 1,
+            self.target_component,
+            mavlink.MAV_FRAME_LOCAL_NED,
             SETPOINT_MASK if sp.yaw is not None else SETPOINT_MASK_NO_YAW,
-            *sp.pos, *sp.vel, *sp.acc, sp.yaw if sp.yaw is not None else 0.0, 0.0)
+            *sp.pos,
+            *sp.vel,
+            *sp.acc,
+            sp.yaw if sp.yaw is not None else 0.0,
+            0.0,
+        )
 
     def stream(self, source: Callable[[], Setpoint] | None) -> None:
         """Keep sending source() at stream_rate during every read (None stops the stream)."""
@@ -192,8 +206,15 @@ class Vehicle:
 
     # --- commands -----------------------------------------------------------------------
 
-    def command(self, command: int, params: tuple[float, ...] = (), timeout: float = 1.0, retries: int = 3,
-                check: bool = True, frame: int | None = None) -> int:
+    def command(
+        self,
+        command: int,
+        params: tuple[float, ...] = (),
+        timeout: float = 1.0,
+        retries: int = 3,
+        check: bool = True,
+        frame: int | None = None,
+    ) -> int:
         """Send COMMAND_LONG (or COMMAND_INT when frame is given; params 5, 6 are then x, y as int) until
         acknowledged; returns the MAV_RESULT, raising CommandRejected unless ACCEPTED when check is set."""
         p = tuple(params) + (0.0,) * (7 - len(params))
@@ -202,8 +223,12 @@ class Vehicle:
         while pending.result is None:
             msg = self.read(0.02)
             now = self.clock()
-            if (msg is not None and msg.get_type() == "COMMAND_ACK" and msg.get_srcSystem() == self.target_system
-                    and pending.on_ack(msg.command, msg.result, getattr(msg, "result_param2", 0), now)):
+            if (
+                msg is not None
+                and msg.get_type() == "COMMAND_ACK"
+                and msg.get_srcSystem() == self.target_system
+                and pending.on_ack(msg.command, msg.result, getattr(msg, "result_param2", 0), now)
+            ):
                 break
             if pending.expired(now):
                 raise CommandTimeout(f"{command_name(command)}: no COMMAND_ACK after {pending.attempts} attempts")
@@ -220,8 +245,9 @@ class Vehicle:
         if frame is None:
             self.conn.mav.command_long_send(target, self.target_component, command, confirmation, *p)
         else:
-            self.conn.mav.command_int_send(target, self.target_component, frame, command, 0, 0,
-                                           p[0], p[1], p[2], p[3], int(p[4]), int(p[5]), p[6])
+            self.conn.mav.command_int_send(
+                target, self.target_component, frame, command, 0, 0, p[0], p[1], p[2], p[3], int(p[4]), int(p[5]), p[6]
+            )
 
     def _last_statustext(self) -> str:
         """The latest STATUSTEXT, often the reason for a rejection."""
@@ -258,18 +284,28 @@ class Vehicle:
     def takeoff(self, altitude: float) -> None:
         """NAV_TAKEOFF to altitude m above home (param7 is AMSL, as PX4's)."""
         home = self.home()
-        self.command(mavlink.MAV_CMD_NAV_TAKEOFF, (math.nan, 0.0, 0.0, math.nan, math.nan, math.nan,
-                                                   home.alt_m + altitude))
+        self.command(
+            mavlink.MAV_CMD_NAV_TAKEOFF, (math.nan, 0.0, 0.0, math.nan, math.nan, math.nan, home.alt_m + altitude)
+        )
 
     def goto(self, north: float, east: float, down: float, yaw: float | None = None) -> None:
         """DO_REPOSITION (COMMAND_INT, global frame) to a local NED point, m; yaw rad in NED (None: keep)."""
         home = self.home()
         hn, he, hd = self.telemetry.home_local or (0.0, 0.0, 0.0)
         lat, lon, alt = local_to_global(east - he, north - hn, -(down - hd), home)
-        self.command(mavlink.MAV_CMD_DO_REPOSITION,
-                     (-1.0, float(mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE), 0.0,
-                      yaw if yaw is not None else math.nan, round(lat * 1e7), round(lon * 1e7), alt),
-                     frame=mavlink.MAV_FRAME_GLOBAL_INT)
+        self.command(
+            mavlink.MAV_CMD_DO_REPOSITION,
+            (
+                -1.0,
+                float(mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE),
+                0.0,
+                yaw if yaw is not None else math.nan,
+                round(lat * 1e7),
+                round(lon * 1e7),
+                alt,
+            ),
+            frame=mavlink.MAV_FRAME_GLOBAL_INT,
+        )
 
     def land(self) -> None:
         """NAV_LAND where the vehicle is."""
@@ -286,11 +322,18 @@ class Vehicle:
 
     # --- offboard trajectories ------------------------------------------------------------
 
-    def fly_trajectory(self, shape_fn: Callable[[float, Shape], TrajectoryPoint], shape: Shape, duration: float,
-                       yaw: float | None = None, lead_in: float = 0.5,
-                       on_progress: Callable[[float], None] | None = None) -> None:
+    def fly_trajectory(
+        self,
+        shape_fn: Callable[[float, Shape], TrajectoryPoint],
+        shape: Shape,
+        duration: float,
+        yaw: float | None = None,
+        lead_in: float = 0.5,
+        on_progress: Callable[[float], None] | None = None,
+    ) -> None:
         """Fly shape_fn(t, shape) for duration s of vehicle time in OFFBOARD (setpoints streamed first for
-        lead_in s of vehicle time, as PX4 requires); afterwards the end point keeps being streamed (call stream(None))."""
+        lead_in s of vehicle time, as PX4 requires); afterwards the end point keeps being streamed (call
+        stream(None))."""
         clock = {"t0": math.nan}
 
         def current() -> Setpoint:

@@ -1,4 +1,5 @@
 """The `qspse` command: each subcommand lives in its own module under qspse.commands."""
+
 from __future__ import annotations
 
 import argparse

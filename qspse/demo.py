@@ -6,6 +6,7 @@ the paper's case 3 spiral (2 sin t, 2 cos t, 0.5 t) for 15 s by offboard setpoin
 velocity and acceleration feed-forward (centred so it starts where the vehicle is), return
 above home at 2 m, land and set the load down. Flight waits use vehicle time.
 """
+
 from __future__ import annotations
 
 import math
@@ -14,11 +15,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from common import frames
 from gcs.flight_log import FlightLog
 from gcs.telemetry import Telemetry
 from gcs.trajectories import Shape, spiral
 from gcs.vehicle import Vehicle
-from common import frames
 
 Vec3 = tuple[float, float, float]
 TAKEOFF_ALT = 2.0  #: m above home
@@ -53,8 +54,9 @@ def _enu(t: Telemetry) -> np.ndarray:
 class DemoFlight:
     """Flies the demo through a connected Vehicle; progress(text) gets one line per event and per wall second."""
 
-    def __init__(self, vehicle: Vehicle, progress: Callable[[str], None] = print,
-                 clock: Callable[[], float] | None = None) -> None:
+    def __init__(
+        self, vehicle: Vehicle, progress: Callable[[str], None] = print, clock: Callable[[], float] | None = None
+    ) -> None:
         self.v = vehicle
         self.progress = progress
         self.phases: list[Phase] = []
@@ -69,8 +71,11 @@ class DemoFlight:
         self._next_line = now + 1.0
         x, y, z = _enu(t)
         swing = max(abs(t.named.get("SWING_A", 0.0)), abs(t.named.get("SWING_B", 0.0)))
-        self.progress(f"  t={t.time_boot:6.1f} s  {t.mode:<12} {'armed' if t.armed else 'disarmed':<8} ENU ({x:5.2f}, {y:5.2f}, {z:5.2f}) m  "
-                      f"swing {math.degrees(swing):4.1f} deg  EST_T {t.named.get('EST_T', math.nan):4.2f} N")
+        self.progress(
+            f"  t={t.time_boot:6.1f} s  {t.mode:<12} {'armed' if t.armed else 'disarmed':<8} "
+            f"ENU ({x:5.2f}, {y:5.2f}, {z:5.2f}) m  "
+            f"swing {math.degrees(swing):4.1f} deg  EST_T {t.named.get('EST_T', math.nan):4.2f} N"
+        )
 
     def _wait(self, what: str, condition: Callable[[Telemetry], bool], timeout: float = PHASE_TIMEOUT_S) -> None:
         def watched(t: Telemetry) -> bool:
@@ -123,8 +128,9 @@ class DemoFlight:
 
         start = self._begin("spiral")
         x0, y0, z0 = _enu(v.telemetry)
-        shape = Shape(center=(x0, y0 - SPIRAL.radius), z0=z0, radius=SPIRAL.radius, omega=SPIRAL.omega,
-                      climb=SPIRAL.climb)
+        shape = Shape(
+            center=(x0, y0 - SPIRAL.radius), z0=z0, radius=SPIRAL.radius, omega=SPIRAL.omega, climb=SPIRAL.climb
+        )
         v.fly_trajectory(spiral, shape, SPIRAL_S, on_progress=lambda _s: self._status(v.telemetry))
         v.set_mode("AUTO.LOITER")
         v.stream(None)
@@ -146,6 +152,7 @@ class DemoFlight:
 
 
 # --- the summary, from the flight log alone plus the phases --------------------------------------
+
 
 @dataclass(frozen=True, slots=True)
 class PhaseSummary:
@@ -184,9 +191,21 @@ def summarize(log: FlightLog, phases: list[Phase]) -> list[PhaseSummary]:
         est, cab = log.estimates.between(t_est - 1.0, t_est), log.cable.between(t_est - 1.0, t_est)
         e = est.v.mean(axis=0) if len(est) else (math.nan, math.nan)
         c = cab.v.mean(axis=0) if len(cab) else (math.nan, math.nan)
-        out.append(PhaseSummary(
-            ph.name, ph.end - ph.start, ph.target, float(np.linalg.norm(end_pos - np.array(ph.target))), rms, swing,
-            float(load.at(ph.end)[2]) if len(load) else math.nan, float(e[0]), float(c[1]), float(e[1]), float(c[0])))
+        out.append(
+            PhaseSummary(
+                ph.name,
+                ph.end - ph.start,
+                ph.target,
+                float(np.linalg.norm(end_pos - np.array(ph.target))),
+                rms,
+                swing,
+                float(load.at(ph.end)[2]) if len(load) else math.nan,
+                float(e[0]),
+                float(c[1]),
+                float(e[1]),
+                float(c[0]),
+            )
+        )
     return out
 
 
@@ -206,18 +225,22 @@ def summary_markdown(rows: list[PhaseSummary], wall_s: float | None = None) -> s
         lines.append(
             f"| {r.name} | {_f(r.duration_s, 1)} | ({tgt}) | {_f(r.final_error_m, 3)} | {_f(r.tracking_rms_m, 3)} "
             f"| {_f(r.max_swing_deg, 1)} | {_f(r.load_height_m)} | {_f(r.est_tension_n)} / {_f(r.true_tension_n)} "
-            f"| {_f(r.est_length_m, 3)} / {_f(r.true_length_m, 3)} |")
+            f"| {_f(r.est_length_m, 3)} / {_f(r.true_length_m, 3)} |"
+        )
     total = sum(r.duration_s for r in rows)
     lines.append("")
     lines.append(f"Flight time {total:.1f} s (vehicle time)" + (f", {wall_s:.1f} s wall." if wall_s else "."))
-    lines.append("Estimates (EST_T, EST_L from the controller) vs truth (CABLE_T, CABLE_L from the simulator): "
-                 "means over the last second of each phase in which the load hung (off the ground). Load height: the simulator's swing and cable "
-                 "length applied to its position.")
+    lines.append(
+        "Estimates (EST_T, EST_L from the controller) vs truth (CABLE_T, CABLE_L from the simulator): "
+        "means over the last second of each phase in which the load hung (off the ground). "
+        "Load height: the simulator's swing and cable length applied to its position."
+    )
     return "\n".join(lines) + "\n"
 
 
 def summary_dicts(rows: list[PhaseSummary]) -> list[dict]:
     """The summary as JSON-ready dicts (NaN as None)."""
+
     def clean(x):
         if isinstance(x, float) and not math.isfinite(x):
             return None

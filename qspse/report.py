@@ -3,6 +3,7 @@
 Pure functions of the runs' summaries and traces; `qspse paper` runs the simulations and
 calls `write_report`.
 """
+
 from __future__ import annotations
 
 import csv
@@ -51,40 +52,110 @@ def _cmp(label: str, metric: str, field: str, unit: str, pid: float, energy: flo
 
 
 PAPER_TABLES: tuple[Table, ...] = (
-    Table(4, "Position control in Case 1", "1", "compare", (
-        _cmp("Overshoot of x", "overshoot_m", "x", "m", 0.024, 0.126, 0.033),
-        _cmp("Overshoot of y", "overshoot_m", "y", "m", 0.024, 0.2, 0.018),
-        _cmp("Overshoot of z", "overshoot_m", "z", "m", 0.034, 0.009, 0.003))),
-    Table(5, "Anti-swing control in Case 1", "1", "compare", (
-        _cmp("Overshoot of alpha", "max_swing_deg", "alpha", "deg", 24.04, 39.18, 11.27),
-        _cmp("Overshoot of beta", "max_swing_deg", "beta", "deg", 23.21, 35.25, 11.3))),
-    Table(6, "Estimated cable force and length in Case 1 (at 15 s)", "1", "estimate", (
-        Row("Force of cable", "cable_force_N", "", "N", {"estimated": 4.571, "actual": 4.9}),
-        Row("Length of cable", "cable_length_m", "", "m", {"estimated": 0.8857, "actual": 0.9064}))),
-    Table(7, "Adjusting time in Case 1", "1", "compare", (
-        _cmp("Adjusting time of position", "adjusting_time_s", "position", "s", 5.95, 11.71, 5.37),
-        _cmp("Adjusting time of anti-swing", "adjusting_time_s", "swing", "s", 4.95, 10.73, 3.95),
-        _cmp("Adjusting time of system", "adjusting_time_s", "system", "s", 5.95, 11.71, 5.37))),
-    Table(8, "Position control in Case 2", "2", "compare", (
-        _cmp("Overshoot of x", "overshoot_m", "x", "m", 0.105, 0.051, 0.216),
-        _cmp("Overshoot of y", "overshoot_m", "y", "m", 0.153, 0.103, 0.372),
-        _cmp("Overshoot of z", "overshoot_m", "z", "m", 0.038, 0.038, 0.217))),
-    Table(9, "Swing angle control in Case 2 (after the release)", "2", "compare", (
-        _cmp("Overshoot of alpha", "max_swing_deg", "alpha", "deg", 17.47, 18.87, 14.82),
-        _cmp("Overshoot of beta", "max_swing_deg", "beta", "deg", 23.21, 23.7, 16.4))),
-    Table(10, "Estimated vertical cable force and length in Case 2 (at 15 s)", "2", "estimate", (
-        Row("Force of cable", "cable_force_N", "", "N", {"estimated": 4.65, "actual": 4.9}),
-        Row("Length of cable", "cable_length_m", "", "m", {"estimated": 0.8906, "actual": 0.9064}))),
-    Table(11, "Adjusting time in Case 2", "2", "compare", (
-        _cmp("Adjusting time of position", "adjusting_time_s", "position", "s", 9.82, 11.03, 8.61),
-        _cmp("Adjusting time of anti-swing", "adjusting_time_s", "swing", "s", 9.11, 10.29, 5.68),
-        _cmp("Adjusting time of system", "adjusting_time_s", "system", "s", 9.82, 11.03, 8.61))),
-    Table(12, "Swing angle control in Case 3", "3", "compare", (
-        _cmp("Maximum of alpha", "max_swing_deg", "alpha", "deg", 25.39, 24.81, 25.81),
-        _cmp("Maximum of beta", "max_swing_deg", "beta", "deg", 32.91, 42.69, 14.79))),
-    Table(13, "Estimation result of the adaptive controller at 10 s in Case 3", "3", "estimate", (
-        Row("Force of cable", "cable_force_N", "", "N", {"estimated": 5.11, "actual": 5.071}),
-        Row("Length of cable", "cable_length_m", "", "m", {"estimated": 0.9194, "actual": 0.9176}))),
+    Table(
+        4,
+        "Position control in Case 1",
+        "1",
+        "compare",
+        (
+            _cmp("Overshoot of x", "overshoot_m", "x", "m", 0.024, 0.126, 0.033),
+            _cmp("Overshoot of y", "overshoot_m", "y", "m", 0.024, 0.2, 0.018),
+            _cmp("Overshoot of z", "overshoot_m", "z", "m", 0.034, 0.009, 0.003),
+        ),
+    ),
+    Table(
+        5,
+        "Anti-swing control in Case 1",
+        "1",
+        "compare",
+        (
+            _cmp("Overshoot of alpha", "max_swing_deg", "alpha", "deg", 24.04, 39.18, 11.27),
+            _cmp("Overshoot of beta", "max_swing_deg", "beta", "deg", 23.21, 35.25, 11.3),
+        ),
+    ),
+    Table(
+        6,
+        "Estimated cable force and length in Case 1 (at 15 s)",
+        "1",
+        "estimate",
+        (
+            Row("Force of cable", "cable_force_N", "", "N", {"estimated": 4.571, "actual": 4.9}),
+            Row("Length of cable", "cable_length_m", "", "m", {"estimated": 0.8857, "actual": 0.9064}),
+        ),
+    ),
+    Table(
+        7,
+        "Adjusting time in Case 1",
+        "1",
+        "compare",
+        (
+            _cmp("Adjusting time of position", "adjusting_time_s", "position", "s", 5.95, 11.71, 5.37),
+            _cmp("Adjusting time of anti-swing", "adjusting_time_s", "swing", "s", 4.95, 10.73, 3.95),
+            _cmp("Adjusting time of system", "adjusting_time_s", "system", "s", 5.95, 11.71, 5.37),
+        ),
+    ),
+    Table(
+        8,
+        "Position control in Case 2",
+        "2",
+        "compare",
+        (
+            _cmp("Overshoot of x", "overshoot_m", "x", "m", 0.105, 0.051, 0.216),
+            _cmp("Overshoot of y", "overshoot_m", "y", "m", 0.153, 0.103, 0.372),
+            _cmp("Overshoot of z", "overshoot_m", "z", "m", 0.038, 0.038, 0.217),
+        ),
+    ),
+    Table(
+        9,
+        "Swing angle control in Case 2 (after the release)",
+        "2",
+        "compare",
+        (
+            _cmp("Overshoot of alpha", "max_swing_deg", "alpha", "deg", 17.47, 18.87, 14.82),
+            _cmp("Overshoot of beta", "max_swing_deg", "beta", "deg", 23.21, 23.7, 16.4),
+        ),
+    ),
+    Table(
+        10,
+        "Estimated vertical cable force and length in Case 2 (at 15 s)",
+        "2",
+        "estimate",
+        (
+            Row("Force of cable", "cable_force_N", "", "N", {"estimated": 4.65, "actual": 4.9}),
+            Row("Length of cable", "cable_length_m", "", "m", {"estimated": 0.8906, "actual": 0.9064}),
+        ),
+    ),
+    Table(
+        11,
+        "Adjusting time in Case 2",
+        "2",
+        "compare",
+        (
+            _cmp("Adjusting time of position", "adjusting_time_s", "position", "s", 9.82, 11.03, 8.61),
+            _cmp("Adjusting time of anti-swing", "adjusting_time_s", "swing", "s", 9.11, 10.29, 5.68),
+            _cmp("Adjusting time of system", "adjusting_time_s", "system", "s", 9.82, 11.03, 8.61),
+        ),
+    ),
+    Table(
+        12,
+        "Swing angle control in Case 3",
+        "3",
+        "compare",
+        (
+            _cmp("Maximum of alpha", "max_swing_deg", "alpha", "deg", 25.39, 24.81, 25.81),
+            _cmp("Maximum of beta", "max_swing_deg", "beta", "deg", 32.91, 42.69, 14.79),
+        ),
+    ),
+    Table(
+        13,
+        "Estimation result of the adaptive controller at 10 s in Case 3",
+        "3",
+        "estimate",
+        (
+            Row("Force of cable", "cable_force_N", "", "N", {"estimated": 5.11, "actual": 5.071}),
+            Row("Length of cable", "cable_length_m", "", "m", {"estimated": 0.9194, "actual": 0.9176}),
+        ),
+    ),
 )
 
 #: the paper gives case 3's phase lag only as NFTSMC's reduction against each baseline, %
@@ -102,13 +173,29 @@ def table_records(table: Table, summaries: dict) -> list[dict]:
         if table.kind == "compare":
             for ctrl in REPORT_CONTROLLERS:
                 ours = summaries[(table.case, ctrl)][row.metric][row.field]
-                out.append({"table": table.number, "row": row.label, "column": ctrl, "unit": row.unit,
-                            "paper": row.paper.get(ctrl), "ours": ours})
+                out.append(
+                    {
+                        "table": table.number,
+                        "row": row.label,
+                        "column": ctrl,
+                        "unit": row.unit,
+                        "paper": row.paper.get(ctrl),
+                        "ours": ours,
+                    }
+                )
         else:
             ours = summaries[(table.case, "nftsmc")][row.metric]
             for col in ("estimated", "actual"):
-                out.append({"table": table.number, "row": row.label, "column": col, "unit": row.unit,
-                            "paper": row.paper[col], "ours": ours[col]})
+                out.append(
+                    {
+                        "table": table.number,
+                        "row": row.label,
+                        "column": col,
+                        "unit": row.unit,
+                        "paper": row.paper[col],
+                        "ours": ours[col],
+                    }
+                )
     return out
 
 
@@ -125,14 +212,27 @@ def markdown_table(table: Table, summaries: dict) -> str:
             cells.append(_num(summaries[(table.case, "lsmc")][row.metric][row.field]))
             lines.append("| " + " | ".join(cells) + " |")
     else:
-        lines += ["| NFTSMC | estimated, paper | actual, paper | estimated, ours | actual, ours | error paper | error ours |",
-                  "|---|---|---|---|---|---|---|"]
+        lines += [
+            "| NFTSMC | estimated, paper | actual, paper | estimated, ours | actual, ours | error paper | error ours |",
+            "|---|---|---|---|---|---|---|",
+        ]
         for row in table.rows:
             ours = summaries[(table.case, "nftsmc")][row.metric]
-            lines.append("| " + " | ".join([f"{row.label} ({row.unit})", _num(row.paper["estimated"]), _num(row.paper["actual"]),
-                                             _num(ours["estimated"]), _num(ours["actual"]),
-                                             _pct(row.paper["estimated"], row.paper["actual"]),
-                                             _pct(ours["estimated"], ours["actual"])]) + " |")
+            lines.append(
+                "| "
+                + " | ".join(
+                    [
+                        f"{row.label} ({row.unit})",
+                        _num(row.paper["estimated"]),
+                        _num(row.paper["actual"]),
+                        _num(ours["estimated"]),
+                        _num(ours["actual"]),
+                        _pct(row.paper["estimated"], row.paper["actual"]),
+                        _pct(ours["estimated"], ours["actual"]),
+                    ]
+                )
+                + " |"
+            )
     return "\n".join(lines) + "\n"
 
 
@@ -144,17 +244,23 @@ def _pct(est: float | None, act: float | None) -> str:
 
 def phase_table(summaries: dict) -> str:
     """Case 3 phase lag: ours per controller, and NFTSMC's reduction against the baselines vs the paper's."""
-    lines = ["### Phase lag in Case 3 (the paper reports only NFTSMC's reduction)", "",
-             "| axis | " + " | ".join(f"{LABELS[c]} lag (s)" for c in REPORT_CONTROLLERS)
-             + " | reduction vs PID-LQR paper / ours | reduction vs energy paper / ours |",
-             "|" + "---|" * (len(REPORT_CONTROLLERS) + 3)]
+    lines = [
+        "### Phase lag in Case 3 (the paper reports only NFTSMC's reduction)",
+        "",
+        "| axis | "
+        + " | ".join(f"{LABELS[c]} lag (s)" for c in REPORT_CONTROLLERS)
+        + " | reduction vs PID-LQR paper / ours | reduction vs energy paper / ours |",
+        "|" + "---|" * (len(REPORT_CONTROLLERS) + 3),
+    ]
     for axis in "xy":
         lags = {c: summaries[("3", c)]["phase_lag_s"][axis] for c in REPORT_CONTROLLERS}
         red = []
         for base in ("pid-lqr", "energy"):
             ours = None if not lags[base] else 100.0 * (1.0 - abs(lags["nftsmc"]) / abs(lags[base]))
             red.append(f"{PAPER_PHASE_REDUCTION[axis][base]:.1f} % / " + ("—" if ours is None else f"{ours:.0f} %"))
-        lines.append(f"| {axis} | " + " | ".join(_num(lags[c]) for c in REPORT_CONTROLLERS) + " | " + " | ".join(red) + " |")
+        lines.append(
+            f"| {axis} | " + " | ".join(_num(lags[c]) for c in REPORT_CONTROLLERS) + " | " + " | ".join(red) + " |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -167,14 +273,26 @@ def worse_than_paper(summaries: dict) -> list[str]:
                 paper = row.paper["nftsmc"]
                 ours = summaries[(table.case, "nftsmc")][row.metric][row.field]
                 if ours is None or ours > paper:
-                    how = "not reached" if ours is None else f"{ours:.4g} vs {paper:.4g} {row.unit} (+{ours - paper:.3g}, {100 * (ours - paper) / paper:+.0f} %)"
+                    how = (
+                        "not reached"
+                        if ours is None
+                        else f"{ours:.4g} vs {paper:.4g} {row.unit} "
+                        f"(+{ours - paper:.3g}, {100 * (ours - paper) / paper:+.0f} %)"
+                    )
                     out.append(f"Table {table.number}, {row.label}: {how}")
             else:
                 p, o = row.paper, summaries[(table.case, "nftsmc")][row.metric]
                 pe = abs(p["estimated"] - p["actual"]) / p["actual"]
-                oe = abs(o["estimated"] - o["actual"]) / o["actual"] if o["estimated"] is not None and o["actual"] else None
+                oe = (
+                    abs(o["estimated"] - o["actual"]) / o["actual"]
+                    if o["estimated"] is not None and o["actual"]
+                    else None
+                )
                 if oe is None or oe > pe:
-                    out.append(f"Table {table.number}, {row.label}: estimate error {_num(None if oe is None else 100 * oe, 3)} % vs the paper's {100 * pe:.1f} %")
+                    out.append(
+                        f"Table {table.number}, {row.label}: estimate error "
+                        f"{_num(None if oe is None else 100 * oe, 3)} % vs the paper's {100 * pe:.1f} %"
+                    )
     return out
 
 
@@ -222,11 +340,15 @@ def closing_note(summaries: dict) -> str:
 
 def markdown_report(summaries: dict, extras: dict) -> str:
     """The whole report as Markdown."""
-    parts = ["# The paper's results beside ours", "",
-             "Paper: Ru et al., Drones 2024, 8, 708. Ours: `qspse paper` (Euler attitude model, forward "
-             "Euler at 1 ms, torques applied directly, k = 16 N/m). Adjusting time: last time the kinetic "
-             f"energy exceeds {ENERGY_THRESHOLD_J:g} J. Max swing in Case 2: after the first zero crossing. "
-             "Case 3 estimates at 10 s. Linear SMC is ours only (the paper names it but gives no numbers).", ""]
+    parts = [
+        "# The paper's results beside ours",
+        "",
+        "Paper: Ru et al., Drones 2024, 8, 708. Ours: `qspse paper` (Euler attitude model, forward "
+        "Euler at 1 ms, torques applied directly, k = 16 N/m). Adjusting time: last time the kinetic "
+        f"energy exceeds {ENERGY_THRESHOLD_J:g} J. Max swing in Case 2: after the first zero crossing. "
+        "Case 3 estimates at 10 s. Linear SMC is ours only (the paper names it but gives no numbers).",
+        "",
+    ]
     parts += [markdown_table(t, summaries) for t in PAPER_TABLES]
     parts.append(phase_table(summaries))
     parts.append("### Also measured (not in the paper)\n")
@@ -252,7 +374,12 @@ FIGURES = (
     ("attitude", "Attitude (deg)", (("phi", "phi"), ("theta", "theta"), ("psi", "psi")), False),
     ("swing", "Swing angle (deg)", (("alpha", "alpha"), ("beta", "beta")), False),
     ("cable_length", "Cable length (m)", (("cable_length", "L"),), False),
-    ("kinetic_energy", "Kinetic energy (J)", (("ke_quad", "quadrotor"), ("ke_load", "load"), ("ke_total", "total")), False),
+    (
+        "kinetic_energy",
+        "Kinetic energy (J)",
+        (("ke_quad", "quadrotor"), ("ke_load", "load"), ("ke_total", "total")),
+        False,
+    ),
 )
 DEGREES = {"phi", "theta", "psi", "alpha", "beta"}
 
@@ -260,6 +387,7 @@ DEGREES = {"phi", "theta", "psi", "alpha", "beta"}
 def plot_case(traces: dict, case: str, out: Path) -> list[str]:
     """The paper's figures for one case, every controller on one plot; returns the PNG names."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -289,8 +417,9 @@ def plot_case(traces: dict, case: str, out: Path) -> list[str]:
         names.append(name)
     fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
     tr = traces[(case, "nftsmc")]
-    for ax, (est, act, label) in zip(axes, (("force_est", "tension", "cable force (N)"),
-                                            ("length_est", "cable_length", "cable length (m)"))):
+    for ax, (est, act, label) in zip(
+        axes, (("force_est", "tension", "cable force (N)"), ("length_est", "cable_length", "cable length (m)"))
+    ):
         ax.plot(tr["t"], tr[act], "k", lw=0.8, label="actual")
         ax.plot(tr["t"], tr[est], color=COLORS["nftsmc"], lw=1.0, label="NFTSMC estimate")
         ax.set_ylabel(label)
@@ -311,12 +440,15 @@ def write_index(path: Path, markdown: str, figures: dict) -> None:
     for case, names in figures.items():
         body.append(f"<h2>Case {html.escape(case)}</h2>")
         body += [f'<img src="{html.escape(n)}" alt="{html.escape(n)}" style="max-width:48%">' for n in names]
-    path.write_text("<!doctype html><html><head><meta charset='utf-8'><title>qspse: paper results</title></head>"
-                    "<body style='font-family:sans-serif'>" + "\n".join(body) + "</body></html>\n")
+    path.write_text(
+        "<!doctype html><html><head><meta charset='utf-8'><title>qspse: paper results</title></head>"
+        "<body style='font-family:sans-serif'>" + "\n".join(body) + "</body></html>\n"
+    )
 
 
-def write_report(out: Path, traces: dict[tuple[str, str], Trace], summaries: dict, extras: dict,
-                 figure_cases: tuple[str, ...]) -> list[Path]:
+def write_report(
+    out: Path, traces: dict[tuple[str, str], Trace], summaries: dict, extras: dict, figure_cases: tuple[str, ...]
+) -> list[Path]:
     """Write tables.md, tables.csv, the PNG figures and index.html into out; returns the paths."""
     out.mkdir(parents=True, exist_ok=True)
     md = markdown_report(summaries, extras)
@@ -324,4 +456,6 @@ def write_report(out: Path, traces: dict[tuple[str, str], Trace], summaries: dic
     write_csv(out / "tables.csv", summaries)
     figures = {case: plot_case(traces, case, out) for case in figure_cases}
     write_index(out / "index.html", md, figures)
-    return [out / "tables.md", out / "tables.csv", out / "index.html"] + [out / n for ns in figures.values() for n in ns]
+    return [out / "tables.md", out / "tables.csv", out / "index.html"] + [
+        out / n for ns in figures.values() for n in ns
+    ]

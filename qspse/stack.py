@@ -4,6 +4,7 @@
 and the simulator's ground truth in one folder, and stops both (SIGTERM, then SIGKILL after a
 grace period) when it is closed, also on Ctrl-C or SIGTERM of the parent (`handle_sigterm`).
 """
+
 from __future__ import annotations
 
 import random
@@ -13,11 +14,10 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass
 from pathlib import Path
 
 from common.cpu import allowed_cpus, cpu_for_instance
-from common.ports import GCS_REMOTE, Ports
+from common.ports import Ports
 
 STOP_GRACE_S = 10.0  #: wall seconds a child gets to exit after SIGTERM before SIGKILL
 
@@ -64,10 +64,18 @@ def handle_sigterm() -> None:
 
 
 class Stack:
-    """`python -m sitl` and `python -m autopilot` of one instance; logs, tlog, saved parameters and truth CSV in folder."""
+    """`python -m sitl` and `python -m autopilot` of one instance; logs, tlog, saved parameters and truth CSV
+    in folder."""
 
-    def __init__(self, folder: Path, instance: int | None = None, speed: str = "1",
-                 sim_args: tuple[str, ...] = (), ap_args: tuple[str, ...] = (), pin: bool = True) -> None:
+    def __init__(
+        self,
+        folder: Path,
+        instance: int | None = None,
+        speed: str = "1",
+        sim_args: tuple[str, ...] = (),
+        ap_args: tuple[str, ...] = (),
+        pin: bool = True,
+    ) -> None:
         """pin: run the simulator and the autopilot on one CPU core (`cpu_for_instance`): in lockstep
         they take turns, and on a shared VM a wake-up across cores costs more than a whole frame."""
         self.folder = Path(folder)
@@ -81,11 +89,32 @@ class Stack:
         self._logs: list = []
         cpu = ("--cpu", str(cpu_for_instance(self.instance))) if pin and len(allowed_cpus()) > 1 else ()
         self._argv = {
-            "sitl": ["-m", "sitl", "--instance", str(self.instance), "--speed", speed,
-                     "--truth-log", str(self.truth), *cpu, *sim_args],
-            "autopilot": ["-m", "autopilot", "--instance", str(self.instance), "--tlog", str(self.tlog),
-                          "--param-file", str(self.folder / "params.json"),
-                          "--mission-file", str(self.folder / "mission.json"), *cpu, *ap_args],
+            "sitl": [
+                "-m",
+                "sitl",
+                "--instance",
+                str(self.instance),
+                "--speed",
+                speed,
+                "--truth-log",
+                str(self.truth),
+                *cpu,
+                *sim_args,
+            ],
+            "autopilot": [
+                "-m",
+                "autopilot",
+                "--instance",
+                str(self.instance),
+                "--tlog",
+                str(self.tlog),
+                "--param-file",
+                str(self.folder / "params.json"),
+                "--mission-file",
+                str(self.folder / "mission.json"),
+                *cpu,
+                *ap_args,
+            ],
         }
 
     def start(self) -> Stack:
@@ -95,8 +124,9 @@ class Stack:
             for name, argv in self._argv.items():
                 log = open(self.folder / f"{name}.log", "w")
                 self._logs.append(log)
-                self.procs[name] = subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT,
-                                                    stdin=subprocess.DEVNULL)
+                self.procs[name] = subprocess.Popen(
+                    [sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL
+                )
         except BaseException:
             self.stop()
             raise

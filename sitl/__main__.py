@@ -1,4 +1,5 @@
 """`python -m sitl`: the simulated quadrotor with its elastic-cable load, over MAVLink 2 / UDP."""
+
 from __future__ import annotations
 
 import logging
@@ -15,8 +16,9 @@ def main(argv: list[str] | None = None) -> int:
     opts = parse(argv)
     if opts.cpu is not None:
         pin_to_cpu(opts.cpu)
-    logging.basicConfig(level=logging.INFO, stream=sys.stderr,
-                        format=f"sitl[{opts.instance}] %(levelname)s %(message)s")
+    logging.basicConfig(
+        level=logging.INFO, stream=sys.stderr, format=f"sitl[{opts.instance}] %(levelname)s %(message)s"
+    )
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     return serve(opts)
 

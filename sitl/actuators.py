@@ -1,4 +1,5 @@
 """Rotor speed commands from HIL_ACTUATOR_CONTROLS, with the disarm and stale-command cut-offs (pure)."""
+
 from __future__ import annotations
 
 import math

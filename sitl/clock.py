@@ -3,6 +3,7 @@
 All wall-clock instants come in as arguments (seconds on any monotonic clock); nothing here
 reads a clock or sleeps.
 """
+
 from __future__ import annotations
 
 

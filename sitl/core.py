@@ -1,4 +1,5 @@
 """The simulated vehicle without sockets or clocks: datagrams in, plant stepping, frames out."""
+
 from __future__ import annotations
 
 import logging
@@ -6,9 +7,8 @@ import logging
 from pymavlink.dialects.v20 import common as mavlink
 
 from common.link.fast_codec import FastCodec
-from common.link.sim_link import SIM_LINK_MESSAGES
+from common.link.sim_link import SIM_LINK_MESSAGES, FrameEncoder, make_mavlink
 from sitl.actuators import MotorInput
-from common.link.sim_link import FrameEncoder, make_mavlink
 from sitl.options import SimOptions
 from sitl.scenario import build_plant
 

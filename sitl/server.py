@@ -1,4 +1,5 @@
 """The simulator process: SimCore wired to a UDP socket and the wall clock, lockstep or free-running."""
+
 from __future__ import annotations
 
 import logging
@@ -7,8 +8,8 @@ import socket
 import struct
 import time
 
-from sitl.clock import LockstepGate, Pacer
 from common.build import build_name
+from sitl.clock import LockstepGate, Pacer
 from sitl.core import SimCore
 from sitl.options import SimOptions
 from sitl.truth_log import TruthLog
@@ -75,8 +76,10 @@ class SimServer:
         if self._wall_start is None:
             return "no autopilot was heard"
         wall = time.monotonic() - self._wall_start
-        return (f"ran {self.core.t:.3f} s of simulated time in {wall:.3f} s wall: {self.core.t / wall:.2f}x real time, "
-                f"{self._steps} steps, {self._gate.resends} frames re-sent, {self.core.rejected} inputs refused")
+        return (
+            f"ran {self.core.t:.3f} s of simulated time in {wall:.3f} s wall: {self.core.t / wall:.2f}x real time, "
+            f"{self._steps} steps, {self._gate.resends} frames re-sent, {self.core.rejected} inputs refused"
+        )
 
     def _done(self) -> bool:
         """True once the requested simulated duration has been run."""
@@ -120,8 +123,12 @@ class SimServer:
                 self._send(frame)
                 gate.resent(clock())
                 if gate.resends <= 10 or gate.resends % 100 == 0:
-                    log.warning("t=%.3f s: no answer for %.1f s, frame sent again (%d so far)",
-                                core.t, RESEND_AFTER_S, gate.resends)
+                    log.warning(
+                        "t=%.3f s: no answer for %.1f s, frame sent again (%d so far)",
+                        core.t,
+                        RESEND_AFTER_S,
+                        gate.resends,
+                    )
 
     def run_free(self) -> None:
         """Step on the wall clock (times the speed factor) with the latest commands, whatever the autopilot does."""

@@ -1,11 +1,42 @@
 """Ground-truth CSV log of a simulator run (world ENU, body FLU, SI units), flushed row by row."""
+
 from __future__ import annotations
 
 from typing import TextIO
 
-COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r",
-           "alpha", "beta", "load_x", "load_y", "load_z", "load_vx", "load_vy", "load_vz",
-           "cable_length", "tension", "ke_quad", "ke_load", "ke_total", "w1", "w2", "w3", "w4", "armed")
+COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "phi",
+    "theta",
+    "psi",
+    "p",
+    "q",
+    "r",
+    "alpha",
+    "beta",
+    "load_x",
+    "load_y",
+    "load_z",
+    "load_vx",
+    "load_vy",
+    "load_vz",
+    "cable_length",
+    "tension",
+    "ke_quad",
+    "ke_load",
+    "ke_total",
+    "w1",
+    "w2",
+    "w3",
+    "w4",
+    "armed",
+)
 _NO_SWING = (float("nan"), float("nan"))  #: swing columns without a load
 
 
@@ -19,9 +50,20 @@ class TruthLog:
 
     def write(self, t: float, plant, armed: bool) -> None:
         """Append the state of a `sitl.physics.Plant` at simulated time t (s)."""
-        values = (t, *plant.pos, *plant.vel, *plant.euler, *plant.body_rates, *(plant.swing or _NO_SWING),
-                  *plant.load_pos, *plant.load_vel, plant.cable_length, plant.tension,
-                  *plant.kinetic_energy, *plant.rotor_speeds)
+        values = (
+            t,
+            *plant.pos,
+            *plant.vel,
+            *plant.euler,
+            *plant.body_rates,
+            *(plant.swing or _NO_SWING),
+            *plant.load_pos,
+            *plant.load_vel,
+            plant.cable_length,
+            plant.tension,
+            *plant.kinetic_energy,
+            *plant.rotor_speeds,
+        )
         self._out.write(",".join(f"{float(v):.9g}" for v in values) + f",{int(armed)}\n")
         self._out.flush()
 

@@ -1,4 +1,5 @@
 """Suite-wide: every process a test starts keeps its default logs and saved parameters in a temporary folder."""
+
 import os
 
 import pytest

@@ -4,8 +4,9 @@ API:
 - ``MissionExecutor(acceptance_radius=1.0, altitude_acceptance=0.8)`` (metres; an item's
   own acceptance radius, NAV_WAYPOINT param2 > 0, wins over the default).
 - ``load(items)``: new mission (state NOT_STARTED, current 0);
-  ``set_current(seq) -> bool`` (a COMPLETE mission becomes PAUSED: ``start()`` flies on); ``start()`` / ``pause()`` when the commander enters or
-  leaves AUTO.MISSION; ``current``, ``state`` (MISSION_STATE_*), ``items``.
+  ``set_current(seq) -> bool`` (a COMPLETE mission becomes PAUSED: ``start()`` flies on);
+  ``start()`` / ``pause()`` when the commander enters or leaves AUTO.MISSION; ``current``,
+  ``state`` (MISSION_STATE_*), ``items``.
 - ``update(pos, home, now, landed=False) -> Step``: ``pos`` is the vehicle's world ENU
   position about home (m), ``home`` a ``geo.Home``, ``now`` seconds on the autopilot's
   clock, ``landed`` the commander's landed flag (ends LAND and RTL items). ``Step.target``
@@ -22,8 +23,10 @@ effect at once. LAND and RTL end when ``landed``. Every item but RTL, DO_ items 
 reported by MISSION_ITEM_REACHED once (no report for RTL, as PX4: MAVSDK counts on it). After the last item the
 mission is COMPLETE: the vehicle holds at the last target, or stays landed (action LAND)
 when the mission ended with LAND or RTL. A QGC WPL home line at item 0
-(``items.is_home_placeholder``) is skipped without a MISSION_ITEM_REACHED. ``autocontinue`` is ignored (always continue).
+(``items.is_home_placeholder``) is skipped without a MISSION_ITEM_REACHED. ``autocontinue`` is
+ignored (always continue).
 """
+
 from __future__ import annotations
 
 import enum
@@ -33,11 +36,21 @@ from math import hypot, isnan, radians
 from pymavlink.dialects.v20 import common as mav
 
 from common.frames import frd_to_euler
-
 from common.geo import Home
-from common.mission_items import (DO_CHANGE_SPEED, NAV_DELAY, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH,
-                    NAV_TAKEOFF, NAV_WAYPOINT, SPEED_DEFAULT, SPEED_NO_CHANGE, MissionItem,
-                    is_home_placeholder, item_position)
+from common.mission_items import (
+    DO_CHANGE_SPEED,
+    NAV_DELAY,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+    SPEED_DEFAULT,
+    SPEED_NO_CHANGE,
+    MissionItem,
+    is_home_placeholder,
+    item_position,
+)
 
 Vec3 = tuple[float, float, float]
 
@@ -131,7 +144,8 @@ class MissionExecutor:
     def mission_current(self, in_mission_mode: bool) -> mav.MAVLink_mission_current_message:
         """MISSION_CURRENT with seq, total, mission_state and mission_mode (1 in mission, 2 suspended)."""
         return mav.MAVLink_mission_current_message(
-            self.current, len(self.items), self.state, 1 if in_mission_mode else 2)
+            self.current, len(self.items), self.state, 1 if in_mission_mode else 2
+        )
 
     # -- stepping ------------------------------------------------------------------------
     def _enter_item(self) -> None:
@@ -178,8 +192,7 @@ class MissionExecutor:
             self._hold_pos = pos
         return Target(Action.HOLD, self._hold_pos)
 
-    def _item_step(self, item: MissionItem, pos: Vec3, home: Home, now: float,
-                   landed: bool) -> tuple[Target, bool]:
+    def _item_step(self, item: MissionItem, pos: Vec3, home: Home, now: float, landed: bool) -> tuple[Target, bool]:
         """Target for the item and whether it is finished."""
         speeds = self._speeds
         if item.command == DO_CHANGE_SPEED:
@@ -207,8 +220,7 @@ class MissionExecutor:
             target = self._target(Action.TAKEOFF, (x, y, z), yaw, item)
             return target, pos[2] >= z - self.altitude_acceptance
         radius = item.param2 if item.command == NAV_WAYPOINT and item.param2 > 0.0 else self.acceptance_radius
-        inside = (hypot(pos[0] - x, pos[1] - y) <= radius
-                  and abs(pos[2] - z) <= self.altitude_acceptance)
+        inside = hypot(pos[0] - x, pos[1] - y) <= radius and abs(pos[2] - z) <= self.altitude_acceptance
         if inside and self._reached_at is None:
             self._reached_at = now
         hold = 0.0 if isnan(item.param1) else item.param1

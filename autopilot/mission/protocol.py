@@ -26,16 +26,18 @@ MISSION_ITEM. Only mission_type MISSION is stored: FENCE and RALLY lists read ba
 an empty upload or a clear of them is accepted and a non-empty upload gets
 MAV_MISSION_UNSUPPORTED. MISSION_CLEAR_ALL (MISSION or ALL) empties the mission.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
 from pymavlink.dialects.v20 import common as mav
 
-from .executor import MissionExecutor
 from common.geo import DEFAULT_HOME, Home
-from common.mission_items import Fence, MissionItem, check_item, is_home_placeholder
 from common.link.statustext import statustext
+from common.mission_items import Fence, MissionItem, check_item, is_home_placeholder
+
+from .executor import MissionExecutor
 
 MISSION = mav.MAV_MISSION_TYPE_MISSION
 
@@ -54,9 +56,17 @@ class _Upload:
 class MissionServer:
     """Answers the MAVLink mission protocol for one vehicle; stores the mission."""
 
-    def __init__(self, executor: MissionExecutor, sysid: int = 1, compid: int = 1,
-                 home: Home = DEFAULT_HOME, fence: Fence = Fence(), max_items: int = 500,
-                 timeout: float = 1.0, retries: int = 5) -> None:
+    def __init__(
+        self,
+        executor: MissionExecutor,
+        sysid: int = 1,
+        compid: int = 1,
+        home: Home = DEFAULT_HOME,
+        fence: Fence = Fence(),
+        max_items: int = 500,
+        timeout: float = 1.0,
+        retries: int = 5,
+    ) -> None:
         self.executor = executor
         self.sysid, self.compid = sysid, compid
         self.home, self.fence = home, fence
@@ -111,8 +121,11 @@ class MissionServer:
             return []
         if up.retries_left <= 0:
             self._upload = None
-            return self._refuse(up.partner, mav.MAV_MISSION_OPERATION_CANCELLED,
-                                f"Mission upload timed out waiting for item {len(up.items)}")
+            return self._refuse(
+                up.partner,
+                mav.MAV_MISSION_OPERATION_CANCELLED,
+                f"Mission upload timed out waiting for item {len(up.items)}",
+            )
         up.retries_left -= 1
         return self._request(now)
 
@@ -121,14 +134,19 @@ class MissionServer:
         if msg.mission_type != MISSION:
             if msg.count == 0:
                 return [self._ack(partner, mav.MAV_MISSION_ACCEPTED, msg.mission_type)]
-            return self._refuse(partner, mav.MAV_MISSION_UNSUPPORTED,
-                                f"Mission type {msg.mission_type} is not supported", msg.mission_type)
+            return self._refuse(
+                partner,
+                mav.MAV_MISSION_UNSUPPORTED,
+                f"Mission type {msg.mission_type} is not supported",
+                msg.mission_type,
+            )
         if self._upload is not None and self._upload.partner != partner:
             return self._refuse(partner, mav.MAV_MISSION_DENIED, "Mission upload refused: another one is going on")
         self._upload, self._accepted = None, None
         if msg.count > self.max_items:
-            return self._refuse(partner, mav.MAV_MISSION_NO_SPACE,
-                                f"Mission of {msg.count} items refused: at most {self.max_items}")
+            return self._refuse(
+                partner, mav.MAV_MISSION_NO_SPACE, f"Mission of {msg.count} items refused: at most {self.max_items}"
+            )
         if msg.count == 0:
             self.store([])
             return [self._ack(partner, mav.MAV_MISSION_ACCEPTED)]
@@ -138,13 +156,18 @@ class MissionServer:
     def _on_item(self, msg, partner, now) -> list:
         up = self._upload
         if msg.mission_type != MISSION:
-            return self._refuse(partner, mav.MAV_MISSION_UNSUPPORTED,
-                                f"Mission type {msg.mission_type} is not supported", msg.mission_type)
+            return self._refuse(
+                partner,
+                mav.MAV_MISSION_UNSUPPORTED,
+                f"Mission type {msg.mission_type} is not supported",
+                msg.mission_type,
+            )
         if up is None:
             if self._accepted == (partner, msg.seq):
                 return [self._ack(partner, mav.MAV_MISSION_ACCEPTED)]
-            return self._refuse(partner, mav.MAV_MISSION_INVALID_SEQUENCE,
-                                f"Mission item {msg.seq} refused: no upload going on")
+            return self._refuse(
+                partner, mav.MAV_MISSION_INVALID_SEQUENCE, f"Mission item {msg.seq} refused: no upload going on"
+            )
         if partner != up.partner:
             return self._refuse(partner, mav.MAV_MISSION_DENIED, "Mission upload refused: another one is going on")
         expected = len(up.items)
@@ -152,23 +175,27 @@ class MissionServer:
             return self._request(now)
         if msg.seq != expected:
             self._upload = None
-            return self._refuse(partner, mav.MAV_MISSION_INVALID_SEQUENCE,
-                                f"Mission item {msg.seq} refused: expected item {expected}")
+            return self._refuse(
+                partner, mav.MAV_MISSION_INVALID_SEQUENCE, f"Mission item {msg.seq} refused: expected item {expected}"
+            )
         item = MissionItem.from_msg(msg)
         placeholder = is_home_placeholder(item, up.count)
         refusal = check_item(item, self.home, self.fence, placeholder)
         if refusal is not None:
             self._upload = None
-            return self._refuse(partner, refusal.result,
-                                f"Mission item {msg.seq} ({item.name}) refused: {refusal.reason}")
+            return self._refuse(
+                partner, refusal.result, f"Mission item {msg.seq} ({item.name}) refused: {refusal.reason}"
+            )
         up.items.append(item)
         up.retries_left = self.retries
         if len(up.items) < up.count:
             return self._request(now)
         self._upload, self._accepted = None, (partner, msg.seq)
         self.store(up.items)
-        return [self._ack(partner, mav.MAV_MISSION_ACCEPTED),
-                *statustext(mav.MAV_SEVERITY_INFO, f"Mission of {up.count} items accepted")]
+        return [
+            self._ack(partner, mav.MAV_MISSION_ACCEPTED),
+            *statustext(mav.MAV_SEVERITY_INFO, f"Mission of {up.count} items accepted"),
+        ]
 
     def _on_ack(self, msg, partner, now) -> list:
         """A GCS ACK ends a download; a non-accepted ACK from the uploader cancels its upload."""
@@ -183,9 +210,12 @@ class MissionServer:
 
     def _on_request(self, msg, partner, now) -> list:
         if msg.mission_type != MISSION or not 0 <= msg.seq < len(self.mission):
-            return self._refuse(partner, mav.MAV_MISSION_INVALID_SEQUENCE,
-                                f"Mission item {msg.seq} requested: the mission has {len(self.mission)} items",
-                                msg.mission_type)
+            return self._refuse(
+                partner,
+                mav.MAV_MISSION_INVALID_SEQUENCE,
+                f"Mission item {msg.seq} requested: the mission has {len(self.mission)} items",
+                msg.mission_type,
+            )
         item = self.mission[msg.seq]
         item = replace(item, current=int(msg.seq == self.executor.current))
         if msg.get_type() == "MISSION_REQUEST_INT":
@@ -207,9 +237,13 @@ class MissionServer:
         current = self.executor.mission_current(self.executor.state == mav.MISSION_STATE_ACTIVE)
         if ok:
             return True, [current]
-        return False, [*statustext(mav.MAV_SEVERITY_WARNING,
-                                   f"Mission item {seq} cannot be current: the mission has {len(self.mission)} items"),
-                       current]
+        return False, [
+            *statustext(
+                mav.MAV_SEVERITY_WARNING,
+                f"Mission item {seq} cannot be current: the mission has {len(self.mission)} items",
+            ),
+            current,
+        ]
 
     def _on_set_current(self, msg, partner, now) -> list:
         return self.set_current(msg.seq)[1]

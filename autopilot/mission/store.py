@@ -1,11 +1,11 @@
 """The mission kept across autopilot restarts (PX4 keeps its in storage too): a JSON list of items."""
+
 from __future__ import annotations
 
 from dataclasses import asdict, fields
 from pathlib import Path
 
 from autopilot.persist import read_json, write_json_atomically
-
 from common.geo import Home
 from common.mission_items import Fence, MissionItem, check_item, is_home_placeholder
 

@@ -1,23 +1,31 @@
 """A MAVLink channel: one transport, one pymavlink MAVLink object (encode, parse, later signing), a tlog."""
+
 from __future__ import annotations
 
-import os
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink
 
-from common.link.fast_codec import FastCodec  # noqa: E402
-from common.link.router import Message, Router  # noqa: E402
-from common.link.tlog import TlogWriter  # noqa: E402
-from common.link.transport import Transport  # noqa: E402
+from common.link.fast_codec import FastCodec
+from common.link.router import Message, Router
+from common.link.tlog import TlogWriter
+from common.link.transport import Transport
 
 
 class MavChannel:
     """Encodes and sends, receives and parses MAVLink 2 on one transport; routes what it parses."""
 
-    def __init__(self, name: str, transport: Transport, sysid: int, compid: int,
-                 tlog: TlogWriter | None = None, robust: bool = True, fast: Iterable[type] = ()) -> None:
+    def __init__(
+        self,
+        name: str,
+        transport: Transport,
+        sysid: int,
+        compid: int,
+        tlog: TlogWriter | None = None,
+        robust: bool = True,
+        fast: Iterable[type] = (),
+    ) -> None:
         """robust: resynchronise inside a datagram after garbage (pymavlink's robust parsing, ~35%
         slower); False drops the rest of a datagram at the first bad packet (a trusted link).
         fast: message classes encoded and decoded by `FastCodec` (decoded as light tuples)."""

@@ -9,12 +9,14 @@ MAVLink 1, damaged) to the pymavlink parser of the same MAVLink object. The byte
 are the ones pymavlink makes (tested); decoded messages are light tuples with pymavlink's field names,
 `get_type()` and `id`.
 """
+
 from __future__ import annotations
 
 import struct
 from collections import namedtuple
+from collections.abc import Callable, Iterable
 from functools import partial
-from typing import Any, Callable, Iterable
+from typing import Any
 
 from fastcrc.crc16 import mcrf4xx  # pymavlink's own CRC dependency
 from pymavlink.dialects.v20 import common as mavlink
@@ -36,8 +38,7 @@ def _light_type(cls: MessageClass) -> type:
     """A tuple type holding a decoded message: pymavlink's field names (wire order), get_type() and id."""
     base = _named_tuple(cls.msgname, cls.ordered_fieldnames)
     name = cls.msgname
-    return type(name, (base,), {"__slots__": (), "id": cls.id, "msgname": name,
-                                 "get_type": lambda self: name})
+    return type(name, (base,), {"__slots__": (), "id": cls.id, "msgname": name, "get_type": lambda self: name})
 
 
 _tuple_new: Any = tuple.__new__  # makes a light tuple from the decoded fields without a copy
@@ -58,7 +59,12 @@ class MessageCodec:
         self.id_lo, self.id_hi = cls.id & 0xFFFF, cls.id >> 16
         self.extra = bytes([cls.crc_extra])
         packer = struct.Struct(cls.unpacker.format)
-        self.size, self.pack, self.unpack, self.unpack_from = packer.size, packer.pack, packer.unpack, packer.unpack_from
+        self.size, self.pack, self.unpack, self.unpack_from = (
+            packer.size,
+            packer.pack,
+            packer.unpack,
+            packer.unpack_from,
+        )
         #: per wire field (array_lengths is in wire order): constructor index, array length (0: one item), char
         wire = []
         for name, n in zip(cls.ordered_fieldnames, cls.array_lengths):
@@ -80,8 +86,9 @@ class MessageCodec:
             else:
                 items.append(values[j])
         payload = self.pack(*items).rstrip(b"\0") or b"\0"  # MAVLink 2 drops trailing zeros
-        body = _HEADER.pack(len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
-                            self.id_lo, self.id_hi) + payload
+        body = (
+            _HEADER.pack(len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent, self.id_lo, self.id_hi) + payload
+        )
         crc = mcrf4xx(self.extra, mcrf4xx(body, 0xFFFF))
         mav.seq = (mav.seq + 1) & 0xFF
         return b"\xfd" + body + bytes((crc & 0xFF, crc >> 8))
@@ -101,7 +108,7 @@ class MessageCodec:
                 fields.append(_text(f[k]))
                 k += 1
             elif n:
-                fields.append(list(f[k:k + n]))
+                fields.append(list(f[k : k + n]))
                 k += n
             else:
                 fields.append(f[k])

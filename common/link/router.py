@@ -1,4 +1,5 @@
 """Feeds parsed MAVLink messages to the handlers registered for their type."""
+
 from __future__ import annotations
 
 from typing import Any, Protocol

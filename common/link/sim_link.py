@@ -7,6 +7,7 @@ is simulated time. `FrameEncoder` writes it (simulator), `FrameAssembler` reads 
 `Measurement` (autopilot, NED/FRD -> ENU/FLU). Autopilot to simulator: one
 HIL_ACTUATOR_CONTROLS per frame (`actuator_packet`).
 """
+
 from __future__ import annotations
 
 from functools import partial
@@ -18,9 +19,13 @@ from common.ports import SIM_COMPONENT
 from common.sensors import Measurement
 
 #: what the simulator link carries each period (both ends encode and decode these fast)
-SIM_LINK_MESSAGES = (mavlink.MAVLink_attitude_message, mavlink.MAVLink_named_value_float_message,
-                     mavlink.MAVLink_local_position_ned_message, mavlink.MAVLink_heartbeat_message,
-                     mavlink.MAVLink_hil_actuator_controls_message)
+SIM_LINK_MESSAGES = (
+    mavlink.MAVLink_attitude_message,
+    mavlink.MAVLink_named_value_float_message,
+    mavlink.MAVLink_local_position_ned_message,
+    mavlink.MAVLink_heartbeat_message,
+    mavlink.MAVLink_hil_actuator_controls_message,
+)
 HEARTBEAT_PERIOD_US = 1_000_000
 
 
@@ -39,8 +44,15 @@ class FrameEncoder:
         self._attitude = codec.encoder(mavlink.MAVLink_attitude_message)
         self._named = codec.encoder(mavlink.MAVLink_named_value_float_message)
         self._position = codec.encoder(mavlink.MAVLink_local_position_ned_message)
-        self._heartbeat = partial(codec.encoder(mavlink.MAVLink_heartbeat_message), mavlink.MAV_TYPE_QUADROTOR,
-                                  mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3)
+        self._heartbeat = partial(
+            codec.encoder(mavlink.MAVLink_heartbeat_message),
+            mavlink.MAV_TYPE_QUADROTOR,
+            mavlink.MAV_AUTOPILOT_INVALID,
+            0,
+            0,
+            mavlink.MAV_STATE_ACTIVE,
+            3,
+        )
         self._cable_period_us = cable_period_us
         self._next_heartbeat_us = 0
         self._next_cable_us = 0
@@ -99,14 +111,16 @@ class FrameAssembler:
             elif kind == _LOCAL_POSITION_NED:
                 a, b = self._swing_a, self._swing_b
                 self._swing_a = self._swing_b = None
-                out.append(Measurement(
-                    t=msg.time_boot_ms * 1e-3,
-                    pos=frames.ned_to_enu((msg.x, msg.y, msg.z)),
-                    vel=frames.ned_to_enu((msg.vx, msg.vy, msg.vz)),
-                    euler=self._euler,
-                    rates=self._rates,
-                    swing=(a, b) if a is not None and b is not None else None,
-                ))
+                out.append(
+                    Measurement(
+                        t=msg.time_boot_ms * 1e-3,
+                        pos=frames.ned_to_enu((msg.x, msg.y, msg.z)),
+                        vel=frames.ned_to_enu((msg.vx, msg.vy, msg.vz)),
+                        euler=self._euler,
+                        rates=self._rates,
+                        swing=(a, b) if a is not None and b is not None else None,
+                    )
+                )
         return out
 
 
@@ -114,7 +128,8 @@ _HIL_ACTUATOR_CONTROLS = mavlink.MAVLink_hil_actuator_controls_message
 _UNUSED = (0.0,) * 12
 
 
-def actuator_packet(channel: MavChannel, time_usec: int, controls: tuple[float, float, float, float],
-                    armed: bool) -> bytes:
+def actuator_packet(
+    channel: MavChannel, time_usec: int, controls: tuple[float, float, float, float], armed: bool
+) -> bytes:
     """HIL_ACTUATOR_CONTROLS for this frame: controls = rotor speeds / w_max in [0, 1], PX4 quad-X order."""
     return channel.encode(_HIL_ACTUATOR_CONTROLS, time_usec, controls + _UNUSED, SAFETY_ARMED if armed else 0, 0)

@@ -1,8 +1,10 @@
 """Telemetry log in the .tlog format: each MAVLink packet preceded by its time (uint64 big-endian us)."""
+
 from __future__ import annotations
 
 import struct
-from typing import BinaryIO, Iterable
+from collections.abc import Iterable
+from typing import BinaryIO
 
 _STAMP = struct.Struct(">Q")
 

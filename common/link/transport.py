@@ -1,4 +1,5 @@
 """Byte transports under a MAVLink channel: the interface and its UDP implementation."""
+
 from __future__ import annotations
 
 import socket

@@ -1,26 +1,41 @@
 """`qspse demo [--out DIR]`: simulator and autopilot as child processes, the scripted flight, the report."""
+
 from __future__ import annotations
 
 import argparse
 import json
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
-HELP = ("fly the demo (takeoff lifting the load, the paper's case 1 point, the case 3 spiral, return, land) "
-        "over the real processes and write tlog, figures and a summary")
+HELP = (
+    "fly the demo (takeoff lifting the load, the paper's case 1 point, the case 3 spiral, return, land) "
+    "over the real processes and write tlog, figures and a summary"
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments: --out, --speed, --instance."""
     from qspse.stack import speed
 
-    parser.add_argument("--out", type=Path, default=None,
-                        help="folder for the logs, figures and summary (default: ./qspse-demo-<UTC time>)")
-    parser.add_argument("--speed", default="max", type=speed,
-                        help="simulator speed over real time in lockstep: a number or max (default max)")
-    parser.add_argument("--instance", type=int, default=None,
-                        help="instance (ports + i); default: 0 if its ports are free, else a free one in 100..179")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="folder for the logs, figures and summary (default: ./qspse-demo-<UTC time>)",
+    )
+    parser.add_argument(
+        "--speed",
+        default="max",
+        type=speed,
+        help="simulator speed over real time in lockstep: a number or max (default max)",
+    )
+    parser.add_argument(
+        "--instance",
+        type=int,
+        default=None,
+        help="instance (ports + i); default: 0 if its ports are free, else a free one in 100..179",
+    )
 
 
 def _instance(requested: int | None) -> int:
@@ -41,11 +56,13 @@ def run(args: argparse.Namespace) -> int:
     from qspse.stack import Stack, handle_sigterm, wait_heartbeat
     from sitl.physics import PlantParams
 
-    out = args.out or Path(f"qspse-demo-{datetime.now(timezone.utc):%Y%m%d-%H%M%S}")
+    out = args.out or Path(f"qspse-demo-{datetime.now(UTC):%Y%m%d-%H%M%S}")
     handle_sigterm()
     stack = Stack(out, _instance(args.instance), speed=args.speed)
-    print(f"qspse demo: simulator and autopilot, instance {stack.instance}, speed {args.speed}; logs in {out}/",
-          flush=True)
+    print(
+        f"qspse demo: simulator and autopilot, instance {stack.instance}, speed {args.speed}; logs in {out}/",
+        flush=True,
+    )
     wall0 = time.monotonic()
     phases, code = [], 0
     try:
@@ -61,15 +78,22 @@ def run(args: argparse.Namespace) -> int:
             finally:
                 vehicle.close()
     except KeyboardInterrupt:
-        print(f"\nqspse demo: interrupted; simulator and autopilot stopped; partial logs in {out}/ "
-              f"(figures: python -m gcs report {stack.tlog})", flush=True)
+        print(
+            f"\nqspse demo: interrupted; simulator and autopilot stopped; partial logs in {out}/ "
+            f"(figures: python -m gcs report {stack.tlog})",
+            flush=True,
+        )
         return 130
     except (RuntimeError, TimeoutError) as exc:
         print(f"qspse demo: {exc}", flush=True)
         return 1
     wall = time.monotonic() - wall0
-    print("simulator and autopilot stopped (exit codes "
-          + ", ".join(f"{k} {v}" for k, v in stack.exit_codes.items()) + "); writing the report ...", flush=True)
+    print(
+        "simulator and autopilot stopped (exit codes "
+        + ", ".join(f"{k} {v}" for k, v in stack.exit_codes.items())
+        + "); writing the report ...",
+        flush=True,
+    )
     try:
         log = read_tlog(stack.tlog)
         pp = PlantParams()
@@ -79,9 +103,19 @@ def run(args: argparse.Namespace) -> int:
         return 130
     rows = summarize(log, phases)
     (out / "summary.md").write_text("# qspse demo\n\n" + summary_markdown(rows, wall))
-    (out / "summary.json").write_text(json.dumps({"phases": summary_dicts(rows), "wall_s": wall,
-                                                  "exit_codes": stack.exit_codes, "tlog_records": log.records, "tlog_truncated": log.truncated,
-                                                  "tlog_bad_bytes": log.bad_bytes}, indent=1))
+    (out / "summary.json").write_text(
+        json.dumps(
+            {
+                "phases": summary_dicts(rows),
+                "wall_s": wall,
+                "exit_codes": stack.exit_codes,
+                "tlog_records": log.records,
+                "tlog_truncated": log.truncated,
+                "tlog_bad_bytes": log.bad_bytes,
+            },
+            indent=1,
+        )
+    )
     print()
     print(summary_markdown(rows, wall))
     print(f"report: {out / 'index.html'}  summary: {out / 'summary.md'}  tlog: {stack.tlog}", flush=True)

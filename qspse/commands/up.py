@@ -1,4 +1,5 @@
 """`qspse up`: start the simulator and the autopilot and leave them running for your own GCS, until Ctrl-C."""
+
 from __future__ import annotations
 
 import argparse
@@ -6,7 +7,9 @@ import tempfile
 import time
 from pathlib import Path
 
-HELP = "start the simulator and the autopilot for your own ground station (QGroundControl, MAVProxy, MAVSDK); Ctrl-C stops"
+HELP = (
+    "start the simulator and the autopilot for your own ground station (QGroundControl, MAVProxy, MAVSDK); Ctrl-C stops"
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -14,9 +17,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from qspse.stack import speed
 
     parser.add_argument("--instance", "-i", type=int, default=0, help="instance i: ports + i (default 0)")
-    parser.add_argument("--speed", default="1", type=speed, help="simulator speed over real time in lockstep (default 1)")
-    parser.add_argument("--logs", type=Path, default=None,
-                        help="folder for autopilot.tlog, truth.csv and the process logs (default: a new temporary folder)")
+    parser.add_argument(
+        "--speed", default="1", type=speed, help="simulator speed over real time in lockstep (default 1)"
+    )
+    parser.add_argument(
+        "--logs",
+        type=Path,
+        default=None,
+        help="folder for autopilot.tlog, truth.csv and the process logs (default: a new temporary folder)",
+    )
 
 
 def ports_text(instance: int) -> str:
@@ -24,18 +33,22 @@ def ports_text(instance: int) -> str:
     from common.ports import GCS_REMOTE, Ports
 
     p = Ports(instance)
-    return "\n".join([
-        f"  QGroundControl / MAVProxy: the autopilot streams to udp 127.0.0.1:{GCS_REMOTE} (mavproxy.py --master=udpin:0.0.0.0:{GCS_REMOTE}),",
-        f"                             or talk first to it: udpout:127.0.0.1:{p.gcs}",
-        f"  MAVSDK / API / offboard:   it streams to udp 127.0.0.1:{p.api_remote} (udpin://0.0.0.0:{p.api_remote}),",
-        f"                             or talk first to it: udpout:127.0.0.1:{p.api}",
-        f"  our GCS:                   python -m gcs --url {p.gcs_url} status",
-        f"  (simulator on 127.0.0.1:{p.sim}, system id {1 + instance})",
-    ])
+    return "\n".join(
+        [
+            f"  QGroundControl / MAVProxy: the autopilot streams to udp 127.0.0.1:{GCS_REMOTE} "
+            f"(mavproxy.py --master=udpin:0.0.0.0:{GCS_REMOTE}),",
+            f"                             or talk first to it: udpout:127.0.0.1:{p.gcs}",
+            f"  MAVSDK / API / offboard:   it streams to udp 127.0.0.1:{p.api_remote} (udpin://0.0.0.0:{p.api_remote}),",
+            f"                             or talk first to it: udpout:127.0.0.1:{p.api}",
+            f"  our GCS:                   python -m gcs --url {p.gcs_url} status",
+            f"  (simulator on 127.0.0.1:{p.sim}, system id {1 + instance})",
+        ]
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    """Start both, print the ports, wait for Ctrl-C / SIGTERM (or a child exiting), stop both; 0, or 1 if a child died."""
+    """Start both, print the ports, wait for Ctrl-C / SIGTERM (or a child exiting), stop both; 0, or 1 if a
+    child died."""
     from qspse.stack import Stack, handle_sigterm, instance_free, port_free, wait_heartbeat
 
     if not instance_free(args.instance, remote=False):
@@ -51,8 +64,11 @@ def run(args: argparse.Namespace) -> int:
             else:
                 time.sleep(1.0)
                 stack.check()
-            print(f"qspse up: simulator and autopilot running (instance {args.instance}, speed {args.speed}); "
-                  f"logs in {logs}/", flush=True)
+            print(
+                f"qspse up: simulator and autopilot running (instance {args.instance}, speed {args.speed}); "
+                f"logs in {logs}/",
+                flush=True,
+            )
             print(ports_text(args.instance), flush=True)
             print("Ctrl-C stops both.", flush=True)
             while True:

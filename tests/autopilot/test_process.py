@@ -1,4 +1,5 @@
 """The real simulator and autopilot processes, spoken to in raw MAVLink over loopback UDP."""
+
 import math
 
 from pymavlink.dialects.v20 import common as M
@@ -19,8 +20,13 @@ def test_identity_telemetry_and_bad_input(stack):
     assert hb.custom_mode == Mode.POSCTL.custom_mode and hb.system_status == M.MAV_STATE_STANDBY
     assert c.command(M.MAV_CMD_REQUEST_MESSAGE, AUTOPILOT_VERSION) == M.MAV_RESULT_ACCEPTED
     assert c.command(M.MAV_CMD_REQUEST_MESSAGE, HOME_POSITION) == M.MAV_RESULT_ACCEPTED
-    assert c.wait(lambda: {"AUTOPILOT_VERSION", "HOME_POSITION", "SYS_STATUS", "EXTENDED_SYS_STATE",
-                           "GLOBAL_POSITION_INT"} <= set(c.last), 5.0)
+    assert c.wait(
+        lambda: (
+            {"AUTOPILOT_VERSION", "HOME_POSITION", "SYS_STATUS", "EXTENDED_SYS_STATE", "GLOBAL_POSITION_INT"}
+            <= set(c.last)
+        ),
+        5.0,
+    )
     assert c.last["AUTOPILOT_VERSION"].capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
     assert c.last["EXTENDED_SYS_STATE"].landed_state == M.MAV_LANDED_STATE_ON_GROUND
     st = c.last["SYS_STATUS"]
@@ -76,8 +82,11 @@ def test_takeoff_offboard_failsafe_land(stack):
     target_ned = (1.0, 1.5, -(home_z + 2.5))
 
     def stream():
-        c.send(M.MAVLink_set_position_target_local_ned_message(
-            0, c.sysid, 1, M.MAV_FRAME_LOCAL_NED, SETPOINT_MASK, *target_ned, 0, 0, 0, 0, 0, 0, 0.0, 0.0))
+        c.send(
+            M.MAVLink_set_position_target_local_ned_message(
+                0, c.sysid, 1, M.MAV_FRAME_LOCAL_NED, SETPOINT_MASK, *target_ned, 0, 0, 0, 0, 0, 0, 0.0, 0.0
+            )
+        )
 
     c.wait(lambda: False, 0.3, every=stream)
     assert c.command(M.MAV_CMD_DO_SET_MODE, 1.0, 6.0, 0.0, every=stream) == M.MAV_RESULT_ACCEPTED
@@ -91,7 +100,12 @@ def test_takeoff_offboard_failsafe_land(stack):
     c.run_sim(2.0)
     assert math.dist(c.enu(), (1.5, 1.0, home_z + 2.5)) < 0.3
     assert c.command(M.MAV_CMD_NAV_LAND, 0, 0, 0, NAN, NAN, NAN, NAN) == M.MAV_RESULT_ACCEPTED
-    assert c.wait(lambda: not c.armed, 90.0), (c.texts, c.enu(), c.last["EXTENDED_SYS_STATE"].landed_state, c.last["HEARTBEAT"])
+    assert c.wait(lambda: not c.armed, 90.0), (
+        c.texts,
+        c.enu(),
+        c.last["EXTENDED_SYS_STATE"].landed_state,
+        c.last["HEARTBEAT"],
+    )
     assert abs(c.enu()[2] - home_z) < 0.05
     seen = []
     for m in c.log:
@@ -122,14 +136,22 @@ def test_parameters_and_mission(stack):
 
     c = stack
     c.send(M.MAVLink_param_request_list_message(c.sysid, 1))
-    assert c.wait(lambda: "PARAM_VALUE" in c.last and
-                  len({m.param_id for m in c.log if m.get_type() == "PARAM_VALUE"}) == c.last["PARAM_VALUE"].param_count,
-                  10.0)
+    assert c.wait(
+        lambda: (
+            "PARAM_VALUE" in c.last
+            and len({m.param_id for m in c.log if m.get_type() == "PARAM_VALUE"}) == c.last["PARAM_VALUE"].param_count
+        ),
+        10.0,
+    )
     names = {m.param_id for m in c.log if m.get_type() == "PARAM_VALUE"}
     assert {"MIS_TAKEOFF_ALT", "COM_OF_LOSS_T", "QSP_CTRL"} <= names
     c.send(M.MAVLink_param_set_message(c.sysid, 1, b"MIS_TAKEOFF_ALT", 1.5, M.MAV_PARAM_TYPE_REAL32))
-    assert c.wait(lambda: any(m.get_type() == "PARAM_VALUE" and m.param_id == "MIS_TAKEOFF_ALT" and m.param_value == 1.5
-                              for m in c.log), 5.0)
+    assert c.wait(
+        lambda: any(
+            m.get_type() == "PARAM_VALUE" and m.param_id == "MIS_TAKEOFF_ALT" and m.param_value == 1.5 for m in c.log
+        ),
+        5.0,
+    )
     home_z = -c.last["LOCAL_POSITION_NED"].z
     assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == M.MAV_RESULT_ACCEPTED
     assert c.command(M.MAV_CMD_NAV_TAKEOFF, NAN, 0, 0, NAN, NAN, NAN, NAN) == M.MAV_RESULT_ACCEPTED
@@ -140,8 +162,9 @@ def test_parameters_and_mission(stack):
     rel = M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
     items = [
         M.MAVLink_mission_item_int_message(c.sysid, 1, 0, rel, M.MAV_CMD_NAV_TAKEOFF, 0, 1, 0, 0, 0, NAN, 0, 0, 2.0),
-        M.MAVLink_mission_item_int_message(c.sysid, 1, 1, rel, M.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0.3, 0, NAN,
-                                           round(lat * 1e7), round(lon * 1e7), 2.0),
+        M.MAVLink_mission_item_int_message(
+            c.sysid, 1, 1, rel, M.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0.3, 0, NAN, round(lat * 1e7), round(lon * 1e7), 2.0
+        ),
         M.MAVLink_mission_item_int_message(c.sysid, 1, 2, rel, M.MAV_CMD_NAV_LAND, 0, 1, 0, 0, 0, NAN, 0, 0, 0.0),
     ]
     assert upload_mission(c, items) == M.MAV_MISSION_ACCEPTED

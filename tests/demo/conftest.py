@@ -1,4 +1,5 @@
 """One `qspse demo` run over the real processes, shared by the tests of this folder."""
+
 import json
 import subprocess
 import sys
@@ -13,8 +14,23 @@ from qspse.stack import free_instance
 def demo_run(tmp_path_factory) -> tuple[int, str, Path, dict]:
     """(exit code, terminal output, output folder, summary.json) of `qspse demo --speed max` on a free instance."""
     out = tmp_path_factory.mktemp("demo") / "out"
-    proc = subprocess.run([sys.executable, "-m", "qspse.cli", "demo", "--out", str(out), "--speed", "max",
-                           "--instance", str(free_instance())], capture_output=True, text=True, timeout=400)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "qspse.cli",
+            "demo",
+            "--out",
+            str(out),
+            "--speed",
+            "max",
+            "--instance",
+            str(free_instance()),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=400,
+    )
     summary_file = out / "summary.json"
     summary = json.loads(summary_file.read_text()) if summary_file.exists() else {}
     return proc.returncode, proc.stdout + proc.stderr, out, summary

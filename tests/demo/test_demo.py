@@ -1,5 +1,6 @@
 """`qspse demo` end to end: the vehicle reaches every phase's target, lifts and sets down the load, the
 report files exist, the tlog reads to its end and both processes exited cleanly."""
+
 import csv
 import math
 

@@ -1,4 +1,5 @@
 """Ctrl-C during `qspse demo`: exit code 130, both children gone, the tlog so far readable."""
+
 import os
 import signal
 import subprocess
@@ -11,9 +12,13 @@ from qspse.stack import free_instance
 
 def test_ctrl_c_stops_the_demo_and_its_processes(tmp_path):
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "qspse.cli", "demo", "--out", str(out), "--instance",
-                             str(free_instance())], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "qspse.cli", "demo", "--out", str(out), "--instance", str(free_instance())],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
     try:
         lines = []
         for line in proc.stdout:
@@ -26,10 +31,15 @@ def test_ctrl_c_stops_the_demo_and_its_processes(tmp_path):
         rest = proc.communicate(timeout=30)[0]
         assert proc.returncode == 130, "".join(lines) + rest
         assert "interrupted" in rest
-        assert not [p for p in pids if os.path.exists(f"/proc/{p}")
-                    and "zombie" not in Path(f"/proc/{p}/status").read_text().lower()]
+        assert not [
+            p
+            for p in pids
+            if os.path.exists(f"/proc/{p}") and "zombie" not in Path(f"/proc/{p}/status").read_text().lower()
+        ]
         log = read_tlog(out / "autopilot.tlog")
-        assert log.records > 0 and log.bad_bytes == 0 and any("AUTO.TAKEOFF" in text for _t, _s, text in log.statustexts)
+        assert (
+            log.records > 0 and log.bad_bytes == 0 and any("AUTO.TAKEOFF" in text for _t, _s, text in log.statustexts)
+        )
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)

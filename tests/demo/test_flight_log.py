@@ -1,15 +1,13 @@
 """gcs.flight_log on tlogs written with pymavlink: frames converted to ENU, the second link's copy dropped,
 simulator frames thinned, a cut-short file read up to its last whole record."""
+
 import math
-import os
 import struct
 
 import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
 
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
-
-from gcs.flight_log import SIM_COMPONENT, read_tlog  # noqa: E402
+from gcs.flight_log import SIM_COMPONENT, read_tlog
 
 
 def _record(mav, msg, t_us: int) -> bytes:
@@ -38,13 +36,27 @@ def _flight(path, seconds: float = 2.0) -> None:
                 out.append(_record(ap, mavlink.MAVLink_named_value_float_message(ms, b"EST_T", 4.5), us))
                 out.append(_record(ap, mavlink.MAVLink_named_value_float_message(ms, b"EST_L", 0.88), us))
         if ms % 100 == 0:  # the reference: (x + 0.1, 0, 2) ENU
-            out.append(_record(ap, mavlink.MAVLink_position_target_local_ned_message(
-                ms, 1, 3072, 0.0, x + 0.1, -2.0, 0, 1, 0, 0, 0, 0, 0, 0), us))
+            out.append(
+                _record(
+                    ap,
+                    mavlink.MAVLink_position_target_local_ned_message(
+                        ms, 1, 3072, 0.0, x + 0.1, -2.0, 0, 1, 0, 0, 0, 0, 0, 0
+                    ),
+                    us,
+                )
+            )
         if ms % 500 == 0:
             mode = (4 << 16 | 3 << 24) if ms >= 1000 else (3 << 16)
             out.append(_record(ap, mavlink.MAVLink_heartbeat_message(2, 12, 128 | 1, mode, 4, 3), us))
-    out.append(_record(gcs, mavlink.MAVLink_set_position_target_local_ned_message(
-        0, 1, 1, 1, 0, 1.0, 2.0, -3.0, 0, 0, 0, 0, 0, 0, 0, 0), 1_500_000))
+    out.append(
+        _record(
+            gcs,
+            mavlink.MAVLink_set_position_target_local_ned_message(
+                0, 1, 1, 1, 0, 1.0, 2.0, -3.0, 0, 0, 0, 0, 0, 0, 0, 0
+            ),
+            1_500_000,
+        )
+    )
     path.write_bytes(b"".join(out))
 
 

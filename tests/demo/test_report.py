@@ -1,4 +1,5 @@
 """gcs/report.py on the tlog the demo recorded, and its answers to bad input."""
+
 from gcs.report import FIGURES, main
 
 

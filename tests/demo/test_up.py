@@ -1,5 +1,6 @@
 """`qspse up` starts both processes, the autopilot answers on its API link, Ctrl-C (SIGINT to the process group)
 stops everything."""
+
 import os
 import signal
 import subprocess
@@ -27,8 +28,13 @@ def _children(pid: int) -> list[int]:
 
 def test_up_answers_and_stops_on_sigint(tmp_path):
     i = free_instance()
-    proc = subprocess.Popen([sys.executable, "-m", "qspse.cli", "up", "--instance", str(i), "--logs", str(tmp_path)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "qspse.cli", "up", "--instance", str(i), "--logs", str(tmp_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
     try:
         lines = []
         for line in proc.stdout:
@@ -47,8 +53,11 @@ def test_up_answers_and_stops_on_sigint(tmp_path):
         assert proc.returncode == 0, text + rest
         assert "stopped" in rest
         time.sleep(0.2)
-        assert not [c for c in children if os.path.exists(f"/proc/{c}") and "zombie" not in
-                    Path(f"/proc/{c}/status").read_text().lower()]
+        assert not [
+            c
+            for c in children
+            if os.path.exists(f"/proc/{c}") and "zombie" not in Path(f"/proc/{c}/status").read_text().lower()
+        ]
     finally:
         if proc.poll() is None:
             proc.kill()

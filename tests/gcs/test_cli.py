@@ -1,4 +1,5 @@
 """The CLI's offline parts: the report subcommand needs no vehicle; bad arguments are refused by argparse."""
+
 import pytest
 
 from gcs.cli import build_parser, main

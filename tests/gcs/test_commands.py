@@ -1,4 +1,5 @@
 """A command's ACK bookkeeping: retries with rising confirmation, IN_PROGRESS, other commands' ACKs."""
+
 from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.commands import PendingCommand, command_name, result_name

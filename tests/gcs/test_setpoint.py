@@ -1,4 +1,5 @@
 """Offboard setpoints leave the GCS in NED with the feed-forward terms and the right type_mask."""
+
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -14,8 +15,12 @@ def test_enu_point_becomes_ned_setpoint():
 
 
 def test_type_mask_uses_position_velocity_acceleration_and_optionally_yaw():
-    used = (mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_VX_IGNORE
-            | mavlink.POSITION_TARGET_TYPEMASK_AX_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_FORCE_SET)
+    used = (
+        mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE
+        | mavlink.POSITION_TARGET_TYPEMASK_VX_IGNORE
+        | mavlink.POSITION_TARGET_TYPEMASK_AX_IGNORE
+        | mavlink.POSITION_TARGET_TYPEMASK_FORCE_SET
+    )
     assert SETPOINT_MASK & used == 0 and SETPOINT_MASK_NO_YAW & used == 0
     assert SETPOINT_MASK & mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE == 0
     assert SETPOINT_MASK_NO_YAW & mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE

@@ -1,4 +1,5 @@
 """Telemetry folding: modes in PX4's encoding, armed flag, NED state, named values, foreign heartbeats."""
+
 import math
 
 import pytest
@@ -13,9 +14,18 @@ def _hb(custom_mode: int, base_mode: int = ARMED, autopilot: int = mavlink.MAV_A
     return mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_QUADROTOR, autopilot, base_mode, custom_mode, 4, 3)
 
 
-@pytest.mark.parametrize("main,sub,name", [(3, 0, "POSCTL"), (6, 0, "OFFBOARD"), (4, 2, "AUTO.TAKEOFF"),
-                                           (4, 3, "AUTO.LOITER"), (4, 4, "AUTO.MISSION"), (4, 5, "AUTO.RTL"),
-                                           (4, 6, "AUTO.LAND")])
+@pytest.mark.parametrize(
+    "main,sub,name",
+    [
+        (3, 0, "POSCTL"),
+        (6, 0, "OFFBOARD"),
+        (4, 2, "AUTO.TAKEOFF"),
+        (4, 3, "AUTO.LOITER"),
+        (4, 4, "AUTO.MISSION"),
+        (4, 5, "AUTO.RTL"),
+        (4, 6, "AUTO.LAND"),
+    ],
+)
 def test_px4_custom_mode_names(main, sub, name):
     assert mode_name(main << 16 | sub << 24) == name
 

@@ -1,4 +1,5 @@
 """Offboard trajectories: the paper's spiral, and velocity / acceleration that are the true derivatives."""
+
 import math
 
 import pytest

@@ -1,11 +1,8 @@
 """Fixtures: the three-process stack on a free instance, stopped after each test."""
-import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
-from stack import Stack  # noqa: E402
+from tests.integration.stack import Stack
 
 
 @pytest.fixture

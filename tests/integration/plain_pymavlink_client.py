@@ -3,13 +3,16 @@
 Usage: python plain_pymavlink_client.py UDP_PORT NORTH EAST   (takes off to 2 m, goes there, lands)
 Prints one line per step and a final 'OK'; exits 1 on any failure.
 """
+
 import math
 import os
 import sys
 import time
 
+from pymavlink import mavutil
+
 os.environ["MAVLINK20"] = "1"
-from pymavlink import mavutil  # noqa: E402
+mavutil.set_dialect("common")  # MAVLink 2 (mavutil read $MAVLINK20 at its import: choose again)
 
 EARTH_RADIUS = 6378137.0
 port, north, east = int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3])
@@ -73,8 +76,9 @@ def command(cmd, *params):
 
 
 until("heartbeat", lambda: state["sys"] is not None, 30.0)
-link.mav.command_long_send(state["sys"], 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_HOME_POSITION,
-                           0, 0, 0, 0, 0, 0)
+link.mav.command_long_send(
+    state["sys"], 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0
+)
 until("home", lambda: state["home"] is not None and state["pos"] is not None, 30.0)
 lat0, lon0, alt0 = state["home"]
 command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
@@ -84,9 +88,21 @@ command(mav.MAV_CMD_NAV_TAKEOFF, 0.0, 0.0, 0.0, math.nan, math.nan, math.nan, al
 until("at 2 m", lambda: abs(state["pos"][2] - (home_down - 2.0)) < 0.15)
 lat = lat0 + math.degrees(north / EARTH_RADIUS)
 lon = lon0 + math.degrees(east / (EARTH_RADIUS * math.cos(math.radians(lat0))))
-link.mav.command_int_send(state["sys"], 1, mav.MAV_FRAME_GLOBAL_INT, mav.MAV_CMD_DO_REPOSITION, 0, 0,
-                          -1.0, mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0.0, math.nan,
-                          int(round(lat * 1e7)), int(round(lon * 1e7)), alt0 + 2.0)
+link.mav.command_int_send(
+    state["sys"],
+    1,
+    mav.MAV_FRAME_GLOBAL_INT,
+    mav.MAV_CMD_DO_REPOSITION,
+    0,
+    0,
+    -1.0,
+    mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE,
+    0.0,
+    math.nan,
+    int(round(lat * 1e7)),
+    int(round(lon * 1e7)),
+    alt0 + 2.0,
+)
 until("at the point", lambda: math.hypot(state["pos"][0] - north, state["pos"][1] - east) < 0.2)
 command(mav.MAV_CMD_NAV_LAND, 0.0, 0.0, 0.0, math.nan, math.nan, math.nan, math.nan)
 until("landed and disarmed", lambda: not state["armed"], 120.0)

@@ -2,6 +2,7 @@
 
 The simulator and the autopilot are qspse.stack's (also behind `qspse up`); they run lockstep
 at --speed max unless a test says otherwise."""
+
 from __future__ import annotations
 
 import csv
@@ -21,8 +22,9 @@ class Stack(ProcessStack):
     """qspse.stack's simulator + autopilot of one free instance, plus what the tests need: an observer
     on the API link, GCS CLI processes on the GCS link, the truth log, extra processes."""
 
-    def __init__(self, folder: Path, sim_args: tuple[str, ...] = (), ap_args: tuple[str, ...] = (),
-                 speed: str = "max") -> None:
+    def __init__(
+        self, folder: Path, sim_args: tuple[str, ...] = (), ap_args: tuple[str, ...] = (), speed: str = "max"
+    ) -> None:
         super().__init__(folder, speed=speed, sim_args=sim_args, ap_args=ap_args)
         self.i = self.instance  #: the instance number
         self._extra: list[subprocess.Popen] = []
@@ -53,8 +55,11 @@ class Stack(ProcessStack):
         """Run `python -m gcs --url <GCS link> args...`, reading the observer meanwhile; (exit code, output)."""
         out = self.folder / f"gcs-{args[0]}.log"
         with open(out, "w") as f:
-            proc = subprocess.Popen([sys.executable, "-m", "gcs", "--url", self.ports.gcs_url, "--timeout", "30",
-                                     *args], stdout=f, stderr=subprocess.STDOUT)
+            proc = subprocess.Popen(
+                [sys.executable, "-m", "gcs", "--url", self.ports.gcs_url, "--timeout", "30", *args],
+                stdout=f,
+                stderr=subprocess.STDOUT,
+            )
             end = time.monotonic() + timeout
             while proc.poll() is None and time.monotonic() < end:
                 observer.read(0.02)

@@ -1,4 +1,5 @@
 """Lockstep survives a restarted autopilot: the simulator waits, re-sends its frame, and resumes with the new one."""
+
 import time
 
 

@@ -8,6 +8,7 @@ frames after t = 0, so the in-process run it is compared with holds the origin u
 same instant (found in the truth log: the first tilt) and then steps. Figures (qspse.metrics)
 are taken over the 15 s after the step in both runs.
 """
+
 from dataclasses import replace
 
 import numpy as np
@@ -18,7 +19,7 @@ from gcs.vehicle import Setpoint
 from qspse import metrics
 from qspse.scenarios import scenario
 from qspse.simulate import COLUMNS, Trace, run
-from stack import ModeRecorder
+from tests.integration.stack import ModeRecorder
 
 #: differences allowed between the two runs: they differ only by float32 rotor commands on the
 #: wire (and whatever the autopilot adds around the control law, e.g. its rotor clamping)
@@ -40,8 +41,29 @@ def _after(tr: Trace, t_step: float, sc) -> Trace:
 def _truth_trace(rows, sc) -> Trace:
     """The simulator's truth rows as a Trace (estimates and thrust unknown: NaN)."""
     nan = float("nan")
-    data = [(r["t"], r["x"], r["y"], r["z"], *sc.target, r["phi"], r["theta"], r["psi"], r["alpha"], r["beta"],
-             r["cable_length"], r["tension"], nan, nan, r["ke_quad"], r["ke_load"], r["ke_total"], nan) for r in rows]
+    data = [
+        (
+            r["t"],
+            r["x"],
+            r["y"],
+            r["z"],
+            *sc.target,
+            r["phi"],
+            r["theta"],
+            r["psi"],
+            r["alpha"],
+            r["beta"],
+            r["cable_length"],
+            r["tension"],
+            nan,
+            nan,
+            r["ke_quad"],
+            r["ke_load"],
+            r["ke_total"],
+            nan,
+        )
+        for r in rows
+    ]
     assert len(data[0]) == len(COLUMNS)
     return Trace(sc, "nftsmc", np.array(data))
 
@@ -54,8 +76,7 @@ def _first_tilt(tr: Trace) -> float:
 
 def test_case1_three_processes_match_in_process(make_stack):
     sc = scenario("1")
-    stack = make_stack(sim_args=("--scenario", "case1", "--truth-rate", "1000"),
-                       ap_args=("--armed",))
+    stack = make_stack(sim_args=("--scenario", "case1", "--truth-rate", "1000"), ap_args=("--armed",))
     obs = stack.observer()
     seen = ModeRecorder(obs)
     obs.stream(lambda: Setpoint((sc.target[1], sc.target[0], -sc.target[2])))

@@ -1,7 +1,8 @@
 """The GCS CLI's parameter and mission subcommands, and its answers to bad requests, over real processes."""
+
 import math
 
-from stack import ModeRecorder
+from tests.integration.stack import ModeRecorder
 
 MISSION = """
 [[item]]

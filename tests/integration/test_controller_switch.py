@@ -1,7 +1,8 @@
 """Switching the control law by parameter in a hover keeps the vehicle up, with the load on."""
+
 import time
 
-from stack import ModeRecorder
+from tests.integration.stack import ModeRecorder
 
 SWITCHES = ("1", "2", "3", "0")  # QSP_CTRL: pid-lqr, energy, lsmc, back to nftsmc
 NAMES = {"0": "nftsmc", "1": "pid-lqr", "2": "energy", "3": "lsmc"}

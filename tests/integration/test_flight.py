@@ -4,9 +4,10 @@ The GCS CLI (`python -m gcs`) flies over the autopilot's GCS link; an observer w
 library watches the API link for modes and named values; the simulator's truth log gives the
 physical outcome. The simulator runs lockstep at --speed max.
 """
+
 import math
 
-from stack import ModeRecorder, rows_between, swing_deg
+from tests.integration.stack import ModeRecorder, rows_between, swing_deg
 
 
 def test_takeoff_hover_goto_spiral_land(make_stack):

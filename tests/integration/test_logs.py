@@ -1,4 +1,5 @@
 """Logs survive: the GCS records a tlog, and a killed autopilot leaves one that pymavlink reads to its end."""
+
 import os
 import signal
 import time

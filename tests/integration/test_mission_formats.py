@@ -4,11 +4,13 @@ The three files in docs/examples describe one mission: take off to 3 m, corners 
 (3, 0), (3, 3), (0, 3) 3 m up with a 0.5 m acceptance radius, land. The WPL file carries
 MAVProxy's home line as item 0, which is stored and not flown.
 """
+
 import math
 from pathlib import Path
 
 import pytest
-from stack import ModeRecorder
+
+from tests.integration.stack import ModeRecorder
 
 EXAMPLES = Path(__file__).parents[2] / "docs" / "examples"
 CORNERS_ENU = [(0.0, 3.0, 3.0), (3.0, 3.0, 3.0), (3.0, 0.0, 3.0)]  # (east, north, up) of each corner, m

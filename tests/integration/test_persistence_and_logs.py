@@ -1,5 +1,6 @@
 """Parameters set over MAVLink are saved per instance and reloaded when the autopilot restarts."""
-from stack import Stack
+
+from tests.integration.stack import Stack
 
 
 def _value(out: str) -> float:
@@ -46,8 +47,13 @@ def test_a_plain_autopilot_run_writes_its_tlog_to_the_data_dir(tmp_path):
 
     i = free_instance()
     env = dict(os.environ, QSPSE_DATA_DIR=str(tmp_path))
-    proc = subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", str(i)], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "autopilot", "--instance", str(i)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     time.sleep(3.0)  # no simulator: it sends a HEARTBEAT on every link each wall second
     proc.send_signal(signal.SIGINT)
     out = proc.communicate(timeout=10)[0]

@@ -1,4 +1,5 @@
 """A separate process that knows nothing of our code flies takeoff, goto, land with plain pymavlink."""
+
 import math
 import subprocess
 import sys
@@ -9,8 +10,13 @@ CLIENT = Path(__file__).with_name("plain_pymavlink_client.py")
 
 def test_plain_pymavlink_client_takes_off_goes_and_lands(make_stack):
     stack = make_stack()
-    run = subprocess.run([sys.executable, str(CLIENT), str(stack.ports.gcs), "1.5", "-1.0"],
-                         capture_output=True, text=True, timeout=300, cwd="/")
+    run = subprocess.run(
+        [sys.executable, str(CLIENT), str(stack.ports.gcs), "1.5", "-1.0"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd="/",
+    )
     assert run.returncode == 0, run.stdout + run.stderr + stack.log("autopilot")[-2000:]
     assert run.stdout.splitlines()[-1] == "OK"
     rows = stack.truth_rows()

@@ -1,4 +1,5 @@
 """Fixtures: the simulator and the autopilot of one free instance (qspse.stack), stopped after each test."""
+
 from __future__ import annotations
 
 import pytest

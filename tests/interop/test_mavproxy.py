@@ -1,6 +1,7 @@
 """MAVProxy (mavproxy.py from PyPI, driven through its stdin) flies the real processes unchanged: its
 parameter fetch completes, it loads a QGC WPL 110 mission with the home line as item 0, sets
 AUTO.MISSION, arms, and the vehicle takes off and reaches every waypoint, the last one included."""
+
 from __future__ import annotations
 
 import csv
@@ -17,9 +18,9 @@ from pathlib import Path
 
 import pytest
 
-from common.geo import DEFAULT_HOME, local_to_global
 from autopilot.param_binding import register_gains
 from autopilot.params import ParamStore
+from common.geo import DEFAULT_HOME, local_to_global
 
 #: the script pip installed beside this interpreter (a venv's or pyenv's bin), else on PATH
 MAVPROXY = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent)) or shutil.which("mavproxy.py")
@@ -33,8 +34,10 @@ ACCEPT = 1.0  #: m, each waypoint's acceptance radius (param2); the vehicle must
 
 def wpl_file(path: Path) -> Path:
     """A QGC WPL 110 mission as MAVProxy writes one: home (GLOBAL, AMSL) as item 0, takeoff, the waypoints."""
-    rows = [f"0\t1\t0\t16\t0\t0\t0\t0\t{DEFAULT_HOME.lat_deg:.7f}\t{DEFAULT_HOME.lon_deg:.7f}\t{DEFAULT_HOME.alt_m:.2f}\t1",
-            f"1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t{ALT:.2f}\t1"]
+    rows = [
+        f"0\t1\t0\t16\t0\t0\t0\t0\t{DEFAULT_HOME.lat_deg:.7f}\t{DEFAULT_HOME.lon_deg:.7f}\t{DEFAULT_HOME.alt_m:.2f}\t1",
+        f"1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t{ALT:.2f}\t1",
+    ]
     for k, (n, e) in enumerate(WAYPOINTS, start=2):
         lat, lon, _ = local_to_global(e, n, 0.0, DEFAULT_HOME)
         rows.append(f"{k}\t0\t3\t16\t0\t{ACCEPT}\t0\t0\t{lat:.7f}\t{lon:.7f}\t{ALT:.2f}\t1")
@@ -57,7 +60,12 @@ class MavProxy:
         self.seen: list[str] = []
         self.proc = subprocess.Popen(
             [MAVPROXY, f"--master=udpin:127.0.0.1:{port}", f"--state-basedir={folder}"],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=folder)
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            cwd=folder,
+        )
         threading.Thread(target=self._read, daemon=True).start()
 
     def _read(self) -> None:

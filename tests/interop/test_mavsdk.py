@@ -1,5 +1,7 @@
-"""MAVSDK-Python 4.x (the ctypes binding of the C++ library, asyncio API) flies the real processes unchanged:
-telemetry and health, takeoff altitude, arm, takeoff, a 3-waypoint mission, offboard position setpoints, land, disarm."""
+"""MAVSDK-Python 4.x (the ctypes binding of the C++ library, asyncio API) flies the real processes
+unchanged: telemetry and health, takeoff altitude, arm, takeoff, a 3-waypoint mission, offboard position
+setpoints, land, disarm."""
+
 from __future__ import annotations
 
 import asyncio
@@ -10,11 +12,11 @@ import pytest
 from common.geo import DEFAULT_HOME, global_to_local, local_to_global
 
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="mavsdk 4.x (pip install 'mavsdk>=4,<5') is not installed")
-from mavsdk.asyncio import ComponentType, Configuration, Mavsdk  # noqa: E402
-from mavsdk.asyncio.plugins.action import ActionAsync  # noqa: E402
-from mavsdk.asyncio.plugins.mission import MissionAsync, MissionItem, MissionPlan  # noqa: E402
-from mavsdk.asyncio.plugins.offboard import OffboardAsync, PositionNedYaw  # noqa: E402
-from mavsdk.asyncio.plugins.telemetry import TelemetryAsync  # noqa: E402
+from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+from mavsdk.asyncio.plugins.action import ActionAsync
+from mavsdk.asyncio.plugins.mission import MissionAsync, MissionItem, MissionPlan
+from mavsdk.asyncio.plugins.offboard import OffboardAsync, PositionNedYaw
+from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
 SPEED = "4"  #: lockstep speed: MAVSDK's command and mission timeouts are wall time
 TAKEOFF_ALT = 4.0  #: m above home, set through MAVSDK (MIS_TAKEOFF_ALT)
@@ -58,8 +60,12 @@ async def fly(stack) -> dict:
         await sdk.add_any_connection(f"udpin://0.0.0.0:{stack.ports.api_remote}")
         system = await sdk.first_autopilot(timeout_s=30.0)
         assert system is not None, "MAVSDK found no autopilot"
-        action, mission, offboard, telemetry = (ActionAsync(system), MissionAsync(system), OffboardAsync(system),
-                                                TelemetryAsync(system))
+        action, mission, offboard, telemetry = (
+            ActionAsync(system),
+            MissionAsync(system),
+            OffboardAsync(system),
+            TelemetryAsync(system),
+        )
         track = Track()
         follower = asyncio.ensure_future(track.follow(telemetry))
         armed: list[bool] = []
@@ -82,8 +88,16 @@ async def fly(stack) -> dict:
         items = []
         for n, e in WAYPOINTS:
             lat, lon, _ = local_to_global(e, n, 0.0, DEFAULT_HOME)
-            items.append(MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=TAKEOFF_ALT,
-                                     speed_m_s=2.0, is_fly_through=False, acceptance_radius_m=ACCEPT))
+            items.append(
+                MissionItem(
+                    latitude_deg=lat,
+                    longitude_deg=lon,
+                    relative_altitude_m=TAKEOFF_ALT,
+                    speed_m_s=2.0,
+                    is_fly_through=False,
+                    acceptance_radius_m=ACCEPT,
+                )
+            )
         await mission.upload_mission(MissionPlan(items))
         await mission.start_mission()
         finished = False
@@ -136,7 +150,9 @@ def test_mavsdk_flies_takeoff_mission_offboard_and_land(make_stack):
     stack = make_stack(SPEED)
     out = asyncio.run(asyncio.wait_for(fly(stack), 240))
     home = out["home"]
-    assert abs(home.latitude_deg - DEFAULT_HOME.lat_deg) < 1e-6 and abs(home.longitude_deg - DEFAULT_HOME.lon_deg) < 1e-6
+    assert (
+        abs(home.latitude_deg - DEFAULT_HOME.lat_deg) < 1e-6 and abs(home.longitude_deg - DEFAULT_HOME.lon_deg) < 1e-6
+    )
     assert abs(out["ground_pos"][2]) < 0.5 and out["health_all_ok"]
     assert out["takeoff_alt"] == pytest.approx(TAKEOFF_ALT)
     assert out["mission_finished"]

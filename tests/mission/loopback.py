@@ -5,10 +5,11 @@
 bytes and parsed back, so the cores see real decoded messages with source ids (GCS
 255/190, vehicle 1/1). ``drop(msg) -> bool`` loses chosen messages in either direction.
 """
+
 from __future__ import annotations
 
 from collections import deque
-from typing import Callable
+from collections.abc import Callable
 
 from pymavlink.dialects.v20 import common as mav
 

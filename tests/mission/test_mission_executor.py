@@ -1,4 +1,5 @@
 """Mission executor flown by a kinematic point vehicle (moves toward its target at 2 m/s)."""
+
 from math import hypot, nan, pi
 
 import pytest
@@ -97,8 +98,15 @@ def test_mission_without_land_ends_holding_at_last_target():
 
 
 def test_wpl_home_line_is_skipped_other_item0_is_flown():
-    home_line = MissionItem(0, mav.MAV_FRAME_GLOBAL, mav.MAV_CMD_NAV_WAYPOINT, current=1,
-                            x=DEFAULT_HOME.lat_deg, y=DEFAULT_HOME.lon_deg, z=DEFAULT_HOME.alt_m)
+    home_line = MissionItem(
+        0,
+        mav.MAV_FRAME_GLOBAL,
+        mav.MAV_CMD_NAV_WAYPOINT,
+        current=1,
+        x=DEFAULT_HOME.lat_deg,
+        y=DEFAULT_HOME.lon_deg,
+        z=DEFAULT_HOME.alt_m,
+    )
     rest = [MissionItem(1, REL, mav.MAV_CMD_NAV_TAKEOFF, z=2.0), wp(0.0, 3.0, 2.0, seq=2)]
     ex = MissionExecutor(0.3, 0.2)
     ex.load([home_line, *rest])
@@ -123,7 +131,9 @@ def test_not_started_and_paused_hold_position():
     ex.start()
     step = ex.update((1.0, 2.0, 3.0), DEFAULT_HOME, 0.1)
     assert step.target.action == Action.GOTO and step.target.position == pytest.approx((5.0, 0.0, 3.0))
-    assert step.messages[0].get_type() == "MISSION_CURRENT" and step.messages[0].mission_state == mav.MISSION_STATE_ACTIVE
+    assert (
+        step.messages[0].get_type() == "MISSION_CURRENT" and step.messages[0].mission_state == mav.MISSION_STATE_ACTIVE
+    )
     ex.pause()
     assert ex.mission_current(False).mission_state == mav.MISSION_STATE_PAUSED
     assert ex.mission_current(False).mission_mode == 2
@@ -137,8 +147,11 @@ def test_not_started_and_paused_hold_position():
 
 
 def test_set_current_jumps_and_rtl_ends_when_landed():
-    items = [wp(5.0, 0.0, 3.0, seq=0), wp(0.0, 5.0, 3.0, seq=1),
-             MissionItem(2, mav.MAV_FRAME_MISSION, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH)]
+    items = [
+        wp(5.0, 0.0, 3.0, seq=0),
+        wp(0.0, 5.0, 3.0, seq=1),
+        MissionItem(2, mav.MAV_FRAME_MISSION, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH),
+    ]
     ex = MissionExecutor(0.3, 0.2)
     ex.load(items)
     assert ex.set_current(2) and not ex.set_current(3)
@@ -163,11 +176,13 @@ def test_set_current_jumps_and_rtl_ends_when_landed():
 def test_mavsdk_style_mission_delay_and_rtl_not_reported():
     # what MAVSDK uploads: waypoints with hold 0.5 s and NaN yaw, a NAV_DELAY for loiter_time_s,
     # DO_CHANGE_SPEED with z NaN, and RTL at the end (PX4 sends no MISSION_ITEM_REACHED for it)
-    items = [wp(0.0, 0.0, 2.0, seq=0, param1=0.5, param2=1.0, param4=nan),
-             MissionItem(1, mav.MAV_FRAME_MISSION, mav.MAV_CMD_DO_CHANGE_SPEED, 1.0, 1.5, -1.0, 0.0, 0, 0, nan),
-             wp(3.0, 0.0, 2.0, seq=2, param1=0.5, param2=1.0, param4=nan),
-             MissionItem(3, mav.MAV_FRAME_MISSION, mav.MAV_CMD_NAV_DELAY, 3.0, -1, -1, -1),
-             MissionItem(4, mav.MAV_FRAME_MISSION, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, nan, nan, nan, nan)]
+    items = [
+        wp(0.0, 0.0, 2.0, seq=0, param1=0.5, param2=1.0, param4=nan),
+        MissionItem(1, mav.MAV_FRAME_MISSION, mav.MAV_CMD_DO_CHANGE_SPEED, 1.0, 1.5, -1.0, 0.0, 0, 0, nan),
+        wp(3.0, 0.0, 2.0, seq=2, param1=0.5, param2=1.0, param4=nan),
+        MissionItem(3, mav.MAV_FRAME_MISSION, mav.MAV_CMD_NAV_DELAY, 3.0, -1, -1, -1),
+        MissionItem(4, mav.MAV_FRAME_MISSION, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, nan, nan, nan, nan),
+    ]
     ex = MissionExecutor(0.3, 0.2)
     ex.load(items)
     ex.start()

@@ -1,4 +1,5 @@
 """Mission files: QGC WPL 110, QGC .plan and the local-NED TOML list, parsed, converted, flown."""
+
 import json
 import math
 
@@ -7,9 +8,18 @@ from pymavlink.dialects.v20 import common as mav
 
 from autopilot.mission import DEFAULT_HOME, Fence, MissionExecutor, MissionServer, item_position
 from gcs.mission_client import MissionClient
-from gcs.mission_files import (MissionFileError, format_plan, format_toml, format_wpl, load_mission,
-                               parse_plan, parse_toml, parse_wpl, save_mission)
-from loopback import FakeClock, Loopback
+from gcs.mission_files import (
+    MissionFileError,
+    format_plan,
+    format_toml,
+    format_wpl,
+    load_mission,
+    parse_plan,
+    parse_toml,
+    parse_wpl,
+    save_mission,
+)
+from tests.mission.loopback import FakeClock, Loopback
 
 # as MAVProxy writes it: item 0 is the home position (absolute altitude), then the mission
 WPL = """QGC WPL 110
@@ -20,20 +30,46 @@ WPL = """QGC WPL 110
 """
 
 PLAN = {
-    "fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
+    "fileType": "Plan",
+    "version": 1,
+    "groundStation": "QGroundControl",
     "geoFence": {"circles": [], "polygons": [], "version": 2},
     "rallyPoints": {"points": [], "version": 2},
     "mission": {
-        "cruiseSpeed": 15, "firmwareType": 12, "hoverSpeed": 5, "vehicleType": 2, "version": 2,
+        "cruiseSpeed": 15,
+        "firmwareType": 12,
+        "hoverSpeed": 5,
+        "vehicleType": 2,
+        "version": 2,
         "plannedHomePosition": [47.397742, 8.545594, 488],
         "items": [
-            {"AMSLAltAboveTerrain": None, "Altitude": 3, "AltitudeMode": 1, "autoContinue": True,
-             "command": 22, "doJumpId": 1, "frame": 3, "params": [0, 0, 0, None, 47.397742, 8.545594, 3],
-             "type": "SimpleItem"},
-            {"autoContinue": True, "command": 16, "doJumpId": 2, "frame": 3,
-             "params": [0, 0, 0, None, 47.39778, 8.5456, 4], "type": "SimpleItem"},
-            {"autoContinue": True, "command": 20, "doJumpId": 3, "frame": 2,
-             "params": [0, 0, 0, 0, 0, 0, 0], "type": "SimpleItem"},
+            {
+                "AMSLAltAboveTerrain": None,
+                "Altitude": 3,
+                "AltitudeMode": 1,
+                "autoContinue": True,
+                "command": 22,
+                "doJumpId": 1,
+                "frame": 3,
+                "params": [0, 0, 0, None, 47.397742, 8.545594, 3],
+                "type": "SimpleItem",
+            },
+            {
+                "autoContinue": True,
+                "command": 16,
+                "doJumpId": 2,
+                "frame": 3,
+                "params": [0, 0, 0, None, 47.39778, 8.5456, 4],
+                "type": "SimpleItem",
+            },
+            {
+                "autoContinue": True,
+                "command": 20,
+                "doJumpId": 3,
+                "frame": 2,
+                "params": [0, 0, 0, 0, 0, 0, 0],
+                "type": "SimpleItem",
+            },
         ],
     },
 }
@@ -135,8 +171,14 @@ def test_plan_complex_item_refused():
 def test_toml_local_ned_items_fly_where_they_say():
     f = parse_toml(TOML)
     cmds = [i.command for i in f.items]
-    assert cmds == [mav.MAV_CMD_NAV_TAKEOFF, mav.MAV_CMD_NAV_WAYPOINT, mav.MAV_CMD_DO_CHANGE_SPEED,
-                    mav.MAV_CMD_NAV_LOITER_TIME, mav.MAV_CMD_NAV_DELAY, mav.MAV_CMD_NAV_LAND]
+    assert cmds == [
+        mav.MAV_CMD_NAV_TAKEOFF,
+        mav.MAV_CMD_NAV_WAYPOINT,
+        mav.MAV_CMD_DO_CHANGE_SPEED,
+        mav.MAV_CMD_NAV_LOITER_TIME,
+        mav.MAV_CMD_NAV_DELAY,
+        mav.MAV_CMD_NAV_LAND,
+    ]
     wp = f.items[1]
     assert wp.frame == mav.MAV_FRAME_LOCAL_NED and (wp.x, wp.y, wp.z) == (5.0, 2.0, -3.5)
     assert (wp.param1, wp.param2, wp.param4) == (1.0, 0.4, 90.0)
@@ -150,18 +192,21 @@ def test_toml_local_ned_items_fly_where_they_say():
     assert item_position(back[1], DEFAULT_HOME) == pytest.approx((2.0, 5.0, 3.5), abs=1e-4)
 
 
-@pytest.mark.parametrize("text,why", [
-    ('[[item]]\ntype = "jump"\n', "type 'jump'"),
-    ('[[item]]\ntype = "waypoint"\nnort = 1\neast = 1\nalt = 2\n', "unknown key\\(s\\) nort"),
-    ('[[item]]\ntype = "waypoint"\nnorth = 1\neast = 1\nalt = 2\ndown = -2\n', "alt or down, not both"),
-    ('[[item]]\ntype = "waypoint"\nalt = 2\n', "needs north and east"),
-    ('[[item]]\ntype = "takeoff"\n', "needs alt"),
-    ('[[item]]\ntype = "speed"\n', "needs 'speed'"),
-    ('[[item]]\ntype = "delay"\n', "needs 'time'"),
-    ('[[item]]\ntype = "waypoint"\nnorth = "x"\neast = 1\nalt = 2\n', "could not convert"),
-    ('[items]\n', "unknown table"),
-    ('[[item]\n', "<toml>"),
-])
+@pytest.mark.parametrize(
+    "text,why",
+    [
+        ('[[item]]\ntype = "jump"\n', "type 'jump'"),
+        ('[[item]]\ntype = "waypoint"\nnort = 1\neast = 1\nalt = 2\n', "unknown key\\(s\\) nort"),
+        ('[[item]]\ntype = "waypoint"\nnorth = 1\neast = 1\nalt = 2\ndown = -2\n', "alt or down, not both"),
+        ('[[item]]\ntype = "waypoint"\nalt = 2\n', "needs north and east"),
+        ('[[item]]\ntype = "takeoff"\n', "needs alt"),
+        ('[[item]]\ntype = "speed"\n', "needs 'speed'"),
+        ('[[item]]\ntype = "delay"\n', "needs 'time'"),
+        ('[[item]]\ntype = "waypoint"\nnorth = "x"\neast = 1\nalt = 2\n', "could not convert"),
+        ("[items]\n", "unknown table"),
+        ("[[item]\n", "<toml>"),
+    ],
+)
 def test_toml_errors_say_where_and_why(text, why):
     with pytest.raises(MissionFileError, match=why):
         parse_toml(text)
@@ -187,8 +232,7 @@ def test_save_and_load_by_extension(tmp_path, name):
     assert [i.command for i in back.items] == [i.command for i in items]
     for a, b in zip(items, back.items):
         pa, pb = item_position(a, DEFAULT_HOME), item_position(b, DEFAULT_HOME)
-        assert pa is pb is None or all((math.isnan(u) and math.isnan(v)) or abs(u - v) < 1e-6
-                                       for u, v in zip(pa, pb))
+        assert pa is pb is None or all((math.isnan(u) and math.isnan(v)) or abs(u - v) < 1e-6 for u, v in zip(pa, pb))
 
 
 def test_unknown_extension_and_missing_file(tmp_path):

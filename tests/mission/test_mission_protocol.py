@@ -1,4 +1,5 @@
 """Mission protocol server against the client library, back-to-back in memory."""
+
 from math import nan
 
 import pytest
@@ -6,9 +7,15 @@ from pymavlink.dialects.v20 import common as mav
 
 from autopilot.mission import DEFAULT_HOME, Fence, MissionExecutor, MissionItem, MissionServer
 from common.geo import local_to_global
-from gcs.mission_client import (MissionClient, MissionDownload, MissionError, MissionUpload,
-                                StatusTextJoiner, run_exchange)
-from loopback import FakeClock, Loopback, wire
+from gcs.mission_client import (
+    MissionClient,
+    MissionDownload,
+    MissionError,
+    MissionUpload,
+    StatusTextJoiner,
+    run_exchange,
+)
+from tests.mission.loopback import FakeClock, Loopback, wire
 
 REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 
@@ -16,8 +23,7 @@ REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 def wp(x: float, y: float, z: float, **kw) -> MissionItem:
     """Waypoint at ENU (x, y) m from home, z m above home, in GLOBAL_RELATIVE_ALT_INT."""
     lat, lon, _ = local_to_global(x, y, 0.0, DEFAULT_HOME)
-    return MissionItem(0, kw.pop("frame", REL), kw.pop("command", mav.MAV_CMD_NAV_WAYPOINT),
-                       x=lat, y=lon, z=z, **kw)
+    return MissionItem(0, kw.pop("frame", REL), kw.pop("command", mav.MAV_CMD_NAV_WAYPOINT), x=lat, y=lon, z=z, **kw)
 
 
 MISSION = [
@@ -50,7 +56,8 @@ def same(a: MissionItem, b: MissionItem, tol_deg=1e-7) -> bool:
     if (a.frame, a.command, a.seq) != (b.frame, b.command, b.seq):
         return False
     pairs = [(a.x, b.x, tol_deg), (a.y, b.y, tol_deg), (a.z, b.z, 1e-4)] + [
-        (getattr(a, f"param{i}"), getattr(b, f"param{i}"), 1e-5) for i in range(1, 5)]
+        (getattr(a, f"param{i}"), getattr(b, f"param{i}"), 1e-5) for i in range(1, 5)
+    ]
     return all((u != u and v != v) or abs(u - v) <= t for u, v, t in pairs)
 
 
@@ -94,15 +101,40 @@ def bad(i_item: MissionItem) -> list[MissionItem]:
 
 REFUSALS = [
     ("unknown command", MissionItem(0, REL, 31000, z=3.0), mav.MAV_MISSION_UNSUPPORTED, "not supported"),
-    ("unsupported frame", wp(1, 1, 3, frame=mav.MAV_FRAME_GLOBAL_TERRAIN_ALT), mav.MAV_MISSION_UNSUPPORTED_FRAME, "frame"),
+    (
+        "unsupported frame",
+        wp(1, 1, 3, frame=mav.MAV_FRAME_GLOBAL_TERRAIN_ALT),
+        mav.MAV_MISSION_UNSUPPORTED_FRAME,
+        "frame",
+    ),
     ("NaN altitude", wp(1, 1, nan), mav.MAV_MISSION_INVALID_PARAM7, "altitude"),
     ("below home", wp(1, 1, -2.0), mav.MAV_MISSION_INVALID_PARAM7, "below home"),
-    ("latitude range", MissionItem(0, REL, mav.MAV_CMD_NAV_WAYPOINT, x=91.0, y=8.5, z=3), mav.MAV_MISSION_INVALID_PARAM5_X, "latitude"),
-    ("longitude range", MissionItem(0, REL, mav.MAV_CMD_NAV_WAYPOINT, x=47.4, y=-181.0, z=3), mav.MAV_MISSION_INVALID_PARAM6_Y, "longitude"),
+    (
+        "latitude range",
+        MissionItem(0, REL, mav.MAV_CMD_NAV_WAYPOINT, x=91.0, y=8.5, z=3),
+        mav.MAV_MISSION_INVALID_PARAM5_X,
+        "latitude",
+    ),
+    (
+        "longitude range",
+        MissionItem(0, REL, mav.MAV_CMD_NAV_WAYPOINT, x=47.4, y=-181.0, z=3),
+        mav.MAV_MISSION_INVALID_PARAM6_Y,
+        "longitude",
+    ),
     ("negative hold", wp(1, 1, 3, param1=-1.0), mav.MAV_MISSION_INVALID_PARAM1, "hold time"),
     ("negative radius", wp(1, 1, 3, param2=-1.0), mav.MAV_MISSION_INVALID_PARAM2, "acceptance radius"),
-    ("bad speed", MissionItem(0, mav.MAV_FRAME_MISSION, mav.MAV_CMD_DO_CHANGE_SPEED, param1=1, param2=0.0), mav.MAV_MISSION_INVALID_PARAM2, "speed"),
-    ("time-of-day delay", MissionItem(0, mav.MAV_FRAME_MISSION, mav.MAV_CMD_NAV_DELAY, param1=-1.0, param2=12), mav.MAV_MISSION_INVALID_PARAM1, "delay"),
+    (
+        "bad speed",
+        MissionItem(0, mav.MAV_FRAME_MISSION, mav.MAV_CMD_DO_CHANGE_SPEED, param1=1, param2=0.0),
+        mav.MAV_MISSION_INVALID_PARAM2,
+        "speed",
+    ),
+    (
+        "time-of-day delay",
+        MissionItem(0, mav.MAV_FRAME_MISSION, mav.MAV_CMD_NAV_DELAY, param1=-1.0, param2=12),
+        mav.MAV_MISSION_INVALID_PARAM1,
+        "delay",
+    ),
     ("beyond fence", wp(300.0, 0.0, 3.0), mav.MAV_MISSION_DENIED, "geofence"),
     ("above fence", wp(1.0, 0.0, 60.0), mav.MAV_MISSION_DENIED, "geofence"),
 ]
@@ -123,11 +155,14 @@ def test_refused_item_keeps_stored_mission(case, item, code, why):
     assert "item 2" in str(err.value)
 
 
-@pytest.mark.parametrize("frame,x,y,code", [
-    (REL, nan, 8.5, mav.MAV_MISSION_INVALID_PARAM5_X),
-    (mav.MAV_FRAME_LOCAL_NED, nan, 1.0, mav.MAV_MISSION_INVALID_PARAM5_X),
-    (mav.MAV_FRAME_LOCAL_NED, 1.0, nan, mav.MAV_MISSION_INVALID_PARAM6_Y),
-])
+@pytest.mark.parametrize(
+    "frame,x,y,code",
+    [
+        (REL, nan, 8.5, mav.MAV_MISSION_INVALID_PARAM5_X),
+        (mav.MAV_FRAME_LOCAL_NED, nan, 1.0, mav.MAV_MISSION_INVALID_PARAM5_X),
+        (mav.MAV_FRAME_LOCAL_NED, 1.0, nan, mav.MAV_MISSION_INVALID_PARAM6_Y),
+    ],
+)
 def test_nan_coordinates_in_legacy_item_refused(frame, x, y, code):
     # MISSION_ITEM (float) can carry NaN x / y; MISSION_ITEM_INT cannot, and the client refuses to send it.
     server, clock, link, client = setup()
@@ -286,6 +321,7 @@ def test_empty_count_clears_the_mission():
 
 def test_long_statustext_is_chunked_and_joined():
     from common.link.statustext import statustext
+
     text = "x" * 49 + "y" * 51  # 100 bytes: two full chunks and an empty closing one
     msgs = [wire(m, (1, 1)) for m in statustext(4, text)]
     assert [len(m.text) for m in msgs] == [50, 50, 0] and len({m.id for m in msgs}) == 1 and msgs[0].id != 0

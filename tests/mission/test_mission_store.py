@@ -1,4 +1,5 @@
 """The mission kept across restarts: saved whole, reloaded only if every item still passes the upload checks."""
+
 import json
 
 from pymavlink.dialects.v20 import common as mav
@@ -11,9 +12,11 @@ REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 
 
 def _items():
-    return (MissionItem(0, REL, mav.MAV_CMD_NAV_TAKEOFF, z=2.0, x=DEFAULT_HOME.lat_deg, y=DEFAULT_HOME.lon_deg),
-            MissionItem(1, mav.MAV_FRAME_LOCAL_NED, mav.MAV_CMD_NAV_WAYPOINT, x=3.0, y=4.0, z=-2.0),
-            MissionItem(2, mav.MAV_FRAME_MISSION, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH))
+    return (
+        MissionItem(0, REL, mav.MAV_CMD_NAV_TAKEOFF, z=2.0, x=DEFAULT_HOME.lat_deg, y=DEFAULT_HOME.lon_deg),
+        MissionItem(1, mav.MAV_FRAME_LOCAL_NED, mav.MAV_CMD_NAV_WAYPOINT, x=3.0, y=4.0, z=-2.0),
+        MissionItem(2, mav.MAV_FRAME_MISSION, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH),
+    )
 
 
 def test_saved_mission_loads_back_equal_and_a_cleared_one_stays_cleared(tmp_path):

@@ -1,4 +1,5 @@
 """Rotor commands from HIL_ACTUATOR_CONTROLS: scaling, clamping, bad values, disarm and staleness."""
+
 import math
 
 from sitl.actuators import SAFETY_ARMED, MotorInput

@@ -1,4 +1,5 @@
 """Pacing of simulated time on the wall clock, and the lockstep gate."""
+
 import pytest
 
 from sitl.clock import LockstepGate, Pacer

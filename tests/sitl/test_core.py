@@ -1,4 +1,5 @@
 """The simulator core: initial states, datagrams in (good, bad, truncated), stepping."""
+
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -9,8 +10,9 @@ AP = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
 
 
 def _actuators(time_usec: int, level: float, armed: bool = True) -> bytes:
-    return mavlink.MAVLink_hil_actuator_controls_message(time_usec, [level] * 4 + [0.0] * 12,
-                                                         128 if armed else 0, 0).pack(AP)
+    return mavlink.MAVLink_hil_actuator_controls_message(
+        time_usec, [level] * 4 + [0.0] * 12, 128 if armed else 0, 0
+    ).pack(AP)
 
 
 def test_default_start_is_landed_with_the_load_on_the_ground_and_cable_slack():
@@ -87,12 +89,17 @@ def test_cpu_option_pins_the_simulator_and_a_bad_core_is_refused():
 
     cpus = allowed_cpus()
     assert cpu_for_instance(len(cpus) + 1) == cpus[1 % len(cpus)]
-    code = ("import os, sys; from common.cpu import pin_to_cpu; pin_to_cpu(int(sys.argv[1])); "
-            "print(sorted(os.sched_getaffinity(0)))")
+    code = (
+        "import os, sys; from common.cpu import pin_to_cpu; pin_to_cpu(int(sys.argv[1])); "
+        "print(sorted(os.sched_getaffinity(0)))"
+    )
     out = subprocess.run([sys.executable, "-c", code, str(cpus[-1])], capture_output=True, text=True, timeout=30)
     assert out.stdout.strip() == f"[{cpus[-1]}]"
-    bad = subprocess.run([sys.executable, "-m", "sitl", "--cpu", str(max(cpus) + 64), "--duration", "0.01"],
-                         capture_output=True, text=True, timeout=30)
+    bad = subprocess.run(
+        [sys.executable, "-m", "sitl", "--cpu", str(max(cpus) + 64), "--duration", "0.01"],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert bad.returncode != 0 and "cannot run on that core" in bad.stderr
     assert os.sched_getaffinity(0) == set(cpus)  # this process untouched
-

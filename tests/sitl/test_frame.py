@@ -1,4 +1,5 @@
 """The per-period datagram: message order, rates, wire frames and simulated time."""
+
 import math
 
 import pytest
@@ -31,7 +32,7 @@ def test_first_frame_has_heartbeat_swing_cable_and_position_last():
 def test_heartbeat_each_sim_second_cable_truth_at_its_rate():
     core = SimCore(SimOptions(cable_rate=50.0))
     seen = {}
-    for step in range(2001):
+    for _ in range(2001):
         for kind in _kinds(_parse(core.frame())):
             seen.setdefault(kind, []).append(core.t_us)
         core.advance()
@@ -47,8 +48,9 @@ def test_no_load_no_swing_or_cable_messages():
 
 def test_values_are_converted_to_ned_frd_and_stamped_with_sim_time():
     core = SimCore(SimOptions(scenario="hover", ground=False))
-    core.plant.reset(pos=(1.0, 2.0, 3.0), vel=(0.1, 0.2, 0.3), euler=(0.1, 0.2, 0.3), rates=(0.01, 0.02, 0.03),
-                     swing=(0.2, -0.1))
+    core.plant.reset(
+        pos=(1.0, 2.0, 3.0), vel=(0.1, 0.2, 0.3), euler=(0.1, 0.2, 0.3), rates=(0.01, 0.02, 0.03), swing=(0.2, -0.1)
+    )
     core.t_us = 1_234_000
     msgs = _by_kind(core.frame())
     pos, att = msgs["LOCAL_POSITION_NED"], msgs["ATTITUDE"]

@@ -1,4 +1,5 @@
 """Command-line options of the simulator."""
+
 import math
 
 import pytest
@@ -13,8 +14,32 @@ def test_defaults_are_lockstep_real_time_on_the_ground_at_1khz():
 
 
 def test_instance_rates_physics_and_angles_in_degrees():
-    opts = parse(["-i", "3", "--rate", "400", "--load-mass", "0.2", "--cable-k", "12", "--scenario", "case2",
-                  "--swing", "10", "-20", "--yaw", "90", "--speed", "max", "--swing-pulse", "5", "1", "2", "2"])
+    opts = parse(
+        [
+            "-i",
+            "3",
+            "--rate",
+            "400",
+            "--load-mass",
+            "0.2",
+            "--cable-k",
+            "12",
+            "--scenario",
+            "case2",
+            "--swing",
+            "10",
+            "-20",
+            "--yaw",
+            "90",
+            "--speed",
+            "max",
+            "--swing-pulse",
+            "5",
+            "1",
+            "2",
+            "2",
+        ]
+    )
     assert opts.port == 4563 and opts.period_us == 2500 and opts.speed is None
     assert opts.load_mass == 0.2 and opts.cable_k == 12.0
     assert opts.swing == pytest.approx((math.radians(10), math.radians(-20)))
@@ -22,8 +47,18 @@ def test_instance_rates_physics_and_angles_in_degrees():
     assert opts.swing_pulses == ((5.0, 1.0, 2.0, 2.0),)
 
 
-@pytest.mark.parametrize("argv", [["--speed", "0"], ["--speed", "fast"], ["--free-run", "--speed", "max"],
-                                  ["--load-mass", "-1"], ["--rate", "2000"], ["--instance", "-1"], ["--scenario", "moon"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--speed", "0"],
+        ["--speed", "fast"],
+        ["--free-run", "--speed", "max"],
+        ["--load-mass", "-1"],
+        ["--rate", "2000"],
+        ["--instance", "-1"],
+        ["--scenario", "moon"],
+    ],
+)
 def test_bad_options_are_refused(argv, capsys):
     with pytest.raises(SystemExit) as exc:
         parse(argv)

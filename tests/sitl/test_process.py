@@ -1,4 +1,5 @@
 """`python -m sitl` as a real process over loopback UDP, driven by this test speaking the wire contract."""
+
 import csv
 import socket
 import subprocess
@@ -11,8 +12,12 @@ BASE = 190  # instances 190.. keep clear of other suites' ports
 
 
 def _start(instance: int, *args: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "sitl", "--instance", str(instance), *args],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "sitl", "--instance", str(instance), *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _stop(proc: subprocess.Popen) -> str:
@@ -96,8 +101,20 @@ def test_lockstep_silent_until_greeted_one_period_per_answer_resend_and_bad_inpu
 def test_free_run_advances_without_answers_and_stops_motors_when_commands_stop(tmp_path):
     inst = BASE + 1
     log = tmp_path / "truth.csv"
-    proc = _start(inst, "--free-run", "--speed", "2", "--scenario", "hover", "--truth-log", str(log),
-                  "--truth-rate", "50", "--duration", "3")
+    proc = _start(
+        inst,
+        "--free-run",
+        "--speed",
+        "2",
+        "--scenario",
+        "hover",
+        "--truth-log",
+        str(log),
+        "--truth-rate",
+        "50",
+        "--duration",
+        "3",
+    )
     peer = Peer(inst)
     try:
         _wait_bound(peer, proc)
@@ -127,8 +144,9 @@ def test_a_taken_port_is_a_clear_error_not_a_traceback():
     taken = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     taken.bind(("127.0.0.1", 4560 + inst))
     try:
-        run = subprocess.run([sys.executable, "-m", "sitl", "--instance", str(inst)], capture_output=True,
-                             text=True, timeout=60)
+        run = subprocess.run(
+            [sys.executable, "-m", "sitl", "--instance", str(inst)], capture_output=True, text=True, timeout=60
+        )
     finally:
         taken.close()
     assert run.returncode == 1
