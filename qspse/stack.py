@@ -7,6 +7,7 @@ grace period) when it is closed, also on Ctrl-C or SIGTERM of the parent (`handl
 
 from __future__ import annotations
 
+import os
 import random
 import signal
 import socket
@@ -20,6 +21,14 @@ from common.cpu import allowed_cpus, cpu_for_instance
 from common.ports import Ports
 
 STOP_GRACE_S = 10.0  #: wall seconds a child gets to exit after SIGTERM before SIGKILL
+
+
+def child_env(**extra: str) -> dict[str, str]:
+    """The environment for a Python child whose output someone reads while it runs: this process's
+    environment, unbuffered output (PYTHONUNBUFFERED=1: without it a child's stdout into a pipe or a
+    file is block-buffered, and a line it printed arrives only when 8 KiB have piled up or it exits),
+    plus `extra`."""
+    return {**os.environ, "PYTHONUNBUFFERED": "1", **extra}
 
 
 def port_free(port: int) -> bool:
@@ -125,7 +134,11 @@ class Stack:
                 log = open(self.folder / f"{name}.log", "w")
                 self._logs.append(log)
                 self.procs[name] = subprocess.Popen(
-                    [sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL
+                    [sys.executable, *argv],
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                    stdin=subprocess.DEVNULL,
+                    env=child_env(),
                 )
         except BaseException:
             self.stop()

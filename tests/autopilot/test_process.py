@@ -9,6 +9,10 @@ from common.modes import Mode
 NAN = math.nan
 ATTITUDE, AUTOPILOT_VERSION, HOME_POSITION = 30, 148, 242
 SETPOINT_MASK = 0b0000_1100_0000_0000  # position, velocity, acceleration; ignore yaw and yaw rate
+#: wall s to wait for a state: generous, as a loaded 2-core machine needs; a wait ends when the state is reached,
+#: and what is asserted is the state (simulated-time figures come from c.run_sim)
+WALL = 120.0
+LONG = 600.0  #: wall s for a whole flight phase (takeoff, landing, a mission)
 
 
 def test_identity_telemetry_and_bad_input(stack):
@@ -25,7 +29,7 @@ def test_identity_telemetry_and_bad_input(stack):
             {"AUTOPILOT_VERSION", "HOME_POSITION", "SYS_STATUS", "EXTENDED_SYS_STATE", "GLOBAL_POSITION_INT"}
             <= set(c.last)
         ),
-        5.0,
+        WALL,
     )
     assert c.last["AUTOPILOT_VERSION"].capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
     assert c.last["EXTENDED_SYS_STATE"].landed_state == M.MAV_LANDED_STATE_ON_GROUND
@@ -39,11 +43,11 @@ def test_identity_telemetry_and_bad_input(stack):
     # unknown command: UNSUPPORTED; garbage: the autopilot stays up and keeps answering
     assert c.command(M.MAV_CMD_DO_FLIGHTTERMINATION, 1.0) == M.MAV_RESULT_UNSUPPORTED
     c.sock.sendto(b"\xfd\x30garbage" * 10, c.dst)
-    assert c.wait(lambda: any("Bad MAVLink data" in t for t in c.texts), 3.0)
+    assert c.wait(lambda: any("Bad MAVLink data" in t for t in c.texts), WALL)
     assert c.command(M.MAV_CMD_DO_SET_MODE, 1.0, 4.0, 99.0) == M.MAV_RESULT_DENIED
-    assert c.wait(lambda: any("unknown PX4 mode" in t for t in c.texts), 3.0)
+    assert c.wait(lambda: any("unknown PX4 mode" in t for t in c.texts), WALL)
     assert c.command(M.MAV_CMD_DO_SET_MODE, 1.0, 4.0, 3.0) == M.MAV_RESULT_ACCEPTED
-    assert c.wait(lambda: c.mode == Mode.LOITER.custom_mode, 5.0)
+    assert c.wait(lambda: c.mode == Mode.LOITER.custom_mode, WALL)
 
 
 def test_message_interval_changes_rates_on_sim_time(stack):
@@ -66,15 +70,15 @@ def test_message_interval_changes_rates_on_sim_time(stack):
 def test_takeoff_offboard_failsafe_land(stack):
     c = stack
     assert c.command(M.MAV_CMD_REQUEST_MESSAGE, HOME_POSITION) == M.MAV_RESULT_ACCEPTED
-    assert c.wait(lambda: "HOME_POSITION" in c.last, 5.0)
+    assert c.wait(lambda: "HOME_POSITION" in c.last, WALL)
     home_amsl = c.last["HOME_POSITION"].altitude * 1e-3
     home_z = -c.last["HOME_POSITION"].z
     assert c.command(M.MAV_CMD_DO_SET_MODE, 1.0, 6.0, 0.0) == M.MAV_RESULT_TEMPORARILY_REJECTED  # no stream
     assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == M.MAV_RESULT_ACCEPTED
     assert c.command(M.MAV_CMD_NAV_TAKEOFF, NAN, 0, 0, NAN, NAN, NAN, home_amsl + 2.0) == M.MAV_RESULT_ACCEPTED
-    assert c.wait(lambda: c.mode == Mode.TAKEOFF.custom_mode, 5.0)
-    assert c.wait(lambda: c.mode == Mode.LOITER.custom_mode, 60.0), c.texts
-    c.run_sim(3.0)
+    assert c.wait(lambda: c.mode == Mode.TAKEOFF.custom_mode, WALL)
+    assert c.wait(lambda: c.mode == Mode.LOITER.custom_mode, LONG), c.texts
+    c.run_sim(3.0, timeout=LONG)
     x, y, z = c.enu()
     assert abs(z - home_z - 2.0) < 0.15 and math.hypot(x, y) < 0.15  # hovering 2 m above home, load lifted
     assert c.last["EXTENDED_SYS_STATE"].landed_state == M.MAV_LANDED_STATE_IN_AIR
@@ -90,17 +94,17 @@ def test_takeoff_offboard_failsafe_land(stack):
 
     c.wait(lambda: False, 0.3, every=stream)
     assert c.command(M.MAV_CMD_DO_SET_MODE, 1.0, 6.0, 0.0, every=stream) == M.MAV_RESULT_ACCEPTED
-    c.run_sim(8.0, every=stream)
+    c.run_sim(8.0, every=stream, timeout=LONG)
     assert c.mode == Mode.OFFBOARD.custom_mode
     x, y, z = c.enu()
     assert math.dist((x, y, z), (1.5, 1.0, home_z + 2.5)) < 0.2
     # stream stops: after the timeout on both clocks the vehicle holds where it is
-    assert c.wait(lambda: c.mode == Mode.LOITER.custom_mode, 10.0)
+    assert c.wait(lambda: c.mode == Mode.LOITER.custom_mode, WALL)
     assert any("offboard" in t and "lost" in t for t in c.texts)
-    c.run_sim(2.0)
+    c.run_sim(2.0, timeout=LONG)
     assert math.dist(c.enu(), (1.5, 1.0, home_z + 2.5)) < 0.3
     assert c.command(M.MAV_CMD_NAV_LAND, 0, 0, 0, NAN, NAN, NAN, NAN) == M.MAV_RESULT_ACCEPTED
-    assert c.wait(lambda: not c.armed, 90.0), (
+    assert c.wait(lambda: not c.armed, LONG), (
         c.texts,
         c.enu(),
         c.last["EXTENDED_SYS_STATE"].landed_state,
@@ -127,7 +131,7 @@ def upload_mission(c, items):
             sent.add(req.seq)
             c.send(items[req.seq])
 
-    assert c.wait(lambda: "MISSION_ACK" in c.last, 10.0, every=answer)
+    assert c.wait(lambda: "MISSION_ACK" in c.last, WALL, every=answer)
     return c.last["MISSION_ACK"].type
 
 
@@ -141,7 +145,7 @@ def test_parameters_and_mission(stack):
             "PARAM_VALUE" in c.last
             and len({m.param_id for m in c.log if m.get_type() == "PARAM_VALUE"}) == c.last["PARAM_VALUE"].param_count
         ),
-        10.0,
+        WALL,
     )
     names = {m.param_id for m in c.log if m.get_type() == "PARAM_VALUE"}
     assert {"MIS_TAKEOFF_ALT", "COM_OF_LOSS_T", "QSP_CTRL"} <= names
@@ -150,12 +154,12 @@ def test_parameters_and_mission(stack):
         lambda: any(
             m.get_type() == "PARAM_VALUE" and m.param_id == "MIS_TAKEOFF_ALT" and m.param_value == 1.5 for m in c.log
         ),
-        5.0,
+        WALL,
     )
     home_z = -c.last["LOCAL_POSITION_NED"].z
     assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == M.MAV_RESULT_ACCEPTED
     assert c.command(M.MAV_CMD_NAV_TAKEOFF, NAN, 0, 0, NAN, NAN, NAN, NAN) == M.MAV_RESULT_ACCEPTED
-    assert c.wait(lambda: c.mode == Mode.LOITER.custom_mode, 60.0), c.texts
+    assert c.wait(lambda: c.mode == Mode.LOITER.custom_mode, LONG), c.texts
     assert abs(c.enu()[2] - home_z - 1.5) < 0.15  # the parameter's takeoff altitude
     # a mission: takeoff to 2 m, a waypoint 2 m east / 1 m north, land there
     lat, lon, _ = local_to_global(2.0, 1.0, 0.0, DEFAULT_HOME)
@@ -169,14 +173,14 @@ def test_parameters_and_mission(stack):
     ]
     assert upload_mission(c, items) == M.MAV_MISSION_ACCEPTED
     assert c.command(M.MAV_CMD_MISSION_START, 0, 0) == M.MAV_RESULT_ACCEPTED
-    assert c.wait(lambda: c.mode == Mode.MISSION.custom_mode, 5.0)
+    assert c.wait(lambda: c.mode == Mode.MISSION.custom_mode, WALL)
     closest = [1e9]
 
     def track():
         if "LOCAL_POSITION_NED" in c.last:
             closest[0] = min(closest[0], math.dist(c.enu(), (2.0, 1.0, 2.0)))
 
-    assert c.wait(lambda: not c.armed, 120.0, every=track), c.texts
+    assert c.wait(lambda: not c.armed, LONG, every=track), c.texts
     reached = [m.seq for m in c.log if m.get_type() == "MISSION_ITEM_REACHED"]
     assert sorted(set(reached)) == [0, 1, 2]
     assert closest[0] < 0.35

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from qspse.stack import free_instance
+from qspse.stack import child_env, free_instance
 
 
 @pytest.fixture(scope="session")

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from gcs.flight_log import read_tlog
-from qspse.stack import free_instance
+from qspse.stack import child_env, free_instance
 
 
 def test_ctrl_c_stops_the_demo_and_its_processes(tmp_path):
@@ -18,6 +18,7 @@ def test_ctrl_c_stops_the_demo_and_its_processes(tmp_path):
         stderr=subprocess.STDOUT,
         text=True,
         start_new_session=True,
+        env=child_env(),  # else its lines reach the pipe only when it exits
     )
     try:
         lines = []
@@ -28,7 +29,7 @@ def test_ctrl_c_stops_the_demo_and_its_processes(tmp_path):
         pids = [int(p) for p in Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()]
         assert len(pids) == 2, "".join(lines)
         os.killpg(proc.pid, signal.SIGINT)
-        rest = proc.communicate(timeout=30)[0]
+        rest = proc.communicate(timeout=120)[0]
         assert proc.returncode == 130, "".join(lines) + rest
         assert "interrupted" in rest
         assert not [

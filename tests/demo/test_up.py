@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from gcs.vehicle import Vehicle
-from qspse.stack import free_instance
+from qspse.stack import child_env, free_instance
 
 
 def _children(pid: int) -> list[int]:
@@ -34,6 +34,7 @@ def test_up_answers_and_stops_on_sigint(tmp_path):
         stderr=subprocess.STDOUT,
         text=True,
         start_new_session=True,
+        env=child_env(),  # else its lines reach the pipe only when it exits
     )
     try:
         lines = []
@@ -46,10 +47,10 @@ def test_up_answers_and_stops_on_sigint(tmp_path):
         children = _children(proc.pid)
         assert len(children) == 2
         vehicle = Vehicle.connect(f"udpout:127.0.0.1:{14580 + i}")
-        assert vehicle.wait_vehicle(10.0) == 1 + i
+        assert vehicle.wait_vehicle(120.0) == 1 + i  # wall s: generous, returns at the first heartbeat
         vehicle.close()
         os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the whole process group
-        rest = proc.communicate(timeout=30)[0]
+        rest = proc.communicate(timeout=120)[0]
         assert proc.returncode == 0, text + rest
         assert "stopped" in rest
         time.sleep(0.2)

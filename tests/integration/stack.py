@@ -15,7 +15,7 @@ from pathlib import Path
 from gcs.telemetry import mode_name
 from gcs.vehicle import Vehicle
 from qspse.stack import Stack as ProcessStack
-from qspse.stack import wait_heartbeat
+from qspse.stack import child_env, wait_heartbeat
 
 
 class Stack(ProcessStack):
@@ -33,7 +33,7 @@ class Stack(ProcessStack):
         """Start another `python argv...` with its output in <folder>/<name>.log; stopped by stop()."""
         log = open(self.folder / f"{name}.log", "w")
         self._logs.append(log)
-        self._extra.append(subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT))
+        self._extra.append(subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT, env=child_env()))
 
     def stop(self, grace: float = 10.0) -> dict[str, int]:
         """Stop the extra processes, then the simulator and the autopilot."""
@@ -49,9 +49,9 @@ class Stack(ProcessStack):
 
     def observer(self) -> Vehicle:
         """A GCS library client on the autopilot's API link (the CLI uses the GCS link)."""
-        return wait_heartbeat(self.ports.api_url, 30.0, self)
+        return wait_heartbeat(self.ports.api_url, 120.0, self)
 
-    def gcs(self, observer: Vehicle, *args: str, timeout: float = 240.0) -> tuple[int, str]:
+    def gcs(self, observer: Vehicle, *args: str, timeout: float = 600.0) -> tuple[int, str]:
         """Run `python -m gcs --url <GCS link> args...`, reading the observer meanwhile; (exit code, output)."""
         out = self.folder / f"gcs-{args[0]}.log"
         with open(out, "w") as f:
@@ -59,6 +59,7 @@ class Stack(ProcessStack):
                 [sys.executable, "-m", "gcs", "--url", self.ports.gcs_url, "--timeout", "30", *args],
                 stdout=f,
                 stderr=subprocess.STDOUT,
+                env=child_env(),
             )
             end = time.monotonic() + timeout
             while proc.poll() is None and time.monotonic() < end:

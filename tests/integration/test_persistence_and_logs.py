@@ -1,6 +1,10 @@
 """Parameters set over MAVLink are saved per instance and reloaded when the autopilot restarts."""
 
+from pathlib import Path
+
 from tests.integration.stack import Stack
+
+SQUARE = Path(__file__).parents[2] / "docs" / "examples" / "square.toml"
 
 
 def _value(out: str) -> float:
@@ -35,7 +39,6 @@ def test_a_saved_parameter_survives_an_autopilot_restart(tmp_path):
 
 
 def test_a_plain_autopilot_run_writes_its_tlog_to_the_data_dir(tmp_path):
-    import os
     import signal
     import subprocess
     import sys
@@ -43,20 +46,31 @@ def test_a_plain_autopilot_run_writes_its_tlog_to_the_data_dir(tmp_path):
 
     from pymavlink import mavutil
 
-    from qspse.stack import free_instance
+    from qspse.stack import child_env, free_instance
+
+    def heartbeats() -> int:
+        """HEARTBEATs in the tlog(s) written so far (flushed every 20 ms of wall time)."""
+        n = 0
+        for path in (tmp_path / "logs").glob(f"autopilot-{i}-*.tlog"):
+            log = mavutil.mavlink_connection(str(path))
+            while (msg := log.recv_match(type="HEARTBEAT")) is not None:
+                n += msg.get_type() == "HEARTBEAT"
+            log.close()
+        return n
 
     i = free_instance()
-    env = dict(os.environ, QSPSE_DATA_DIR=str(tmp_path))
     proc = subprocess.Popen(
         [sys.executable, "-m", "autopilot", "--instance", str(i)],
-        env=env,
+        env=child_env(QSPSE_DATA_DIR=str(tmp_path)),
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
     )
-    time.sleep(3.0)  # no simulator: it sends a HEARTBEAT on every link each wall second
+    end = time.monotonic() + 120.0  # no simulator: it sends a HEARTBEAT on every link each wall second
+    while heartbeats() < 3 and proc.poll() is None and time.monotonic() < end:
+        time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
-    out = proc.communicate(timeout=10)[0]
+    out = proc.communicate(timeout=60)[0]
     assert proc.returncode == 0, out
     logs = list((tmp_path / "logs").glob(f"autopilot-{i}-*.tlog"))
     assert len(logs) == 1, out
@@ -73,7 +87,7 @@ def test_an_uploaded_mission_survives_an_autopilot_restart(tmp_path):
 
     first = Stack(tmp_path / "run").start()
     try:
-        code, out = first.gcs(first.observer(), "mission", "upload", "docs/examples/square.toml")
+        code, out = first.gcs(first.observer(), "mission", "upload", str(SQUARE))
         assert code == 0, out
     finally:
         first.stop()
@@ -83,7 +97,7 @@ def test_an_uploaded_mission_survives_an_autopilot_restart(tmp_path):
         assert code == 0, out
     finally:
         second.stop()
-    sent, back = load_mission("docs/examples/square.toml"), load_mission(tmp_path / "back.toml")
+    sent, back = load_mission(SQUARE), load_mission(tmp_path / "back.toml")
     assert [(i.command, i.frame) for i in back.items] == [(i.command, i.frame) for i in sent.items]
     for a, b in zip(sent.items, back.items):
         assert abs(a.x - b.x) < 1e-6 and abs(a.y - b.y) < 1e-6 and abs(a.z - b.z) < 1e-3

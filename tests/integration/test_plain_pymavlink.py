@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from qspse.stack import child_env
+
 CLIENT = Path(__file__).with_name("plain_pymavlink_client.py")
 
 
@@ -14,8 +16,9 @@ def test_plain_pymavlink_client_takes_off_goes_and_lands(make_stack):
         [sys.executable, str(CLIENT), str(stack.ports.gcs), "1.5", "-1.0"],
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=600,
         cwd="/",
+        env=child_env(),
     )
     assert run.returncode == 0, run.stdout + run.stderr + stack.log("autopilot")[-2000:]
     assert run.stdout.splitlines()[-1] == "OK"

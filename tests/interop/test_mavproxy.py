@@ -21,6 +21,7 @@ import pytest
 from autopilot.param_binding import register_gains
 from autopilot.params import ParamStore
 from common.geo import DEFAULT_HOME, local_to_global
+from qspse.stack import child_env
 
 #: the script pip installed beside this interpreter (a venv's or pyenv's bin), else on PATH
 MAVPROXY = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent)) or shutil.which("mavproxy.py")
@@ -30,6 +31,7 @@ SPEED = "4"  #: lockstep speed: MAVProxy's FTP, parameter and mission retries ar
 ALT = 3.0  #: m above home, every item
 WAYPOINTS = ((10.0, 0.0), (10.0, 10.0), (0.0, 10.0))  #: (north, east) m from home
 ACCEPT = 1.0  #: m, each waypoint's acceptance radius (param2); the vehicle must pass within it (3-D)
+WAIT = 180.0  #: wall s for each MAVProxy step: generous, a loaded machine must not fail it; a pass takes far less
 
 
 def wpl_file(path: Path) -> Path:
@@ -65,6 +67,7 @@ class MavProxy:
             stderr=subprocess.STDOUT,
             text=True,
             cwd=folder,
+            env=child_env(),  # else its output into the pipe is block-buffered and no line arrives in time
         )
         threading.Thread(target=self._read, daemon=True).start()
 
@@ -124,25 +127,25 @@ def test_mavproxy_fetches_params_loads_wpl_and_flies_the_mission(make_stack, tmp
     targets = [(e, n, ALT) for n, e in WAYPOINTS]
     mp = MavProxy(port, tmp_path)
     try:
-        mp.expect(r"Detected vehicle", 30, stack)
-        fetched = mp.expect(r"Received (\d+) parameters", 30, stack)
+        mp.expect(r"Detected vehicle", WAIT, stack)
+        fetched = mp.expect(r"Received (\d+) parameters", WAIT, stack)
         assert int(fetched.group(1)) == len(store)  # the whole list, without a MAVFTP wait (answered NAK at once)
         uploaded = wpl_file(tmp_path / "square.waypoints")
         mp.send(f"wp load {uploaded}")
-        mp.expect(r"MISSION_ACK: TYPE_MISSION: ACCEPTED", 30, stack)
+        mp.expect(r"MISSION_ACK: TYPE_MISSION: ACCEPTED", WAIT, stack)
         # `mode MISSION` fails inside MAVProxy 1.8.75 for PX4 vehicles (pymavlink's px4_map gives a tuple to
         # command_long_send); its `long` command sends the same DO_SET_MODE PX4 expects: custom, AUTO, MISSION
         mp.send("long DO_SET_MODE 1 4 4")
-        mp.expect(r"Mode: AUTO\.MISSION", 30, stack)
+        mp.expect(r"Mode: AUTO\.MISSION", WAIT, stack)
         mp.send("arm throttle")
-        mp.expect(r"^ARMED", 30, stack)
-        end = time.monotonic() + 90
+        mp.expect(r"^ARMED", WAIT, stack)
+        end = time.monotonic() + 600  # wall: a generous bound; the loop ends when it gets there
         while closest(truth(stack)[-200:], targets[-1]) > ACCEPT and time.monotonic() < end:
             stack.check()
             time.sleep(0.5)
         track = truth(stack)
         mp.send("wp list")
-        downloaded = Path(mp.expect(r"Saved 5 waypoints to (\S+)", 30, stack).group(1))
+        downloaded = Path(mp.expect(r"Saved 5 waypoints to (\S+)", WAIT, stack).group(1))
     finally:
         mp.close()
     misses = [closest(track, t) for t in targets]

@@ -58,7 +58,7 @@ async def fly(stack) -> dict:
     config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
     async with Mavsdk(config) as sdk:
         await sdk.add_any_connection(f"udpin://0.0.0.0:{stack.ports.api_remote}")
-        system = await sdk.first_autopilot(timeout_s=30.0)
+        system = await sdk.first_autopilot(timeout_s=120.0)
         assert system is not None, "MAVSDK found no autopilot"
         action, mission, offboard, telemetry = (
             ActionAsync(system),
@@ -70,10 +70,10 @@ async def fly(stack) -> dict:
         follower = asyncio.ensure_future(track.follow(telemetry))
         armed: list[bool] = []
         arm_watch = asyncio.ensure_future(_collect(telemetry.subscribe_armed(), armed))
-        await until(lambda: track.pos is not None, 30, "a position", stack)
+        await until(lambda: track.pos is not None, 120, "a position", stack)
         out["home"] = await telemetry.home()
         loop = asyncio.get_running_loop()
-        end = loop.time() + 20  # health builds up from SYS_STATUS (1 Hz), HOME_POSITION and the position
+        end = loop.time() + 120  # health builds up from SYS_STATUS (1 Hz), HOME_POSITION and the position
         while not (ok := await telemetry.health_all_ok()) and loop.time() < end:
             await asyncio.sleep(0.2)
         out["health_all_ok"] = ok
@@ -83,7 +83,7 @@ async def fly(stack) -> dict:
         out["takeoff_alt"] = await action.get_takeoff_altitude()
         await action.arm()
         await action.takeoff()
-        await until(lambda: track.pos[2] > TAKEOFF_ALT - 0.3, 60, "the takeoff altitude", stack)
+        await until(lambda: track.pos[2] > TAKEOFF_ALT - 0.3, 300, "the takeoff altitude", stack)
 
         items = []
         for n, e in WAYPOINTS:
@@ -106,7 +106,8 @@ async def fly(stack) -> dict:
             nonlocal finished
             finished = await mission.is_mission_finished()
 
-        for _ in range(2400):
+        end = loop.time() + 600  # wall: generous; the loop ends when the mission does
+        while loop.time() < end:
             await poll_finished()
             if finished:
                 break
@@ -120,7 +121,7 @@ async def fly(stack) -> dict:
         await offboard.set_position_ned(PositionNedYaw(here[1], here[0], -here[2], 0.0))
         await offboard.start()
         target_enu = (east, north, -down)
-        end = loop.time() + 60
+        end = loop.time() + 300
         while math.dist(track.pos, target_enu) > OFFBOARD_TOL and loop.time() < end:
             await offboard.set_position_ned(PositionNedYaw(north, east, down, 0.0))
             stack.check()
@@ -132,7 +133,7 @@ async def fly(stack) -> dict:
         await offboard.stop()
 
         await action.land()
-        await until(lambda: armed and not armed[-1], 120, "the disarm after landing", stack)
+        await until(lambda: armed and not armed[-1], 600, "the disarm after landing", stack)
         out["landed_pos"] = track.pos
         out["armed_seen"] = list(armed)
         follower.cancel()
@@ -148,7 +149,7 @@ async def _collect(gen, into: list) -> None:
 
 def test_mavsdk_flies_takeoff_mission_offboard_and_land(make_stack):
     stack = make_stack(SPEED)
-    out = asyncio.run(asyncio.wait_for(fly(stack), 240))
+    out = asyncio.run(asyncio.wait_for(fly(stack), 1800))
     home = out["home"]
     assert (
         abs(home.latitude_deg - DEFAULT_HOME.lat_deg) < 1e-6 and abs(home.longitude_deg - DEFAULT_HOME.lon_deg) < 1e-6

@@ -1,6 +1,7 @@
 """`python -m sitl` as a real process over loopback UDP, driven by this test speaking the wire contract."""
 
 import csv
+import re
 import socket
 import subprocess
 import sys
@@ -8,7 +9,10 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from qspse.stack import child_env
+
 BASE = 190  # instances 190.. keep clear of other suites' ports
+WALL_S = 120.0  #: wall s a child may take to reach a state: generous (a loaded 2-core machine), never a pass/fail time
 
 
 def _start(instance: int, *args: str) -> subprocess.Popen:
@@ -17,12 +21,13 @@ def _start(instance: int, *args: str) -> subprocess.Popen:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        env=child_env(),
     )
 
 
 def _stop(proc: subprocess.Popen) -> str:
     proc.terminate()
-    _, err = proc.communicate(timeout=10)
+    _, err = proc.communicate(timeout=60)
     return err
 
 
@@ -39,7 +44,7 @@ class Peer:
     def hello(self) -> None:
         self.sock.sendto(mavlink.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(self.mav), self.addr)
 
-    def frame(self, timeout: float = 5.0) -> list | None:
+    def frame(self, timeout: float = 30.0) -> list | None:
         self.sock.settimeout(timeout)
         try:
             data, _ = self.sock.recvfrom(4096)
@@ -57,8 +62,9 @@ class Peer:
 
 
 def _wait_bound(peer: Peer, proc: subprocess.Popen) -> None:
-    """Greet until the simulator answers (it binds a moment after start)."""
-    for _ in range(100):
+    """Greet until the simulator answers (it binds once its imports are done: seconds on a loaded machine)."""
+    end = time.monotonic() + WALL_S
+    while time.monotonic() < end and proc.poll() is None:
         peer.hello()
         if peer.frame(timeout=0.1) is not None:
             return
@@ -84,7 +90,7 @@ def test_lockstep_silent_until_greeted_one_period_per_answer_resend_and_bad_inpu
         assert times[-1] - times[0] == 49  # exactly one 1 ms period per answered frame
         assert all(b - a == 1 for a, b in zip(times, times[1:]))
         # no answer: the same frame comes again (a lost datagram recovers)
-        again = peer.frame(timeout=3.0)
+        again = peer.frame()
         assert again is not None and again[-1].time_boot_ms == frame[-1].time_boot_ms
         # garbage and a NaN command: the simulator stays up and keeps the lockstep going
         peer.send_raw(b"\xfd\x09garbage")
@@ -99,13 +105,15 @@ def test_lockstep_silent_until_greeted_one_period_per_answer_resend_and_bad_inpu
 
 
 def test_free_run_advances_without_answers_and_stops_motors_when_commands_stop(tmp_path):
+    """Commands flow until the frames read say 1.5 s of simulated time, then stop; the simulator runs on to
+    its duration alone, and the motors stop 0.5 s of simulated time after the last command arrived (the time
+    it logs, so a loaded machine that reads the frames late moves the moment, not the outcome)."""
     inst = BASE + 1
     log = tmp_path / "truth.csv"
+    duration = 4.0
     proc = _start(
         inst,
         "--free-run",
-        "--speed",
-        "2",
         "--scenario",
         "hover",
         "--truth-log",
@@ -113,30 +121,31 @@ def test_free_run_advances_without_answers_and_stops_motors_when_commands_stop(t
         "--truth-rate",
         "50",
         "--duration",
-        "3",
+        str(duration),
     )
     peer = Peer(inst)
     try:
         _wait_bound(peer, proc)
         hover = 746.0 / 1200.0
-        first = None
-        end = time.monotonic() + 0.5  # wall: 1 s of sim time at speed 2 with hover commands
-        while time.monotonic() < end:
-            frame = peer.frame()
-            first = first or frame[-1].time_boot_ms
+        frame = peer.frame()
+        while frame is not None and frame[-1].time_boot_ms < 1500:  # simulated time, as the frames carry it
             peer.answer(frame, hover)
-        last = first
+            frame = peer.frame()
+        last = frame[-1].time_boot_ms if frame else 0
         while (frame := peer.frame(timeout=2.0)) is not None:  # stop answering; it keeps running
             last = frame[-1].time_boot_ms
-        assert proc.wait(timeout=10) == 0
+        assert proc.wait(timeout=WALL_S) == 0
     finally:
         err = _stop(proc) if proc.poll() is None else proc.stderr.read()
-    assert last >= 2900  # ran to its 3 s duration without answers
-    assert "motors stopped" in err
+    assert last >= 1000 * duration - 100  # ran to its duration without answers
+    stopped = re.search(r"t=([\d.]+) s: no rotor commands for [\d.]+ s, motors stopped", err)
+    assert stopped, err
+    t_stop = float(stopped.group(1))
+    assert 2.0 - 0.05 <= t_stop <= duration - 1.0, err  # >= 0.5 s after the last command, and room to fall
     rows = list(csv.DictReader(open(log)))
     z = {round(float(r["t"]), 2): float(r["z"]) for r in rows}
     assert abs(z[1.0] - 2.0) < 0.3  # held up by the commands
-    assert z[2.9] < z[1.5] - 1.0  # falling once the motors stopped
+    assert z[round(t_stop + 0.9, 1)] < z[round(t_stop, 1)] - 1.0  # falling once the motors stopped
 
 
 def test_a_taken_port_is_a_clear_error_not_a_traceback():
@@ -145,7 +154,11 @@ def test_a_taken_port_is_a_clear_error_not_a_traceback():
     taken.bind(("127.0.0.1", 4560 + inst))
     try:
         run = subprocess.run(
-            [sys.executable, "-m", "sitl", "--instance", str(inst)], capture_output=True, text=True, timeout=60
+            [sys.executable, "-m", "sitl", "--instance", str(inst)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            env=child_env(),
         )
     finally:
         taken.close()
