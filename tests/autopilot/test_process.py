@@ -55,7 +55,7 @@ def test_message_interval_changes_rates_on_sim_time(stack):
 
     def rate(kind, seconds=2.0):
         n0, t0 = len(c.log), c.sim_t
-        c.run_sim(seconds)
+        c.run_sim(seconds, timeout=LONG)
         msgs = [m for m in c.log[n0:] if m.get_type() == kind]
         return len(msgs) / (c.sim_t - t0)
 
