@@ -1,4 +1,4 @@
-"""In-process speed (issue 6, goals 1 and 3): prints figures, asserts nothing.
+"""In-process speed of the closed loop and of the batched campaign path: prints figures, asserts nothing.
 
 1. Closed loop plant + NFTSMC, 1 kHz, case 1 (15 s): steps per second of the single-run path
    (`qspse.simulate.run`, recording every step) and of the bare loop (no recording; the

@@ -1,5 +1,5 @@
-"""Resident memory of the simulator and autopilot processes over a real-time flight (issue 6,
-goal 4): prints figures, asserts nothing.
+"""Resident memory of the simulator and autopilot processes over a real-time flight: prints figures,
+asserts nothing.
 
 Starts `python -m sitl` (lockstep, real time) and `python -m autopilot` on a free instance,
 takes off to 2 m with `python -m gcs takeoff 2 --wait`, hovers, and samples each process's

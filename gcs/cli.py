@@ -159,14 +159,21 @@ def cmd_trajectory(vehicle: Vehicle, args) -> int:
     return 0
 
 
+def _target(vehicle: Vehicle) -> int:
+    """The system id of the vehicle the commands go to (chosen when it was first heard)."""
+    if vehicle.target_system is None:
+        raise RuntimeError("no vehicle chosen yet (Vehicle.wait_vehicle)")
+    return vehicle.target_system
+
+
 def _missions(vehicle: Vehicle) -> MissionClient:
     """A mission-protocol client on the vehicle's connection."""
-    return MissionClient(vehicle.conn, vehicle.target_system, vehicle.target_component)
+    return MissionClient(vehicle.conn, _target(vehicle), vehicle.target_component)
 
 
 def _params(vehicle: Vehicle) -> ParamClient:
     """A parameter-protocol client on the vehicle's connection."""
-    return ParamClient(vehicle.conn, vehicle.target_system, vehicle.target_component)
+    return ParamClient(vehicle.conn, _target(vehicle), vehicle.target_component)
 
 
 def cmd_mission_upload(vehicle: Vehicle, args) -> int:

@@ -183,7 +183,7 @@ def read_tlog(path: str | Path, truth_rate: float = 100.0) -> FlightLog:
     modes: list[tuple[float, str, bool]] = []
     commands: list[tuple[float, int, tuple[float, ...]]] = []
     texts: list[tuple[float, int, str]] = []
-    home = None
+    home: tuple[float, float, float] | None = None
     counts: dict[str, int] = {}
     period_us, next_frame_us, frame_us = 1e6 / truth_rate, -math.inf, None
     swing: dict[str, float] = {}
@@ -243,7 +243,7 @@ def read_tlog(path: str | Path, truth_rate: float = 100.0) -> FlightLog:
         elif msgid == _STATUSTEXT and not sim:
             texts.append((ts, msg.severity, msg.text))
         elif msgid == _HOME:
-            home = tuple(frames.ned_to_enu((msg.x, msg.y, msg.z)))
+            home = frames.ned_to_enu((msg.x, msg.y, msg.z))
         elif msgid == _SETPOINT:
             c["sp"].add(ts, tuple(frames.ned_to_enu((msg.x, msg.y, msg.z))))
         elif msgid == _TARGET:
@@ -289,7 +289,7 @@ def _join(a: Series, b: Series) -> Series:
 
 def _dedupe(items: list) -> list:
     """Items without the immediate repeats a second link or a retry adds."""
-    out = []
+    out: list = []
     for item in items:
         if not out or out[-1][1:] != item[1:] or item[0] - out[-1][0] > 1.0:
             out.append(item)

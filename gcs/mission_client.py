@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import Any, TypeVar
 
 from pymavlink.dialects.v20 import common as mav
 
@@ -243,6 +244,9 @@ def run_exchange(
     return exchange
 
 
+E = TypeVar("E", bound=Exchange)
+
+
 class MissionClient:
     """Mission operations on one vehicle over a pymavlink connection; raises MissionError."""
 
@@ -257,9 +261,9 @@ class MissionClient:
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
         self.conn, self.clock, self.sleep = conn, clock, sleep
-        self._kw = {"target": (target_system, target_component), "timeout": timeout, "retries": retries}
+        self._kw: dict[str, Any] = {"target": (target_system, target_component), "timeout": timeout, "retries": retries}
 
-    def _run(self, exchange: Exchange) -> Exchange:
+    def _run(self, exchange: E) -> E:
         """Run an exchange; raise MissionError unless it succeeded."""
         run_exchange(self.conn, exchange, self.clock, self.sleep)
         if not exchange.ok:

@@ -70,7 +70,7 @@ def parse_wpl(text: str, where: str = "<wpl>") -> MissionFile:
     lines = text.splitlines()
     if not lines or not lines[0].strip().startswith(WPL_HEADER):
         raise MissionFileError(f"{where}:1: first line must be '{WPL_HEADER}'")
-    items = []
+    items: list[MissionItem] = []
     for n, line in enumerate(lines[1:], start=2):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
@@ -125,7 +125,7 @@ def parse_plan(text: str, where: str = "<plan>") -> MissionFile:
         raw = mission["items"]
     except (ValueError, KeyError, TypeError) as e:
         raise MissionFileError(f"{where}: not a QGC plan ({e})") from None
-    items = []
+    items: list[MissionItem] = []
     for n, it in enumerate(raw):
         if it.get("type") != "SimpleItem":
             raise MissionFileError(
@@ -136,11 +136,9 @@ def parse_plan(text: str, where: str = "<plan>") -> MissionFile:
             params = [_num(v) for v in it["params"]]
             if len(params) != 7:
                 raise ValueError(f"{len(params)} params, expected 7")
-            items.append(
-                MissionItem(
-                    len(items), int(it["frame"]), int(it["command"]), *params, int(bool(it.get("autoContinue", True)))
-                )
-            )
+            p1, p2, p3, p4, x, y, z = params
+            auto = int(bool(it.get("autoContinue", True)))
+            items.append(MissionItem(len(items), int(it["frame"]), int(it["command"]), p1, p2, p3, p4, x, y, z, auto))
         except (ValueError, KeyError, TypeError) as e:
             raise MissionFileError(f"{where}: item {n}: {e}") from None
     home = None
@@ -280,7 +278,10 @@ def _north_east_alt(it: MissionItem, home: Home | None) -> tuple[float, float, f
         raise MissionFileError(f"item {it.seq}: a global item needs the home position to go to TOML")
     if it.frame not in FRAMES_GLOBAL | {FRAME_LOCAL_NED}:
         raise MissionFileError(f"item {it.seq}: frame {it.frame} has no TOML form")
-    east, north, alt = item_position(it, home or DEFAULT_HOME)
+    position = item_position(it, home or DEFAULT_HOME)
+    if position is None:
+        raise MissionFileError(f"item {it.seq}: command {it.command} has no position")
+    east, north, alt = position
     return north, east, alt
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import Any
 
 from pymavlink.dialects.v20 import common as mav
 
@@ -156,7 +157,7 @@ class ParamClient:
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
         self.conn, self.clock, self.sleep = conn, clock, sleep
-        self._kw = {"target": (target_system, target_component), "timeout": timeout, "retries": retries}
+        self._kw: dict[str, Any] = {"target": (target_system, target_component), "timeout": timeout, "retries": retries}
         self.types: dict[str, int] = {}
 
     def _run(self, exchange: _ParamExchange) -> _ParamExchange:

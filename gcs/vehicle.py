@@ -11,6 +11,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
@@ -106,7 +107,7 @@ class Vehicle:
         if self.on_message is not None:
             self.on_message(msg)
 
-    def read(self, timeout: float) -> object | None:
+    def read(self, timeout: float) -> Any:  # a pymavlink message (untyped) or None
         """Wait up to timeout wall seconds for one message, fold it in and return it (None on timeout)."""
         self.tick()
         msg = self.conn.recv_match(blocking=timeout > 0.0, timeout=timeout)
@@ -157,7 +158,7 @@ class Vehicle:
                 return condition(self.telemetry)
         return True
 
-    def wait_message(self, kind: str, timeout: float = 2.0) -> object | None:
+    def wait_message(self, kind: str, timeout: float = 2.0) -> Any:  # a pymavlink message or None
         """The next message of a type (e.g. 'HOME_POSITION') within timeout wall s, or None."""
         end = self.clock() + timeout
         while self.clock() < end:
@@ -235,9 +236,11 @@ class Vehicle:
             if pending.resend_due(now):
                 pending.resent(now)
                 self._send_command(command, p, pending.confirmation, frame)
-        if check and pending.result != mavlink.MAV_RESULT_ACCEPTED:
-            raise CommandRejected(command, pending.result, self._last_statustext())
-        return pending.result
+        result = pending.result
+        assert result is not None  # the loop ends on a final ACK (or raises)
+        if check and result != mavlink.MAV_RESULT_ACCEPTED:
+            raise CommandRejected(command, result, self._last_statustext())
+        return result
 
     def _send_command(self, command: int, p: tuple[float, ...], confirmation: int, frame: int | None) -> None:
         """One COMMAND_LONG or COMMAND_INT on the wire."""

@@ -6,11 +6,12 @@ import argparse
 import importlib
 import pkgutil
 import sys
+from types import ModuleType
 
 import qspse.commands
 
 
-def _command_modules() -> dict[str, object]:
+def _command_modules() -> dict[str, ModuleType]:
     """Map subcommand name to its module (a module defines HELP, add_arguments, run)."""
     modules = {}
     for info in pkgutil.iter_modules(qspse.commands.__path__):

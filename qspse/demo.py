@@ -96,7 +96,8 @@ class DemoFlight:
 
     def _end(self, name: str, start: float, target: Vec3, tracking: bool = False) -> None:
         t = self.v.telemetry
-        self.phases.append(Phase(name, start, t.time_boot, tuple(float(c) for c in target), tracking))
+        x, y, z = target
+        self.phases.append(Phase(name, start, t.time_boot, (float(x), float(y), float(z)), tracking))
         err = float(np.linalg.norm(_enu(t) - np.array(target)))
         self.progress(f"{name}: done at t={t.time_boot:.1f} s, {err:.2f} m from the target")
 

@@ -32,7 +32,7 @@ class SimServer:
         self.truth = TruthLog(open(opts.truth_log, "w")) if opts.truth_log else None
         self._truth_every = max(1, round(opts.rate / opts.truth_rate))
         self._steps = 0
-        self._wall_start = None  #: wall clock at the first frame, s
+        self._wall_start: float | None = None  #: wall clock at the first frame, s
         self._end_us = round(opts.duration * 1e6) if opts.duration is not None else None
 
     def close(self) -> None:
@@ -60,9 +60,12 @@ class SimServer:
             self._recv()
 
     def _send(self, frame: bytes) -> None:
-        """Send a frame to the autopilot."""
+        """Send a frame to the autopilot (none before one has spoken)."""
+        peer = self.peer
+        if peer is None:
+            return
         try:
-            self.sock.sendto(frame, self.peer)
+            self.sock.sendto(frame, peer)
         except ConnectionRefusedError:  # a late ICMP error from an earlier send; the frame is re-sent if needed
             pass
 
@@ -115,7 +118,7 @@ class SimServer:
                 gate.sent(core.t_us, clock())
                 continue
             try:
-                if self._recv() and gate.answer(core.answered_us):
+                if self._recv() and core.answered_us is not None and gate.answer(core.answered_us):
                     continue
             except BlockingIOError:  # SO_RCVTIMEO expired
                 pass

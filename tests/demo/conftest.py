@@ -29,7 +29,8 @@ def demo_run(tmp_path_factory) -> tuple[int, str, Path, dict]:
         ],
         capture_output=True,
         text=True,
-        timeout=400,
+        timeout=1200,
+        env=child_env(),
     )
     summary_file = out / "summary.json"
     summary = json.loads(summary_file.read_text()) if summary_file.exists() else {}

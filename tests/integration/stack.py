@@ -33,7 +33,9 @@ class Stack(ProcessStack):
         """Start another `python argv...` with its output in <folder>/<name>.log; stopped by stop()."""
         log = open(self.folder / f"{name}.log", "w")
         self._logs.append(log)
-        self._extra.append(subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT, env=child_env()))
+        self._extra.append(
+            subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT, env=child_env())
+        )
 
     def stop(self, grace: float = 10.0) -> dict[str, int]:
         """Stop the extra processes, then the simulator and the autopilot."""
