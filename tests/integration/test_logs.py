@@ -34,9 +34,10 @@ def test_gcs_log_records_a_readable_tlog(make_stack, tmp_path):
 def test_a_killed_autopilot_leaves_a_tlog_read_to_its_last_message(make_stack):
     stack = make_stack()
     obs = stack.observer()
-    obs.pump(3.0)  # simulator frames at 1 kHz and telemetry are being logged
+    # 3 s of simulated time: 3000 simulator frames (1 kHz) and the telemetry logged, however slow the machine
+    assert obs.wait_until(lambda t: t.time_boot > 3.0, 60.0)
     os.kill(stack.procs["autopilot"].pid, signal.SIGKILL)
-    stack.procs["autopilot"].wait(timeout=10)
+    stack.procs["autopilot"].wait(timeout=60)
     msgs, used = _records(stack.tlog)
     assert len(msgs) > 1000
     assert used == stack.tlog.stat().st_size  # nothing lost or cut: the last message is whole
