@@ -18,7 +18,7 @@ def test_switching_controller_mid_hover_keeps_the_vehicle_up(make_stack):
     for value in SWITCHES:
         code, out = stack.gcs(obs, "param", "set", "QSP_CTRL", value)
         assert code == 0, out
-        end = time.monotonic() + 60.0
+        end = time.monotonic() + 600.0  # wall: a generous bound, the loop ends on vehicle time
         t0 = obs.telemetry.time_boot
         while obs.telemetry.time_boot < t0 + 6.0 and time.monotonic() < end:  # 6 s of vehicle time each
             obs.read(0.05)
