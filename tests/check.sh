@@ -15,7 +15,7 @@ case $what in all | fast) ;; *) echo "usage: bash tests/check.sh [all|fast] [pyt
 
 failed=()
 step() {
-    echo "+ $*"
+    echo "+ ${*@Q}"
     "$@" || failed+=("$*")
 }
 
