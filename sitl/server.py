@@ -1,4 +1,5 @@
 """The simulator process: SimCore wired to a UDP socket and the wall clock, lockstep or free-running."""
+
 from __future__ import annotations
 
 import logging
@@ -7,8 +8,8 @@ import socket
 import struct
 import time
 
-from sitl.clock import LockstepGate, Pacer
 from common.build import build_name
+from sitl.clock import LockstepGate, Pacer
 from sitl.core import SimCore
 from sitl.options import SimOptions
 from sitl.truth_log import TruthLog
@@ -31,7 +32,7 @@ class SimServer:
         self.truth = TruthLog(open(opts.truth_log, "w")) if opts.truth_log else None
         self._truth_every = max(1, round(opts.rate / opts.truth_rate))
         self._steps = 0
-        self._wall_start = None  #: wall clock at the first frame, s
+        self._wall_start: float | None = None  #: wall clock at the first frame, s
         self._end_us = round(opts.duration * 1e6) if opts.duration is not None else None
 
     def close(self) -> None:
@@ -59,9 +60,12 @@ class SimServer:
             self._recv()
 
     def _send(self, frame: bytes) -> None:
-        """Send a frame to the autopilot."""
+        """Send a frame to the autopilot (none before one has spoken)."""
+        peer = self.peer
+        if peer is None:
+            return
         try:
-            self.sock.sendto(frame, self.peer)
+            self.sock.sendto(frame, peer)
         except ConnectionRefusedError:  # a late ICMP error from an earlier send; the frame is re-sent if needed
             pass
 
@@ -75,8 +79,10 @@ class SimServer:
         if self._wall_start is None:
             return "no autopilot was heard"
         wall = time.monotonic() - self._wall_start
-        return (f"ran {self.core.t:.3f} s of simulated time in {wall:.3f} s wall: {self.core.t / wall:.2f}x real time, "
-                f"{self._steps} steps, {self._gate.resends} frames re-sent, {self.core.rejected} inputs refused")
+        return (
+            f"ran {self.core.t:.3f} s of simulated time in {wall:.3f} s wall: {self.core.t / wall:.2f}x real time, "
+            f"{self._steps} steps, {self._gate.resends} frames re-sent, {self.core.rejected} inputs refused"
+        )
 
     def _done(self) -> bool:
         """True once the requested simulated duration has been run."""
@@ -112,7 +118,7 @@ class SimServer:
                 gate.sent(core.t_us, clock())
                 continue
             try:
-                if self._recv() and gate.answer(core.answered_us):
+                if self._recv() and core.answered_us is not None and gate.answer(core.answered_us):
                     continue
             except BlockingIOError:  # SO_RCVTIMEO expired
                 pass
@@ -120,8 +126,12 @@ class SimServer:
                 self._send(frame)
                 gate.resent(clock())
                 if gate.resends <= 10 or gate.resends % 100 == 0:
-                    log.warning("t=%.3f s: no answer for %.1f s, frame sent again (%d so far)",
-                                core.t, RESEND_AFTER_S, gate.resends)
+                    log.warning(
+                        "t=%.3f s: no answer for %.1f s, frame sent again (%d so far)",
+                        core.t,
+                        RESEND_AFTER_S,
+                        gate.resends,
+                    )
 
     def run_free(self) -> None:
         """Step on the wall clock (times the speed factor) with the latest commands, whatever the autopilot does."""

@@ -1,5 +1,6 @@
 """`qspse up` starts both processes, the autopilot answers on its API link, Ctrl-C (SIGINT to the process group)
 stops everything."""
+
 import os
 import signal
 import subprocess
@@ -8,7 +9,7 @@ import time
 from pathlib import Path
 
 from gcs.vehicle import Vehicle
-from qspse.stack import free_instance
+from qspse.stack import child_env, free_instance
 
 
 def _children(pid: int) -> list[int]:
@@ -27,8 +28,14 @@ def _children(pid: int) -> list[int]:
 
 def test_up_answers_and_stops_on_sigint(tmp_path):
     i = free_instance()
-    proc = subprocess.Popen([sys.executable, "-m", "qspse.cli", "up", "--instance", str(i), "--logs", str(tmp_path)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "qspse.cli", "up", "--instance", str(i), "--logs", str(tmp_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+        env=child_env(),  # else its lines reach the pipe only when it exits
+    )
     try:
         lines = []
         for line in proc.stdout:
@@ -40,15 +47,18 @@ def test_up_answers_and_stops_on_sigint(tmp_path):
         children = _children(proc.pid)
         assert len(children) == 2
         vehicle = Vehicle.connect(f"udpout:127.0.0.1:{14580 + i}")
-        assert vehicle.wait_vehicle(10.0) == 1 + i
+        assert vehicle.wait_vehicle(120.0) == 1 + i  # wall s: generous, returns at the first heartbeat
         vehicle.close()
         os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the whole process group
-        rest = proc.communicate(timeout=30)[0]
+        rest = proc.communicate(timeout=120)[0]
         assert proc.returncode == 0, text + rest
         assert "stopped" in rest
         time.sleep(0.2)
-        assert not [c for c in children if os.path.exists(f"/proc/{c}") and "zombie" not in
-                    Path(f"/proc/{c}/status").read_text().lower()]
+        assert not [
+            c
+            for c in children
+            if os.path.exists(f"/proc/{c}") and "zombie" not in Path(f"/proc/{c}/status").read_text().lower()
+        ]
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -2,6 +2,7 @@
 
 The simulator and the autopilot are qspse.stack's (also behind `qspse up`); they run lockstep
 at --speed max unless a test says otherwise."""
+
 from __future__ import annotations
 
 import csv
@@ -14,15 +15,16 @@ from pathlib import Path
 from gcs.telemetry import mode_name
 from gcs.vehicle import Vehicle
 from qspse.stack import Stack as ProcessStack
-from qspse.stack import wait_heartbeat
+from qspse.stack import child_env, wait_heartbeat
 
 
 class Stack(ProcessStack):
     """qspse.stack's simulator + autopilot of one free instance, plus what the tests need: an observer
     on the API link, GCS CLI processes on the GCS link, the truth log, extra processes."""
 
-    def __init__(self, folder: Path, sim_args: tuple[str, ...] = (), ap_args: tuple[str, ...] = (),
-                 speed: str = "max") -> None:
+    def __init__(
+        self, folder: Path, sim_args: tuple[str, ...] = (), ap_args: tuple[str, ...] = (), speed: str = "max"
+    ) -> None:
         super().__init__(folder, speed=speed, sim_args=sim_args, ap_args=ap_args)
         self.i = self.instance  #: the instance number
         self._extra: list[subprocess.Popen] = []
@@ -31,7 +33,9 @@ class Stack(ProcessStack):
         """Start another `python argv...` with its output in <folder>/<name>.log; stopped by stop()."""
         log = open(self.folder / f"{name}.log", "w")
         self._logs.append(log)
-        self._extra.append(subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT))
+        self._extra.append(
+            subprocess.Popen([sys.executable, *argv], stdout=log, stderr=subprocess.STDOUT, env=child_env())
+        )
 
     def stop(self, grace: float = 10.0) -> dict[str, int]:
         """Stop the extra processes, then the simulator and the autopilot."""
@@ -47,14 +51,18 @@ class Stack(ProcessStack):
 
     def observer(self) -> Vehicle:
         """A GCS library client on the autopilot's API link (the CLI uses the GCS link)."""
-        return wait_heartbeat(self.ports.api_url, 30.0, self)
+        return wait_heartbeat(self.ports.api_url, 120.0, self)
 
-    def gcs(self, observer: Vehicle, *args: str, timeout: float = 240.0) -> tuple[int, str]:
+    def gcs(self, observer: Vehicle, *args: str, timeout: float = 600.0) -> tuple[int, str]:
         """Run `python -m gcs --url <GCS link> args...`, reading the observer meanwhile; (exit code, output)."""
         out = self.folder / f"gcs-{args[0]}.log"
         with open(out, "w") as f:
-            proc = subprocess.Popen([sys.executable, "-m", "gcs", "--url", self.ports.gcs_url, "--timeout", "30",
-                                     *args], stdout=f, stderr=subprocess.STDOUT)
+            proc = subprocess.Popen(
+                [sys.executable, "-m", "gcs", "--url", self.ports.gcs_url, "--timeout", "30", *args],
+                stdout=f,
+                stderr=subprocess.STDOUT,
+                env=child_env(),
+            )
             end = time.monotonic() + timeout
             while proc.poll() is None and time.monotonic() < end:
                 observer.read(0.02)

@@ -1,6 +1,7 @@
 """MAVProxy (mavproxy.py from PyPI, driven through its stdin) flies the real processes unchanged: its
 parameter fetch completes, it loads a QGC WPL 110 mission with the home line as item 0, sets
 AUTO.MISSION, arms, and the vehicle takes off and reaches every waypoint, the last one included."""
+
 from __future__ import annotations
 
 import csv
@@ -17,9 +18,10 @@ from pathlib import Path
 
 import pytest
 
-from common.geo import DEFAULT_HOME, local_to_global
 from autopilot.param_binding import register_gains
 from autopilot.params import ParamStore
+from common.geo import DEFAULT_HOME, local_to_global
+from qspse.stack import child_env
 
 #: the script pip installed beside this interpreter (a venv's or pyenv's bin), else on PATH
 MAVPROXY = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent)) or shutil.which("mavproxy.py")
@@ -29,12 +31,15 @@ SPEED = "4"  #: lockstep speed: MAVProxy's FTP, parameter and mission retries ar
 ALT = 3.0  #: m above home, every item
 WAYPOINTS = ((10.0, 0.0), (10.0, 10.0), (0.0, 10.0))  #: (north, east) m from home
 ACCEPT = 1.0  #: m, each waypoint's acceptance radius (param2); the vehicle must pass within it (3-D)
+WAIT = 180.0  #: wall s for each MAVProxy step: generous, a loaded machine must not fail it; a pass takes far less
 
 
 def wpl_file(path: Path) -> Path:
     """A QGC WPL 110 mission as MAVProxy writes one: home (GLOBAL, AMSL) as item 0, takeoff, the waypoints."""
-    rows = [f"0\t1\t0\t16\t0\t0\t0\t0\t{DEFAULT_HOME.lat_deg:.7f}\t{DEFAULT_HOME.lon_deg:.7f}\t{DEFAULT_HOME.alt_m:.2f}\t1",
-            f"1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t{ALT:.2f}\t1"]
+    rows = [
+        f"0\t1\t0\t16\t0\t0\t0\t0\t{DEFAULT_HOME.lat_deg:.7f}\t{DEFAULT_HOME.lon_deg:.7f}\t{DEFAULT_HOME.alt_m:.2f}\t1",
+        f"1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t{ALT:.2f}\t1",
+    ]
     for k, (n, e) in enumerate(WAYPOINTS, start=2):
         lat, lon, _ = local_to_global(e, n, 0.0, DEFAULT_HOME)
         rows.append(f"{k}\t0\t3\t16\t0\t{ACCEPT}\t0\t0\t{lat:.7f}\t{lon:.7f}\t{ALT:.2f}\t1")
@@ -57,7 +62,13 @@ class MavProxy:
         self.seen: list[str] = []
         self.proc = subprocess.Popen(
             [MAVPROXY, f"--master=udpin:127.0.0.1:{port}", f"--state-basedir={folder}"],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=folder)
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            cwd=folder,
+            env=child_env(),  # else its output into the pipe is block-buffered and no line arrives in time
+        )
         threading.Thread(target=self._read, daemon=True).start()
 
     def _read(self) -> None:
@@ -116,25 +127,25 @@ def test_mavproxy_fetches_params_loads_wpl_and_flies_the_mission(make_stack, tmp
     targets = [(e, n, ALT) for n, e in WAYPOINTS]
     mp = MavProxy(port, tmp_path)
     try:
-        mp.expect(r"Detected vehicle", 30, stack)
-        fetched = mp.expect(r"Received (\d+) parameters", 30, stack)
+        mp.expect(r"Detected vehicle", WAIT, stack)
+        fetched = mp.expect(r"Received (\d+) parameters", WAIT, stack)
         assert int(fetched.group(1)) == len(store)  # the whole list, without a MAVFTP wait (answered NAK at once)
         uploaded = wpl_file(tmp_path / "square.waypoints")
         mp.send(f"wp load {uploaded}")
-        mp.expect(r"MISSION_ACK: TYPE_MISSION: ACCEPTED", 30, stack)
+        mp.expect(r"MISSION_ACK: TYPE_MISSION: ACCEPTED", WAIT, stack)
         # `mode MISSION` fails inside MAVProxy 1.8.75 for PX4 vehicles (pymavlink's px4_map gives a tuple to
         # command_long_send); its `long` command sends the same DO_SET_MODE PX4 expects: custom, AUTO, MISSION
         mp.send("long DO_SET_MODE 1 4 4")
-        mp.expect(r"Mode: AUTO\.MISSION", 30, stack)
+        mp.expect(r"Mode: AUTO\.MISSION", WAIT, stack)
         mp.send("arm throttle")
-        mp.expect(r"^ARMED", 30, stack)
-        end = time.monotonic() + 90
+        mp.expect(r"^ARMED", WAIT, stack)
+        end = time.monotonic() + 600  # wall: a generous bound; the loop ends when it gets there
         while closest(truth(stack)[-200:], targets[-1]) > ACCEPT and time.monotonic() < end:
             stack.check()
             time.sleep(0.5)
         track = truth(stack)
         mp.send("wp list")
-        downloaded = Path(mp.expect(r"Saved 5 waypoints to (\S+)", 30, stack).group(1))
+        downloaded = Path(mp.expect(r"Saved 5 waypoints to (\S+)", WAIT, stack).group(1))
     finally:
         mp.close()
     misses = [closest(track, t) for t in targets]
