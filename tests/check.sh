@@ -19,7 +19,7 @@ step() {
     "$@" || failed+=("$*")
 }
 
-step lint-imports
+step "$PY" -c "import sys; from importlinter.cli import lint_imports_command; sys.exit(lint_imports_command())"
 step "$PY" -m ruff check .
 step "$PY" -m ruff format --check .
 step "$PY" -m mypy
