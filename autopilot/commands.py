@@ -14,6 +14,10 @@ from autopilot.telemetry import TelemetryScheduler
 
 FORCE_MAGIC = 21196  #: ARM_DISARM param2 that forces arming/disarming
 INT32_MAX = 2**31 - 1  #: COMMAND_INT x/y value meaning "not given"
+MSG_ID_MAX = 2**24 - 1  #: MAVLink 2 message ids are 24 bits
+MSG_ID_FIELD_MAX = 2**16 - 1  #: MESSAGE_INTERVAL carries the id in a uint16
+MIN_INTERVAL_US = 10_000  #: shortest stream interval granted (100 Hz); shorter requests are capped to it
+SEQ_MAX = 2**16 - 1  #: mission sequence numbers are uint16
 _GLOBAL_AMSL = (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT)
 _GLOBAL_REL = (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 
@@ -54,6 +58,18 @@ def cmd_from_message(msg) -> Cmd:
         return math.nan if v == INT32_MAX else v * scale
 
     return Cmd(msg.command, msg.param1, msg.param2, msg.param3, msg.param4, xy(msg.x), xy(msg.y), msg.z, msg.frame)
+
+
+def command_ack(msg, result: Result) -> M.MAVLink_command_ack_message:
+    """COMMAND_ACK with result for a COMMAND_LONG / COMMAND_INT message, to its sender."""
+    return M.MAVLink_command_ack_message(msg.command, int(result), 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+
+
+def whole_number(value: float, low: int, high: int) -> int | None:
+    """value as an int when it is a whole number in [low, high], else None (NaN, inf, fractions, out of range)."""
+    if not math.isfinite(value) or value != math.floor(value) or not low <= value <= high:
+        return None
+    return int(value)
 
 
 class CommandHandler:
@@ -99,9 +115,7 @@ class CommandHandler:
         c = cmd_from_message(msg)
         fn = self._table.get(c.command)
         result, extra = fn(c) if fn is not None else (Result.UNSUPPORTED, [])
-        ack = M.MAVLink_command_ack_message(c.command, int(result), 0, 0,
-                                            msg.get_srcSystem(), msg.get_srcComponent())
-        return [ack, *extra]
+        return [command_ack(msg, result), *extra]
 
     # ------------------------------------------------------------------ commands
     def _arm(self, c: Cmd) -> tuple[Result, list]:
@@ -122,10 +136,12 @@ class CommandHandler:
 
     def _takeoff(self, c: Cmd) -> tuple[Result, list]:
         z = self._z_enu(c)
+        if math.isinf(z):
+            return self.cmd.reject(Result.DENIED, f"Takeoff denied: altitude {c.z} is not finite")[0], []
         return self.cmd.takeoff(z if math.isfinite(z) else None, self.clocks.wall)[0], []
 
     def _set_mode(self, c: Cmd) -> tuple[Result, list]:
-        if not (math.isfinite(c.p1) and math.isfinite(c.p2) and math.isfinite(c.p3)):
+        if not all(math.isfinite(v) and abs(v) < 2**31 for v in (c.p1, c.p2, c.p3)):
             return self.cmd.reject(Result.DENIED, "Set mode: parameters not finite")[0], []
         if not int(c.p1) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             return self.cmd.reject(Result.DENIED, "Set mode: only custom (PX4) modes")[0], []
@@ -135,7 +151,15 @@ class CommandHandler:
         return self.cmd.set_mode(mode, self.clocks.wall)[0], []
 
     def _reposition(self, c: Cmd) -> tuple[Result, list]:
-        if c.frame in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED):
+        if math.isnan(c.x) != math.isnan(c.y):
+            return self.cmd.reject(Result.DENIED, "Reposition denied: give both horizontal coordinates or neither")[0], []
+        if math.isinf(c.x) or math.isinf(c.y) or math.isinf(c.z):
+            return self.cmd.reject(Result.DENIED, "Reposition denied: a coordinate is infinite")[0], []
+        local = c.frame in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED)
+        if not local and not math.isnan(c.x) and not (-90.0 <= c.x <= 90.0 and -180.0 <= c.y <= 180.0):
+            return self.cmd.reject(Result.DENIED,
+                                   f"Reposition denied: latitude {c.x:g} / longitude {c.y:g} out of range")[0], []
+        if local:
             east, north = c.y, c.x
         elif math.isfinite(c.x) and math.isfinite(c.y):
             east, north, _ = global_to_local(c.x, c.y, 0.0, self.origin)
@@ -147,40 +171,49 @@ class CommandHandler:
         return self.cmd.reposition((east, north, z), yaw, speed)[0], []
 
     def _change_speed(self, c: Cmd) -> tuple[Result, list]:
-        kind = int(c.p1) if math.isfinite(c.p1) else -1
+        kind = whole_number(c.p1, 0, 255)
+        kind = -1 if kind is None else kind
         return self.cmd.change_speed(kind, c.p2)[0], []
 
     def _mission_start(self, c: Cmd) -> tuple[Result, list]:
-        extra = []
+        extra: list = []
         if math.isfinite(c.p1) and c.p1 > 0:
-            ok, extra = self.mission_server.set_current(int(c.p1))
+            seq = whole_number(c.p1, 0, SEQ_MAX)
+            if seq is None:
+                return self.cmd.reject(Result.DENIED, f"Mission start: item {c.p1:g} is not a sequence number")[0], []
+            ok, extra = self.mission_server.set_current(seq)
             if not ok:
                 return Result.DENIED, extra
         return self.cmd.set_mode(Mode.MISSION, self.clocks.wall)[0], extra
 
     def _mission_current(self, c: Cmd) -> tuple[Result, list]:
-        if not math.isfinite(c.p1):
-            return self.cmd.reject(Result.DENIED, "Set mission current: item not finite")[0], []
-        ok, extra = self.mission_server.set_current(int(c.p1))
+        seq = whole_number(c.p1, 0, SEQ_MAX)
+        if seq is None:
+            return self.cmd.reject(Result.DENIED, f"Set mission current: item {c.p1:g} is not a sequence number")[0], []
+        ok, extra = self.mission_server.set_current(seq)
         return (Result.ACCEPTED if ok else Result.DENIED), extra
 
     def _set_interval(self, c: Cmd) -> tuple[Result, list]:
-        if not (math.isfinite(c.p1) and math.isfinite(c.p2)):
-            return self.cmd.reject(Result.DENIED, "Set interval: parameters not finite")[0], []
-        if self.sched.set_interval(int(c.p1), c.p2, self.clocks.now):
+        msg_id = whole_number(c.p1, 0, MSG_ID_MAX)
+        if msg_id is None or not (math.isfinite(c.p2) and -1.0 <= c.p2 <= INT32_MAX):
+            return self.cmd.reject(Result.DENIED, f"Set interval: message {c.p1:g}, interval {c.p2:g} us invalid")[0], []
+        interval = max(c.p2, MIN_INTERVAL_US) if c.p2 > 0 else c.p2
+        if self.sched.set_interval(msg_id, interval, self.clocks.now):
             return Result.ACCEPTED, []
-        return self.cmd.reject(Result.DENIED, f"Message {int(c.p1)} can't be streamed")[0], []
+        return self.cmd.reject(Result.DENIED, f"Message {msg_id} can't be streamed")[0], []
 
     def _get_interval(self, c: Cmd) -> tuple[Result, list]:
-        if not math.isfinite(c.p1):
-            return Result.DENIED, []
-        msg_id = int(c.p1)
-        return Result.ACCEPTED, [M.MAVLink_message_interval_message(msg_id, self.sched.interval_us(msg_id))]
+        msg_id = whole_number(c.p1, 0, MSG_ID_FIELD_MAX)
+        if msg_id is None:
+            return self.cmd.reject(Result.DENIED, f"Get interval: message id {c.p1:g} invalid")[0], []
+        interval = max(-1, min(INT32_MAX, self.sched.interval_us(msg_id)))
+        return Result.ACCEPTED, [M.MAVLink_message_interval_message(msg_id, interval)]
 
     def _request(self, c: Cmd) -> tuple[Result, list]:
-        if not math.isfinite(c.p1):
-            return self.cmd.reject(Result.DENIED, "Request message: id not finite")[0], []
-        return self._request_id(int(c.p1))
+        msg_id = whole_number(c.p1, 0, MSG_ID_MAX)
+        if msg_id is None:
+            return self.cmd.reject(Result.DENIED, f"Request message: id {c.p1:g} invalid")[0], []
+        return self._request_id(msg_id)
 
     def _request_id(self, msg_id: int) -> tuple[Result, list]:
         msgs = self.build(msg_id)

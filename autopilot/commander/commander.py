@@ -44,6 +44,7 @@ from autopilot.navigator.offboard import Offboard
 from autopilot.navigator.rtl import Rtl
 from autopilot.navigator.takeoff import MIN_TAKEOFF_ALT, Takeoff
 from autopilot.param_source import ParamSource, declared_defaults
+from common.mission_items import MAX_ALT_M, MAX_HOR_DIST_M
 from autopilot.status import Landed, Result, Setpoint, Severity, VehicleState
 from common.geo import Home
 from common.modes import Mode
@@ -114,6 +115,8 @@ class Commander:
         self._last_frame_wall = -math.inf
         self._last_t: float | None = None
         self._motors = Motors.OFF
+        self._sensor_lost = False  #: no valid simulator frame for the sensor timeout
+        self._control_fault = False  #: the control law's last output was not finite
 
     def reset(self) -> None:
         """Forget the vehicle (a restarted simulator): disarmed, on the ground, no home, no setpoint;
@@ -157,6 +160,19 @@ class Commander:
         """Refuse something: queue text as a WARNING STATUSTEXT and return (result, text)."""
         self.say(Severity.WARNING, text)
         return result, text
+
+    def target_refusal(self, target: Vec3) -> str | None:
+        """Why a target (m, ENU; NaN components mean "keep" and are not judged) can't be flown, or None:
+        infinite, beyond the hard limits (MAX_HOR_DIST_M, MAX_ALT_M about home) or outside the geofence."""
+        if any(math.isinf(v) for v in target):
+            return "a coordinate is infinite"
+        home = self.home or (0.0, 0.0, 0.0)
+        x, y, z = target
+        if math.isfinite(x) and math.isfinite(y) and math.hypot(x - home[0], y - home[1]) > MAX_HOR_DIST_M:
+            return f"{math.hypot(x - home[0], y - home[1]):.3g} m from home, beyond the {MAX_HOR_DIST_M:.0f} m limit"
+        if math.isfinite(z) and abs(z - home[2]) > MAX_ALT_M:
+            return f"{z - home[2]:.3g} m above home, beyond the {MAX_ALT_M:.0f} m limit"
+        return self.config.failsafe.fence_refusal(target, home)
 
     def configure(self, config: CommanderConfig) -> None:
         """Take new tunables (a parameter changed); the trajectory limits apply from the next target."""
@@ -261,7 +277,8 @@ class Commander:
     # ---------------------------------------------------------------- modes and commands
     def set_mode(self, mode: Mode, wall: float) -> tuple[Result, str]:
         """DO_SET_MODE; idempotent (re-entering the current mode changes nothing)."""
-        if mode == self.mode:
+        idle_mission = mode == Mode.MISSION and self.mission is not None and not self.mission.active
+        if mode == self.mode and not idle_mission:
             return Result.ACCEPTED, f"already {mode.label}"
         if mode == Mode.OFFBOARD:
             if not self.nav.offboard_fresh(self.now(), wall):
@@ -289,6 +306,10 @@ class Commander:
         home_z = home[2] if home is not None else (s.pos[2] if s is not None else 0.0)
         z = (home_z + self.config.navigator.takeoff_alt if z_target is None or not math.isfinite(z_target)
              else z_target)
+        xy = s.pos if s is not None else (math.nan, math.nan, 0.0)
+        refusal = self.target_refusal((xy[0], xy[1], z))
+        if refusal is not None:
+            return self.reject(Result.DENIED, f"Takeoff denied: {refusal}")
         if z < home_z + MIN_TAKEOFF_ALT:
             return self.reject(Result.DENIED, f"Takeoff denied: {z - home_z:.1f} m above home is too low")
         active = self.nav.active
@@ -344,6 +365,9 @@ class Commander:
         cur = ctx.gen.target if ctx.live else ctx.stop_or_pos()
         tgt = (pos[0] if math.isfinite(pos[0]) else cur[0], pos[1] if math.isfinite(pos[1]) else cur[1],
                pos[2] if math.isfinite(pos[2]) else cur[2])
+        refusal = self.target_refusal(pos)
+        if refusal is not None:
+            return self.reject(Result.DENIED, f"Reposition denied: {refusal}")
         self._activate(Mode.LOITER, Goto(tgt, yaw, speed))
         return Result.ACCEPTED, "reposition"
 
@@ -354,13 +378,18 @@ class Commander:
         offboard_lost = self.mode == Mode.OFFBOARD and not self.nav.offboard_fresh(now, wall)
         gcs_lost = self.gcs_link.lost(now, wall, c.gcs_timeout) if s is not None else fs.is_raised(Failsafe.GCS_LOSS)
         if s is not None and home is not None and self._airborne():
-            outside = c.outside_fence(s.pos, home)
+            outside = c.fence_will_breach(s.pos, s.vel, home)  # predictive: brake before the boundary
         else:  # not judged on the ground: a breach stays as it was
             outside = fs.is_raised(Failsafe.GEOFENCE)
-        decision = fs.update(FailsafeConditions(offboard_lost, gcs_lost, outside), c)
+        decision = fs.update(FailsafeConditions(offboard_lost, gcs_lost, outside, self._sensor_lost,
+                                                self._control_fault), c)
         for kind, action in decision.raised:
             self.say(Severity.CRITICAL, f"Failsafe: {REASON_TEXT[kind]}, {ACTION_TEXT[action]}")
-        if self._airborne():
+        if decision.action == FailsafeAction.TERMINATE and self.armed:
+            self._disarm("Flight terminated: motors off")
+        elif self.armed and not self._airborne() and any(k == Failsafe.SENSOR_LOSS for k, _ in decision.raised):
+            self._disarm("Disarmed: simulator data lost on the ground")
+        elif self._airborne():
             if decision.action == FailsafeAction.LAND:
                 self.land()
             elif decision.action == FailsafeAction.RTL and self.home is not None:
@@ -369,6 +398,29 @@ class Commander:
                 self._activate(Mode.LOITER, Hold(brake=True))
         if offboard_lost and self.mode == Mode.OFFBOARD:  # on the ground: leave offboard all the same
             self._activate(Mode.LOITER, Hold(brake=False))
+
+    def sensors(self, lost: bool, now: float, wall: float) -> None:
+        """The shell's verdict on the simulator data (lost: no valid frame for COM_SIM_LOSS_T); between frames
+        too, so a silent simulator raises its failsafe (land in flight, motors off on the ground)."""
+        if lost == self._sensor_lost:
+            return
+        self._sensor_lost = lost
+        if lost:
+            self._run_failsafes(now, wall)
+        else:
+            self.say(Severity.NOTICE, "Simulator data regained")
+
+    def controller_fault(self, now: float, wall: float) -> FailsafeAction:
+        """The control law's output is not finite this frame: raise the failsafe (once per episode); the action
+        in force (LAND, or TERMINATE by COM_CTRL_ERR_ACT)."""
+        if not self._control_fault:
+            self._control_fault = True
+            self._run_failsafes(now, wall)
+        return self.config.failsafe.control_fault_action
+
+    def controller_ok(self) -> None:
+        """The control law's output is finite again."""
+        self._control_fault = False
 
     # ---------------------------------------------------------------- per frame
     def update(self, now: float, wall: float) -> Output:

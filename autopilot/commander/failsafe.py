@@ -20,6 +20,7 @@ class FailsafeAction(IntEnum):
     HOLD = 2
     RTL = 3
     LAND = 4
+    TERMINATE = 5  #: motors off at once (flight termination)
 
 
 class Failsafe(IntEnum):
@@ -28,21 +29,27 @@ class Failsafe(IntEnum):
     OFFBOARD_LOSS = 0
     GCS_LOSS = 1
     GEOFENCE = 2
+    SENSOR_LOSS = 3  #: simulator data missing, stale or out of range for longer than its timeout
+    CONTROL_FAULT = 4  #: the control law's output is not finite
 
 
 ACTION_TEXT: dict[FailsafeAction, str] = {FailsafeAction.NONE: "none", FailsafeAction.WARN: "warning",
                                           FailsafeAction.HOLD: "hold", FailsafeAction.RTL: "return",
-                                          FailsafeAction.LAND: "land"}
+                                          FailsafeAction.LAND: "land", FailsafeAction.TERMINATE: "terminate"}
 REASON_TEXT: dict[Failsafe, str] = {Failsafe.OFFBOARD_LOSS: "offboard setpoints lost",
-                                    Failsafe.GCS_LOSS: "GCS link lost", Failsafe.GEOFENCE: "geofence breached"}
+                                    Failsafe.GCS_LOSS: "GCS link lost", Failsafe.GEOFENCE: "geofence breached",
+                                    Failsafe.SENSOR_LOSS: "simulator data lost",
+                                    Failsafe.CONTROL_FAULT: "controller output not finite"}
 _BY_LABEL: dict[str, FailsafeAction] = {"disabled": FailsafeAction.NONE, "none": FailsafeAction.NONE,
                                         "warning": FailsafeAction.WARN, "hold": FailsafeAction.HOLD,
-                                        "return": FailsafeAction.RTL, "land": FailsafeAction.LAND}
+                                        "return": FailsafeAction.RTL, "land": FailsafeAction.LAND,
+                                        "terminate": FailsafeAction.TERMINATE}
 
 #: the action parameters' values (PX4's numbering), each label one of _BY_LABEL's
 OFFBOARD_LOSS_ACTIONS = {0: "land", 1: "hold", 2: "return"}
 LINK_LOSS_ACTIONS = {0: "disabled", 1: "hold", 2: "return", 3: "land"}
 GEOFENCE_ACTIONS = {0: "none", 1: "warning", 2: "hold", 3: "return", 5: "land"}
+CONTROL_FAULT_ACTIONS = {0: "land", 1: "terminate"}
 
 GEOFENCE_PARAMS: tuple[ParamDef, ...] = (
     real_param("GF_MAX_HOR_DIST", 500.0, 0.0, 10000.0, "m", "Geofence: horizontal distance from home (0: off)"),
@@ -53,6 +60,11 @@ PARAMS: tuple[ParamDef, ...] = (
     enum_param("COM_OBL_ACT", 1, OFFBOARD_LOSS_ACTIONS, "Offboard loss action: 0 land, 1 hold, 2 return"),
     int_param("COM_DL_LOSS_T", 10, 5, 300, "s", "GCS link (heartbeat) loss timeout"),
     enum_param("NAV_DLL_ACT", 0, LINK_LOSS_ACTIONS, "GCS link loss action: 0 disabled, 1 hold, 2 return, 3 land"),
+    enum_param("COM_CTRL_ERR_ACT", 0, CONTROL_FAULT_ACTIONS,
+               "Non-finite controller output action: 0 land (law reset; terminate if still not finite), 1 terminate"),
+    real_param("COM_SIM_LOSS_T", 0.5, 0.05, 10.0, "s",
+               "Simulator data loss timeout: no valid frame for this long (wall or simulated time) lands in flight, "
+               "cuts the motors on the ground"),
 ) + GEOFENCE_PARAMS
 
 
@@ -70,6 +82,9 @@ class FailsafeConfig:
     fence_xy: float  #: m from home horizontally, 0: off (GF_MAX_HOR_DIST)
     fence_z: float  #: m above home, 0: off (GF_MAX_VER_DIST)
     fence_action: FailsafeAction  #: GF_ACTION
+    control_fault_action: FailsafeAction = FailsafeAction.LAND  #: COM_CTRL_ERR_ACT
+    sensor_timeout: float = 0.5  #: s without a valid simulator frame (COM_SIM_LOSS_T)
+    brake_acc: float = 0.0  #: m/s^2 the predictive fence assumes for braking (0: not predictive)
 
     @staticmethod
     def from_params(p: ParamSource) -> FailsafeConfig:
@@ -78,7 +93,10 @@ class FailsafeConfig:
             offboard_loss_action=_action(OFFBOARD_LOSS_ACTIONS, p["COM_OBL_ACT"]),
             gcs_timeout=float(p["COM_DL_LOSS_T"]), gcs_loss_action=_action(LINK_LOSS_ACTIONS, p["NAV_DLL_ACT"]),
             fence_xy=p["GF_MAX_HOR_DIST"], fence_z=p["GF_MAX_VER_DIST"],
-            fence_action=_action(GEOFENCE_ACTIONS, p["GF_ACTION"]))
+            fence_action=_action(GEOFENCE_ACTIONS, p["GF_ACTION"]),
+            control_fault_action=_action(CONTROL_FAULT_ACTIONS, p["COM_CTRL_ERR_ACT"]),
+            sensor_timeout=float(p["COM_SIM_LOSS_T"]),
+            brake_acc=0.5 * min(p["MPC_ACC_HOR"], p["MPC_ACC_UP_MAX"], p["MPC_ACC_DOWN_MAX"]))
 
     @property
     def fence_enabled(self) -> bool:
@@ -89,6 +107,28 @@ class FailsafeConfig:
         """Whether pos (m, ENU) is beyond a set limit about home."""
         return ((self.fence_xy > 0 and math.hypot(pos[0] - home[0], pos[1] - home[1]) > self.fence_xy)
                 or (self.fence_z > 0 and pos[2] - home[2] > self.fence_z))
+
+    def stopping_point(self, pos: Vec3, vel: Vec3) -> Vec3:
+        """Where the vehicle at pos (m, ENU) moving at vel (m/s) stops braking at brake_acc (pos when 0)."""
+        if self.brake_acc <= 0.0:
+            return pos
+        speed = math.sqrt(vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2])
+        k = 0.5 * speed / self.brake_acc  # v^2 / (2 a) along v
+        return (pos[0] + vel[0] * k, pos[1] + vel[1] * k, pos[2] + vel[2] * k)
+
+    def fence_will_breach(self, pos: Vec3, vel: Vec3, home: Vec3) -> bool:
+        """Predictive fence: pos is outside, or braking now would stop outside (m, m/s, ENU)."""
+        return self.outside_fence(pos, home) or self.outside_fence(self.stopping_point(pos, vel), home)
+
+    def fence_refusal(self, target: Vec3, home: Vec3) -> str | None:
+        """Why a target (m, ENU; NaN components not judged) is outside the fence, or None."""
+        if self.fence_xy > 0 and math.isfinite(target[0]) and math.isfinite(target[1]):
+            d = math.hypot(target[0] - home[0], target[1] - home[1])
+            if d > self.fence_xy:
+                return f"{d:.1f} m from home, beyond the {self.fence_xy:.0f} m geofence"
+        if self.fence_z > 0 and math.isfinite(target[2]) and target[2] - home[2] > self.fence_z:
+            return f"{target[2] - home[2]:.1f} m above home, beyond the {self.fence_z:.0f} m geofence"
+        return None
 
 
 def fence_from_params(p: ParamSource) -> Fence:
@@ -103,6 +143,8 @@ class FailsafeConditions:
     offboard_lost: bool = False
     gcs_lost: bool = False
     outside_fence: bool = False
+    sensor_lost: bool = False
+    control_fault: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,7 +160,7 @@ class FailsafeEvaluator:
     only after it cleared."""
 
     def __init__(self) -> None:
-        self._raised = [False, False, False]
+        self._raised = [False] * len(Failsafe)
 
     def is_raised(self, kind: Failsafe) -> bool:
         """Whether the failsafe is raised (its condition holds since it was)."""
@@ -133,7 +175,9 @@ class FailsafeEvaluator:
         raised: list[tuple[Failsafe, FailsafeAction]] = []
         for kind, holds, action in ((Failsafe.OFFBOARD_LOSS, c.offboard_lost, config.offboard_loss_action),
                                     (Failsafe.GCS_LOSS, c.gcs_lost, config.gcs_loss_action),
-                                    (Failsafe.GEOFENCE, c.outside_fence, config.fence_action)):
+                                    (Failsafe.GEOFENCE, c.outside_fence, config.fence_action),
+                                    (Failsafe.SENSOR_LOSS, c.sensor_lost, FailsafeAction.LAND),
+                                    (Failsafe.CONTROL_FAULT, c.control_fault, config.control_fault_action)):
             active = holds and action != FailsafeAction.NONE
             if active and not self._raised[int(kind)]:
                 raised.append((kind, action))

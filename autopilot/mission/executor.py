@@ -122,6 +122,11 @@ class MissionExecutor:
         self.state = mav.MISSION_STATE_ACTIVE
         self._hold_pos = None
 
+    @property
+    def active(self) -> bool:
+        """Whether the mission is being flown (MISSION_STATE_ACTIVE)."""
+        return self.state == mav.MISSION_STATE_ACTIVE
+
     def pause(self) -> None:
         """Suspend an active mission (the commander left AUTO.MISSION)."""
         if self.state == mav.MISSION_STATE_ACTIVE:

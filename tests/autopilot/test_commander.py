@@ -247,15 +247,28 @@ def test_gcs_link_loss_needs_both_clocks_and_an_action():
     assert v.texts() == ["GCS link regained"]
 
 
-def test_geofence_breach_holds():
+def test_geofence_breach_holds_before_the_boundary():
     cmd, v = flying()
-    cmd.configure(configured(GF_MAX_HOR_DIST=3.0, GF_ACTION=2))  # hold
-    cmd.reposition((20.0, 0.0, math.nan))
+    assert cmd.reposition((20.0, 0.0, math.nan))[0] == Result.ACCEPTED  # no fence yet
+    v.run(0.5)
+    cmd.configure(configured(GF_MAX_HOR_DIST=6.0, GF_ACTION=2))  # hold; the fence is predictive
     v.run(15.0)
     assert any("geofence" in t for t in v.texts())
-    lim = cmd.config.navigator.limits
-    braking = lim.speed_xy ** 2 / lim.acc  # from full speed at half the acceleration limit
-    assert cmd.mode == Mode.LOITER and 3.0 < v.pos[0] < 3.0 + braking + 0.5  # stopped within it, not at 20 m
+    assert cmd.mode == Mode.LOITER and 1.0 < v.pos[0] <= 6.05  # braked at the boundary (5 cm), not at 20 m
+
+
+def test_targets_outside_the_geofence_or_the_limits_are_refused():
+    cmd, v = flying()
+    cmd.configure(configured(GF_MAX_HOR_DIST=5.0, GF_MAX_VER_DIST=10.0, GF_ACTION=2))
+    result, why = cmd.reposition((20.0, 0.0, math.nan))
+    assert result == Result.DENIED and "geofence" in why
+    assert cmd.reposition((3.0, 0.0, math.nan))[0] == Result.ACCEPTED
+    result, why = cmd.takeoff(GROUND + 50.0, v.wall)
+    assert result == Result.DENIED and "geofence" in why
+    cmd.configure(configured(GF_MAX_HOR_DIST=0.0, GF_MAX_VER_DIST=0.0))  # fence off: the hard limits stay
+    assert cmd.takeoff(1e9, v.wall)[0] == Result.DENIED
+    assert cmd.reposition((1e9, 0.0, math.nan))[0] == Result.DENIED
+    assert cmd.reposition((math.inf, 0.0, 2.0))[0] == Result.DENIED
 
 
 def test_mission_from_the_ground_takeoff_waypoint_land():
