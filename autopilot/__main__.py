@@ -129,7 +129,8 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
                                         mission_file)
     sysid = cfg.sysid
     sim_local = link_bind((args.host, 0))
-    sim = MavChannel("sim", UdpTransport((sim_local, 0), (args.host, SIM_BASE + i)), sysid, COMPONENT, tlog,
+    sim_address = (socket.gethostbyname(args.host), SIM_BASE + i)  # only the simulator is heard on its link
+    sim = MavChannel("sim", UdpTransport((sim_local, 0), sim_address, fixed_peer=True), sysid, COMPONENT, tlog,
                      robust=False, fast=SIM_LINK_MESSAGES)  # our own simulator: whole datagrams, parsed fast
     gcs_remote = args.gcs_remote or ("127.0.0.1", GCS_REMOTE)
     api_remote = args.api_remote or ("127.0.0.1", API_REMOTE_BASE + i)

@@ -14,9 +14,9 @@ from pathlib import Path
 from autopilot import home as home_params
 from autopilot.commander import PARAMS as COMMANDER_PARAMS
 from autopilot.commander import Commander, CommanderConfig, Motors, Result, Severity, VehicleState
-from autopilot.commander.failsafe import GEOFENCE_PARAMS, fence_from_params
+from autopilot.commander.failsafe import GEOFENCE_PARAMS, FailsafeAction, fence_from_params
 from autopilot.commander.prearm import SIM_TIMEOUT_S
-from autopilot.commands import Clocks, CommandHandler
+from autopilot.commands import Clocks, CommandHandler, command_ack
 from autopilot.ftp import FtpHandler
 from autopilot.control import Controller, Measurement, Reference, gain_defaults, make_controller
 from common.link.channel import MavChannel, mavlink
@@ -43,6 +43,39 @@ _MISSION = names(mission_params.PARAMS)
 _GEOFENCE = names(GEOFENCE_PARAMS)
 COMPONENT = 1  #: MAV_COMP_ID_AUTOPILOT1
 SIM_SILENT_S = 1.0  #: wall seconds without frames after which heartbeats go out on the wall clock
+HEARTBEAT_WALL_S = 1.0  #: at least one HEARTBEAT per this many wall seconds on every link, whatever the frames do
+MAX_FRAME_STEP_S = 0.25  #: a frame more than this after the last one (simulated s) is a time fault
+REBASE_FRAMES = 20  #: consecutive frames stepping regularly from a new time base before it is adopted
+AIRBORNE_HEIGHT_M = 0.5  #: a first frame this high above the ground (world ENU z, m) ...
+AIRBORNE_SPEED = 1e-4  #: ... and moving faster (m/s) is a vehicle in flight: taken over in a hold
+MAX_POSITION_M = 1e5  #: sensor ranges: |position| (m) ...
+MAX_SPEED = 100.0  #: ... |velocity| (m/s) ...
+MAX_RATE = 100.0  #: ... |body rate| (rad/s) ...
+MAX_ANGLE = 4.0 * math.pi  #: ... |attitude or swing angle| (rad); beyond any of them a frame is a sensor fault
+
+
+def sensor_fault(meas: Measurement) -> str | None:
+    """Why a simulator frame's values can't be flown on (not finite, out of range), or None."""
+    for what, values, limit in (("position", meas.pos, MAX_POSITION_M), ("velocity", meas.vel, MAX_SPEED),
+                                ("attitude", meas.euler, MAX_ANGLE), ("body rate", meas.rates, MAX_RATE),
+                                ("swing", meas.swing or (0.0, 0.0), MAX_ANGLE)):
+        for v in values:
+            if not (math.isfinite(v) and abs(v) <= limit):
+                return f"{what} {v:g} not finite or beyond {limit:g}"
+    return None
+
+
+def packable(ch: MavChannel, msgs: list) -> list:
+    """The messages that encode (fields in range); each one that does not is dropped and logged."""
+    out = []
+    for m in msgs:
+        try:
+            m.pack(ch.mav, force_mavlink1=False)
+        except Exception as e:  # noqa: BLE001 - struct.error, OverflowError, ValueError: a field out of its wire type
+            log.warning("reply %s dropped: %s: %s", m.get_type(), type(e).__name__, e)
+            continue
+        out.append(m)
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,6 +119,14 @@ class OffboardHandler:
                 self._said[why] = wall
                 ap.commander.reject(Result.DENIED, f"Offboard setpoint refused: {why}")
             return []
+        if sp.pos is not None:
+            why = ap.commander.target_refusal(sp.pos)
+            if why is not None:
+                wall = ap.clocks.wall
+                if wall - self._said.get("fence", -math.inf) >= 1.0:
+                    self._said["fence"] = wall
+                    ap.commander.reject(Result.DENIED, f"Offboard setpoint refused: {why}")
+                return []
         ap.commander.offboard_setpoint(sp, ap.clocks.wall)
         return []
 
@@ -144,8 +185,10 @@ class Autopilot:
         self.commander.mission, self.commander.mission_origin = self.mission, self.origin
         self.commander.events.extend(boot_texts)
         self._injected_controller = controller is not None
-        self.controller = controller or self._make_controller()
+        self._good_law: dict[str, float] = {}  #: the law's parameters of the last controller that worked
+        self.controller = controller or self._boot_controller()
         self._controller_stale = False
+        self._candidate: Controller | None = None  #: a law built and checked at a parameter change, flown next frame
         fence = fence_from_params(self.params)
         self.mission_server = MissionServer(self.mission, cfg.sysid, COMPONENT, self.origin, fence)
         if cfg.mission_file is not None:
@@ -165,13 +208,17 @@ class Autopilot:
         self._w_max = cfg.model.airframe.w_max
         self._idle = (cfg.idle,) * 4
         self._controls = (0.0, 0.0, 0.0, 0.0)
-        self._bad_output = False
         self._flying = False  #: whether the last frame ran the controller
         self._last_t: float | None = None
         self._last_answer: bytes | None = None
         self._period = 0.001
         self._last_frame_wall = -math.inf
         self._last_wall_heartbeat = -math.inf
+        self._telemetry_t = 0.0  #: s, the telemetry schedule's clock: simulated time advanced by valid steps only
+        self._rebase: tuple[float, int] | None = None  #: (last time, count) of frames stepping from a new time base
+        self._fault_said = -math.inf  #: wall time the last frame fault was said
+        self.frame_faults = 0  #: simulator frames refused (time jumps, bad values, undecodable)
+        self._stray = 0  #: datagrams from strangers counted on the simulator link
         self._bad_said: dict[str, float] = {}  # link name -> wall time the last bad-data warning went out
         self.param_servers: list[tuple[MavChannel, ParamServer]] = []
         offboard, heartbeat, ftp = OffboardHandler(self), GcsHeartbeatHandler(self), FtpHandler(cfg.sysid)
@@ -194,10 +241,22 @@ class Autopilot:
 
     # ---------------------------------------------------------------- inputs from the shell
     def on_sim_datagram(self, data: bytes, wall: float) -> None:
-        """A datagram from the simulator arrived at wall-clock time wall (s)."""
+        """A datagram from the simulator arrived at wall-clock time wall (s); anything it holds is survived."""
         self.clocks.wall = wall
-        for meas in self.assembler.measurements(self.sim.parse(data)):
-            self._frame(meas, wall)
+        try:
+            measurements = self.assembler.measurements(self.sim.parse(data))
+        except Exception as e:  # noqa: BLE001 - a value the frame conversion can't take (inf, NaN): a sensor fault
+            self.assembler = FrameAssembler()
+            self._frame_fault(f"undecodable frame ({type(e).__name__}: {e})", wall)
+            return
+        for meas in measurements:
+            try:
+                self._frame(meas, wall)
+            except Exception as e:  # a bug must not take the vehicle down: say it, keep answering
+                log.exception("frame at %.3f s", meas.t)
+                self.commander.reject(Result.FAILED, f"Frame failed: {type(e).__name__}: {e}")
+                self._answer_last(meas.t)
+        self._flush_events()
 
     def on_gcs_datagram(self, ch: MavChannel, data: bytes, wall: float) -> None:
         """A datagram from a ground station / API client on channel ch arrived at wall time wall (s)."""
@@ -209,37 +268,99 @@ class Autopilot:
             self._bad_said[ch.name] = wall
             self.commander.reject(Result.FAILED, f"Bad MAVLink data on the {ch.name} link ({ch.bad_packets} so far)")
         for msg in msgs:
-            try:
-                replies = ch.router.dispatch(msg, now)
-            except Exception as e:  # a bug must not take the vehicle down: say it, keep flying
-                log.exception("handling %s", msg.get_type())
-                self.commander.reject(Result.FAILED, f"{msg.get_type()} failed: {type(e).__name__}: {e}")
-                replies = []
-            ch.send(replies)
+            self._dispatch(ch, msg, now)
         if self.mission_server.mission is not self._saved_items and self.cfg.mission_file is not None:
             self._saved_items = self.mission_server.mission  # uploaded or cleared: kept for the next start
-            save_mission(Path(self.cfg.mission_file), self._saved_items)
+            try:
+                save_mission(Path(self.cfg.mission_file), self._saved_items)
+            except (OSError, ValueError) as e:
+                self.commander.reject(Result.FAILED, f"Mission not saved: {e}")
         self._flush_events()
+
+    def _dispatch(self, ch: MavChannel, msg, now: float) -> None:
+        """Route one message and send its replies; a handler's exception is a NAK and a STATUSTEXT."""
+        kind = msg.get_type()
+        try:
+            replies = ch.router.dispatch(msg, now)
+            ch.send(packable(ch, replies))
+        except Exception as e:  # a bug must not take the vehicle down: say it, keep flying
+            log.exception("handling %s", kind)
+            self.commander.reject(Result.FAILED, f"{kind} failed: {type(e).__name__}: {e}")
+            if kind in ("COMMAND_LONG", "COMMAND_INT"):
+                try:
+                    ch.send(packable(ch, [command_ack(msg, Result.FAILED)]))
+                except Exception:  # the NAK itself can't go: the STATUSTEXT says it
+                    log.exception("NAK for %s", kind)
 
     def tick(self, wall: float) -> None:
         """Called when nothing arrived for a while: heartbeats on the wall clock while the simulator is silent."""
         self.clocks.wall = wall
-        if wall - self._last_frame_wall >= SIM_SILENT_S and wall - self._last_wall_heartbeat >= 1.0:
+        try:
+            self._tick(wall)
+        except Exception as e:  # a bug must not take the vehicle down
+            log.exception("tick")
+            self.commander.reject(Result.FAILED, f"Tick failed: {type(e).__name__}: {e}")
+        self._flush_events()
+
+    def _tick(self, wall: float) -> None:
+        cmd = self.commander
+        if self.frames and wall - self._last_frame_wall > cmd.config.failsafe.sensor_timeout:
+            cmd.sensors(True, self.clocks.now, wall)  # the simulator went silent: land in flight, off on the ground
+        silent = wall - self._last_frame_wall >= SIM_SILENT_S
+        if wall - self._last_wall_heartbeat >= HEARTBEAT_WALL_S:  # a ground station never goes blind
             self._last_wall_heartbeat = wall
-            hb = tm.heartbeat(self.commander)
-            self.sim.send([hb])
+            hb = tm.heartbeat(cmd)
+            if silent:
+                self.sim.send([hb])
             for ch, _ in self.links:
                 ch.send([hb])
         for ch, ps in self.param_servers:
-            ch.send(ps.poll(wall))
+            ch.send(packable(ch, ps.poll(wall)))
         if self._mission_link is not None:
-            self._mission_link.send(self.mission_server.poll(wall))
-        self._flush_events()
+            self._mission_link.send(packable(self._mission_link, self.mission_server.poll(wall)))
 
     # ---------------------------------------------------------------- parameters
-    def _make_controller(self) -> Controller:
+    def _law_values(self) -> dict[str, float]:
+        """QSP_CTRL and the current law's gains, as stored."""
         name = controller_name(self.params)
-        return make_controller(name, self.cfg.model, controller_gains(self.params, name))
+        return {"QSP_CTRL": self.params["QSP_CTRL"], **{g: self.params[g] for g in gain_defaults(name)}}
+
+    def _make_controller(self) -> Controller:
+        """The law the parameters select, checked: it builds and gives a finite command in a level hover
+        (ValueError with the reason otherwise)."""
+        name = controller_name(self.params)
+        try:
+            law = make_controller(name, self.cfg.model, controller_gains(self.params, name))
+            hover = (0.0, 0.0, 2.0)
+            c = law.update(Measurement(0.0, hover, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0)),
+                           Reference(hover), 0.001)
+            law.reset()
+        except Exception as e:  # noqa: BLE001
+            raise ValueError(f"{type(e).__name__}: {e}") from None
+        if not all(math.isfinite(v) for v in (c.thrust, *c.torque)):
+            raise ValueError("its output is not finite")
+        self._good_law = self._law_values()
+        return law
+
+    def _boot_controller(self) -> Controller:
+        """The law at boot; gains it fails with (a saved file, --param) are refused one by one, defaults used."""
+        try:
+            return self._make_controller()
+        except ValueError as e:
+            why = str(e)
+        defaults = gain_defaults(controller_name(self.params))
+        for name, value in self._law_values().items():
+            if name in defaults and value != self.params.definition(name).default:
+                self.params.set(name, self.params.definition(name).default)
+                self.commander.say(Severity.WARNING, f"Parameter {name} = {value:g} refused: the control law fails "
+                                                     f"with its gains ({why}); default used")
+        try:
+            return self._make_controller()
+        except ValueError as e:
+            self.commander.say(Severity.CRITICAL, f"Control law {controller_name(self.params)} fails ({e}): "
+                               f"the default law flies")
+            self.params.set("QSP_CTRL", self.params.definition("QSP_CTRL").default)
+            return self._make_controller()
 
     def _on_param(self, name: str, value: float) -> None:
         """A parameter changed: apply it (a new control law or gain from the next frame, in flight too)."""
@@ -255,74 +376,167 @@ class Autopilot:
         if name in _GEOFENCE:
             self.mission_server.fence = fence_from_params(p)
         elif not self._injected_controller and (name == "QSP_CTRL" or name in gain_defaults(controller_name(p))):
+            try:
+                self._candidate = self._make_controller()
+            except ValueError as e:  # refused: the value that worked is stored again (and answered)
+                good = self._good_law.get(name, p.definition(name).default)
+                self.commander.reject(Result.DENIED, f"Refused: {name} = {value:g}: the control law fails with it "
+                                                     f"({e}); kept {good:g}")
+                p.set(name, good)
+                return
             self._controller_stale = True
 
     # ---------------------------------------------------------------- the per-frame path
+    def _frame_fault(self, why: str, wall: float) -> None:
+        """A simulator frame refused: counted, said (at most once per wall second)."""
+        self.frame_faults += 1
+        if wall - self._fault_said >= 1.0:
+            self._fault_said = wall
+            self.commander.reject(Result.FAILED, f"Simulator frame refused: {why} ({self.frame_faults} so far)")
+
+    def _answer_last(self, t: float) -> None:
+        """Answer a refused frame with the last command (so a lockstep simulator is not stalled by it)."""
+        t_us = round(t * 1e6)
+        self.sim.time_us = t_us
+        self.sim.transport.send(actuator_packet(self.sim, t_us, self._controls, self.commander.armed))
+
+    def _time_ok(self, meas: Measurement, wall: float) -> bool:
+        """Whether the frame's time (s) follows the last frame by a plausible step; a new time base (a restarted
+        simulator) is adopted once REBASE_FRAMES frames step regularly from it."""
+        last, t = self._last_t, meas.t
+        if last is None or 0.0 < t - last <= MAX_FRAME_STEP_S:
+            self._rebase = None
+            return True
+        prev = self._rebase
+        count = prev[1] + 1 if prev is not None and 0.0 < t - prev[0] <= MAX_FRAME_STEP_S else 1
+        self._rebase = (t, count)
+        if count < REBASE_FRAMES:
+            self._frame_fault(f"time {t:.3f} s after {last:.3f} s (a jump)", wall)
+            return False
+        self._rebase = None
+        cmd = self.commander
+        if not cmd.armed or meas.pos[2] <= AIRBORNE_HEIGHT_M:
+            cmd.reset()  # a new simulator with the vehicle on the ground: as after a reboot
+            cmd.reject(Result.FAILED, f"Simulator restarted (time {t:.3f} s): state reset")
+            if self.cfg.start_armed:
+                cmd.arm(wall, force=True)
+        else:
+            cmd.reject(Result.FAILED, f"Simulator time base moved to {t:.3f} s: resynchronised, still flying")
+        self.controller.reset()
+        self._last_t = None
+        return True
+
+    def _take_over_if_airborne(self, meas: Measurement) -> None:
+        """A first frame of a vehicle in flight (a restarted autopilot): armed, holding where it is."""
+        cmd = self.commander
+        if cmd.armed or meas.pos[2] <= AIRBORNE_HEIGHT_M:
+            return
+        vx, vy, vz = meas.vel
+        if math.sqrt(vx * vx + vy * vy + vz * vz) <= AIRBORNE_SPEED:
+            return
+        cmd.arm(self.clocks.wall, force=True)  # before the frame: in the air, holding its position
+        cmd.say(Severity.CRITICAL, f"Vehicle in flight at {meas.pos[2]:.1f} m: taking over in a hold")
+
     def _frame(self, meas: Measurement, wall: float) -> None:
         t = meas.t
         last = self._last_t
         if last is not None and t == last and self._last_answer is not None:
             self.sim.transport.send(self._last_answer)  # the simulator re-sent an unanswered frame
             return
-        if last is not None and t < last:  # a new simulator: a new vehicle, as after a reboot
-            self.commander.reset()
-            self.commander.reject(Result.FAILED, f"Simulator time went back to {t:.3f} s: restarted, state reset")
-            if self.cfg.start_armed:
-                self.commander.arm(wall, force=True)
-            self.controller.reset()
-            last = None
+        if not self._time_ok(meas, wall):
+            self._answer_last(t)
+            return
+        cmd = self.commander
+        why = sensor_fault(meas)
+        if why is not None:  # not fed to the law; after COM_SIM_LOSS_T the failsafe lands on the last good state
+            self._frame_fault(why, wall)
+            good = self.meas
+            lost = good is None or wall - self._last_frame_wall > cmd.config.failsafe.sensor_timeout or (
+                self._last_t is not None and t - self._last_t > cmd.config.failsafe.sensor_timeout)
+            cmd.sensors(lost, self.clocks.now, wall)
+            if not lost or good is None:
+                self._answer_last(t)
+                return
+            meas = Measurement(t, good.pos, good.vel, good.euler, good.rates, good.swing)
+        else:
+            if self.frames == 0 or self._last_t is None:
+                self._take_over_if_airborne(meas)
+            self._last_frame_wall = wall
+            cmd.sensors(False, t, wall)
+        last = self._last_t
         if last is not None:
             self._period = t - last
-        self._last_t, self._last_frame_wall = t, wall
+            self._telemetry_t += t - last
+        self._last_t = t
         self.meas = meas
         self.clocks.now = t
         self.frames += 1
         t_us = round(t * 1e6)
-        cmd = self.commander
         cmd.on_frame(VehicleState(t, meas.pos, meas.vel, meas.euler), wall)
         out = cmd.update(t, wall)
         if self._controller_stale:  # a fresh law takes over; its estimates start again from zero
             self._controller_stale = False
-            self.controller = self._make_controller()
+            self.controller = self._candidate or self._make_controller()
+            self._candidate = None
             cmd.say(Severity.INFO, f"Flying with {self.controller.name}")
         if out.motors == Motors.FLY:
             if out.reset_controller:
                 self.controller.reset()
             assert out.ref is not None  # the commander gives a reference with FLY
-            c = self.controller.update(meas, out.ref, self._period)
-            tx, ty, tz = c.torque
-            if math.isfinite(c.thrust + tx + ty + tz):  # a sum is finite only if every term is
-                k = 1.0 / self._w_max
-                w = allocation.rotors_from_wrench(self.cfg.model.airframe, c.thrust, c.torque)
-                self._controls = (w[0] * k, w[1] * k, w[2] * k, w[3] * k)
-                self._bad_output = False
-            elif not self._bad_output:  # said once per episode, not every frame
-                self._bad_output = True
-                cmd.reject(Result.FAILED, "Controller output not finite: last command kept")
+            w = self._rotors(meas, out.ref)
+            if w is None:  # not finite: a failsafe (land with the law reset, or terminate)
+                action = cmd.controller_fault(t, wall)
+                if action == FailsafeAction.LAND and cmd.armed:
+                    self.controller.reset()
+                    w = self._rotors(meas, out.ref)
+                if w is None and cmd.armed:
+                    cmd.disarm(force=True)
+                    cmd.say(Severity.CRITICAL, "Flight terminated: the control law gives no finite command")
+            else:
+                cmd.controller_ok()
+            self._controls = w if w is not None and cmd.armed else (0.0, 0.0, 0.0, 0.0)
         else:
             if self._flying:  # landed or disarmed: no adaptation on the ground, estimates start afresh
                 self.controller.reset()
             self._controls = self._idle if out.motors == Motors.IDLE else (0.0, 0.0, 0.0, 0.0)
-        self._flying = out.motors == Motors.FLY
+        self._flying = out.motors == Motors.FLY and cmd.armed
         self.ref = out.ref if self._flying else None
         sim = self.sim
         sim.time_us = t_us
         answer = actuator_packet(sim, t_us, self._controls, cmd.armed)
         sim.transport.send(answer)
         self._last_answer = answer
-        if self.sim_schedule.due(t):
+        tt = self._telemetry_t
+        if self.sim_schedule.due(tt):
             sim.send([tm.heartbeat(cmd)])
         for ch, sched in self.links:
-            ids = sched.due(t)
+            ids = sched.due(tt)
             if ids:
+                if tm.HEARTBEAT in ids:
+                    self._last_wall_heartbeat = wall
                 ch.time_us = t_us
-                ch.send([m for i in ids for m in self.build(i)])
+                ch.send(packable(ch, [m for i in ids for m in self.build(i)]))
         if cmd.mission_messages:
             msgs, cmd.mission_messages = cmd.mission_messages, []
             for ch, _ in self.links:
-                ch.send(msgs)
+                ch.send(packable(ch, msgs))
         if cmd.events:
             self._flush_events()
+
+    def _rotors(self, meas: Measurement, ref: Reference) -> tuple[float, float, float, float] | None:
+        """Rotor commands (fractions of w_max) from the law, or None when its output is not finite (or it fails)."""
+        try:
+            c = self.controller.update(meas, ref, self._period)
+        except Exception as e:  # noqa: BLE001 - a law that raises is a law without output
+            log.warning("control law: %s: %s", type(e).__name__, e)
+            return None
+        tx, ty, tz = c.torque
+        if not math.isfinite(c.thrust + tx + ty + tz):  # a sum is finite only if every term is
+            return None
+        k = 1.0 / self._w_max
+        w = allocation.rotors_from_wrench(self.cfg.model.airframe, c.thrust, c.torque)
+        out = (w[0] * k, w[1] * k, w[2] * k, w[3] * k)
+        return out if math.isfinite(out[0] + out[1] + out[2] + out[3]) else None
 
     # ---------------------------------------------------------------- telemetry
     def build(self, msg_id: int) -> list:

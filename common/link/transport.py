@@ -26,13 +26,16 @@ class Transport(Protocol):
 class UdpTransport:
     """Non-blocking UDP socket bound to a local address; answers whoever talked to it last."""
 
-    def __init__(self, local: Address, peer: Address | None = None) -> None:
-        """local: address to bind (port 0: ephemeral); peer: where to send until someone talks to us."""
+    def __init__(self, local: Address, peer: Address | None = None, fixed_peer: bool = False) -> None:
+        """local: address to bind (port 0: ephemeral); peer: where to send until someone talks to us;
+        fixed_peer: accept datagrams from peer only and never re-learn it (a link to one known process)."""
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(local)
         self.sock.setblocking(False)
         self.peer = peer
+        self.fixed_peer = fixed_peer and peer is not None
         self.sent_errors = 0  #: sends refused (nobody listening at the peer yet)
+        self.strangers = 0  #: datagrams dropped because they came from another address (fixed_peer)
 
     @property
     def local(self) -> Address:
@@ -58,8 +61,13 @@ class UdpTransport:
                 break
             except ConnectionRefusedError:  # a late ICMP error for an earlier send
                 continue
+            if self.fixed_peer:
+                if addr != self.peer:
+                    self.strangers += 1
+                    continue
+            else:
+                self.peer = addr
             out.append((data, addr))
-            self.peer = addr
         return out
 
     def fileno(self) -> int:

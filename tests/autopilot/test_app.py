@@ -72,16 +72,38 @@ def test_disarmed_motors_stop_and_telemetry_flows():
     assert {"HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED", "NAMED_VALUE_FLOAT", "SYS_STATUS"} <= kinds
 
 
-def test_simulator_time_going_back_is_reported():
-    ap, sim_t, gcs_t, plant, enc = make(armed=True)
-    ap.on_sim_datagram(enc.encode(9000, plant), 0.0)
+def _said(gcs_t):
+    """Every STATUSTEXT sent, chunks joined (a long text goes out in 50-character chunks)."""
+    mav = M.MAVLink(None, 255, 190)
+    return "".join(m.text for d in gcs_t.sent for m in mav.parse_buffer(d) or [] if m.get_type() == "STATUSTEXT")
+
+
+def test_simulator_time_going_back_is_a_fault_until_a_new_time_base_is_steady():
+    from autopilot.app import REBASE_FRAMES
+
+    ap, sim_t, gcs_t, plant, enc = make(armed=True)  # in flight at 2 m
+    ap.on_sim_datagram(enc.encode(9_000_000, plant), 0.0)
     ap.commander.offboard_setpoint(Setpoint(pos=(1.0, 1.0, 2.0)), 0.0)
     ap.on_sim_datagram(enc.encode(1000, plant), 0.1)
-    assert actuator_msgs(sim_t)[-1].time_usec == 1000
-    assert ap.commander.armed and ap.commander.nav.setpoints.sp is None  # booted armed: armed again, old setpoint forgotten
-    mav = M.MAVLink(None, 255, 190)
-    texts = [m.text for d in gcs_t.sent for m in mav.parse_buffer(d) or [] if m.get_type() == "STATUSTEXT"]
-    assert any("went back" in t for t in texts)
+    assert actuator_msgs(sim_t)[-1].time_usec == 1000  # answered (the last command), not stepped
+    assert ap.frames == 1 and ap.commander.armed
+    assert "refused: time 0.001 s after 9.000 s (a jump)" in _said(gcs_t)
+    for k in range(2, 1 + REBASE_FRAMES):
+        ap.on_sim_datagram(enc.encode(k * 1000, plant), 0.1 + k * 0.001)
+    assert ap.frames == 2 and ap.commander.armed and ap.commander.nav.setpoints.sp is not None  # still flying
+    assert "resynchronised" in _said(gcs_t)
+
+
+def test_a_restarted_simulator_with_the_vehicle_on_the_ground_resets_the_commander():
+    from autopilot.app import REBASE_FRAMES
+
+    ap, sim_t, gcs_t, plant, enc = make(armed=True)
+    ap.on_sim_datagram(enc.encode(9_000_000, plant), 0.0)
+    plant.reset(pos=(0.0, 0.0, 0.15))
+    for k in range(REBASE_FRAMES):
+        ap.on_sim_datagram(enc.encode(k * 1000, plant), 0.1 + k * 0.001)
+    assert ap.commander.armed and ap.commander.nav.setpoints.sp is None  # booted armed: armed again, state reset
+    assert "Simulator restarted" in _said(gcs_t)
 
 
 class NanOutput(Controller):
@@ -94,17 +116,18 @@ class NanOutput(Controller):
         return Command(float("nan"), (0.0, 0.0, 0.0))
 
 
-def test_non_finite_controller_output_keeps_the_last_command_and_says_so_once():
+def test_non_finite_controller_output_is_a_failsafe_then_termination():
     ap, sim_t, gcs_t, plant, enc = make(armed=True)
     ap.on_sim_datagram(enc.encode(1000, plant), 0.0)
-    good = actuator_msgs(sim_t)[-1].controls[:4]
-    ap.controller = NanOutput()
+    actuator_msgs(sim_t)
+    ap.controller = NanOutput()  # reset does not help it: land is tried, then the flight is terminated
     for k in range(2, 50):
         ap.on_sim_datagram(enc.encode(k * 1000, plant), k * 0.001)
-    assert all(m.controls[:4] == good for m in actuator_msgs(sim_t))
-    mav = M.MAVLink(None, 255, 190)
-    texts = [m.text for d in gcs_t.sent for m in mav.parse_buffer(d) or [] if m.get_type() == "STATUSTEXT"]
-    assert sum("not finite" in t for t in texts) == 1
+    msgs = actuator_msgs(sim_t)
+    assert all(m.controls[:4] == [0.0] * 4 and m.mode == 0 for m in msgs)
+    said = _said(gcs_t)
+    assert said.count("Failsafe: controller output not finite") == 1
+    assert "Flight terminated" in said and not ap.commander.armed
 
 
 def test_every_law_s_gains_are_parameters_at_boot_and_switching_law_keeps_the_count():
