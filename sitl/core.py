@@ -32,6 +32,7 @@ class SimCore:
         self.encoder = FrameEncoder(self._codec, max(1, round(1e6 / opts.cable_rate)))
         self.answered_us: int | None = None  #: echoed time of the last actuator message, us
         self.rejected = 0  #: messages or datagrams refused (bad data, bad commands)
+        self.decoded = False  #: whether the last datagram held at least one valid MAVLink message
         self._was_armed = False
         self._was_stale = True
 
@@ -44,7 +45,14 @@ class SimCore:
         """Take one datagram from the autopilot; True when it held an actuator message."""
         codec = self._codec
         bad = codec.bad
-        msgs = codec.parse(data)[0]
+        try:
+            msgs = codec.parse(data)[0]
+        except Exception as e:  # noqa: BLE001 - whatever the bytes, the simulator stays up
+            codec.drop_partial()
+            self.decoded = False
+            self._reject(f"datagram of {len(data)} bytes refused ({type(e).__name__})")
+            return False
+        self.decoded = bool(msgs)
         if codec.bad > bad:
             self._reject(f"{codec.bad - bad} undecodable MAVLink packet(s) in a datagram of {len(data)} bytes")
         if codec.drop_partial():

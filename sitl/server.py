@@ -46,10 +46,11 @@ class SimServer:
             data, addr = self.sock.recvfrom(4096)
         except ConnectionRefusedError:  # ICMP port unreachable: the autopilot went away; keep waiting
             return False
-        if addr != self.peer:
+        got = self.core.receive(data)
+        if addr != self.peer and self.core.decoded:  # learnt from valid MAVLink only: garbage steals nothing
             log.info("autopilot at %s:%d", *addr)
             self.peer = addr
-        return self.core.receive(data)
+        return got
 
     def wait_for_autopilot(self) -> None:
         """Block until the first datagram from an autopilot arrives (the simulator sends nothing before)."""
@@ -60,6 +61,8 @@ class SimServer:
 
     def _send(self, frame: bytes) -> None:
         """Send a frame to the autopilot."""
+        if self.peer is None:
+            return
         try:
             self.sock.sendto(frame, self.peer)
         except ConnectionRefusedError:  # a late ICMP error from an earlier send; the frame is re-sent if needed
