@@ -27,7 +27,7 @@ from autopilot.offboard import setpoint_from_local_ned
 from autopilot.navigator import mission as mission_params
 from autopilot.navigator.mission import MissionConfig
 from autopilot.param_binding import controller_gains, controller_name, register_gains
-from autopilot.param_source import names
+from autopilot.param_source import names, typed_value
 from autopilot.params import ParamServer, ParamStore
 from common.modes import Mode
 from common.link.sim_link import FrameAssembler, actuator_packet
@@ -350,8 +350,9 @@ class Autopilot:
             why = str(e)
         defaults = gain_defaults(controller_name(self.params))
         for name, value in self._law_values().items():
-            if name in defaults and value != self.params.definition(name).default:
-                self.params.set(name, self.params.definition(name).default)
+            d = self.params.definition(name)
+            if name in defaults and value != typed_value(d, d.default):
+                self.params.set(name, d.default)
                 self.commander.say(Severity.WARNING, f"Parameter {name} = {value:g} refused: the control law fails "
                                                      f"with its gains ({why}); default used")
         try:

@@ -27,7 +27,8 @@ def _wait(vehicle: Vehicle, args, what: str, condition) -> int:
     if not args.wait:
         return 0
     if vehicle.wait_until(condition, args.wait_timeout):
-        print(f"{what}: done", flush=True)
+        if what != "mission":  # cmd_mission_run says "done" once it knows the mission flew
+            print(f"{what}: done", flush=True)
         return 0
     print(f"{what}: not reached within {args.wait_timeout:.0f} s: {watch_line(vehicle.telemetry)}", file=sys.stderr)
     return 1
@@ -195,7 +196,19 @@ def cmd_mission_run(vehicle: Vehicle, args) -> int:
     if args.wait and not vehicle.wait_until(lambda t: t.armed and t.mode == "AUTO.MISSION", 5.0):
         print("mission: the vehicle's heartbeat never showed it armed in AUTO.MISSION", file=sys.stderr)
         return 1
-    return _wait(vehicle, args, "mission", lambda t: not t.armed)
+    flew = [False]  # set once the vehicle is seen off the ground
+
+    def over(t) -> bool:
+        flew[0] = flew[0] or t.landed_state in ("TAKEOFF", "IN_AIR", "LANDING") or t.height_above_home > 0.5
+        return not t.armed
+
+    code = _wait(vehicle, args, "mission", over) if args.wait else 0
+    if args.wait and code == 0:
+        if not flew[0]:
+            print("mission: failed: the vehicle disarmed without taking off (the mission never flew)", file=sys.stderr)
+            return 1
+        print("mission: done", flush=True)
+    return code
 
 
 def cmd_param_list(vehicle: Vehicle, args) -> int:
