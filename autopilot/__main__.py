@@ -24,6 +24,7 @@ from common.link.sim_link import SIM_LINK_MESSAGES
 from common.link.tlog import TlogWriter
 from common.link.transport import UdpTransport
 from autopilot.param_binding import controller_value
+from autopilot.tlog_file import RotatingFile
 from common.build import build_name
 from common.cpu import pin_to_cpu
 from common.ports import API_LOCAL_BASE, API_REMOTE_BASE, GCS_LOCAL_BASE, GCS_REMOTE, SIM_BASE
@@ -124,7 +125,8 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
         instance=i, model=VehicleModel(Airframe(M=args.mass), Payload(m=args.load_mass, L0=args.cable_l0, k=args.cable_k)),
         params=_params(args.param, args.controller), param_file=str(param_file), mission_file=str(mission_file),
         idle=args.idle, start_armed=args.armed)
-    tlog = TlogWriter(open(tlog_path, "wb", buffering=TLOG_BUFFER), flush_each=False)  # run() flushes
+    tlog_file = RotatingFile(tlog_path, buffering=TLOG_BUFFER)  # capped by QSP_TLOG_MAX_MB, set below
+    tlog = TlogWriter(tlog_file, flush_each=False)  # type: ignore[arg-type]  # a file as far as it writes; run() flushes
     logging.getLogger("autopilot").info("tlog %s, parameters saved to %s, the mission to %s", tlog_path, param_file,
                                         mission_file)
     sysid = cfg.sysid
@@ -137,7 +139,15 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
     bind = args.bind or link_bind(gcs_remote, api_remote)
     gcs = MavChannel("gcs", UdpTransport((bind, GCS_LOCAL_BASE + i), gcs_remote), sysid, COMPONENT, tlog)
     api = MavChannel("api", UdpTransport((bind, API_LOCAL_BASE + i), api_remote), sysid, COMPONENT, tlog)
-    return Autopilot(cfg, sim, [gcs, api]), [(sim, True), (gcs, False), (api, False)]
+    ap = Autopilot(cfg, sim, [gcs, api])
+
+    def cap(name: str, value: float) -> None:
+        if name == "QSP_TLOG_MAX_MB":
+            tlog_file.max_bytes = value * 1e6
+
+    cap("QSP_TLOG_MAX_MB", ap.params["QSP_TLOG_MAX_MB"])
+    ap.params.subscribe(cap)
+    return ap, [(sim, True), (gcs, False), (api, False)]
 
 
 def run(ap: Autopilot, channels: list[tuple[MavChannel, bool]]) -> None:

@@ -5,14 +5,15 @@ Each module declares its parameters next to the code that reads them, as a `PARA
 (`autopilot.home`), the takeoff (`autopilot.navigator.takeoff`), the position-control limits
 (`autopilot.trajectory`), the mission's acceptance (`autopilot.navigator.mission`), the return
 (`autopilot.navigator.rtl`), auto-disarm (`autopilot.commander.auto_disarm`), offboard
-(`autopilot.navigator.offboard`) and the failsafes and geofence (`autopilot.commander.failsafe`).
+(`autopilot.navigator.offboard`), the failsafes and geofence (`autopilot.commander.failsafe`) and the
+tlog's size cap (`autopilot.tlog_file`).
 The controllers' gains are registered after these (`autopilot.param_binding.register_gains`).
 """
 from __future__ import annotations
 
 from types import ModuleType
 
-from autopilot import home, param_binding, trajectory
+from autopilot import home, param_binding, tlog_file, trajectory
 from autopilot.commander import auto_disarm, failsafe
 from autopilot.navigator import mission, offboard, rtl, takeoff
 from common.param_def import ParamDef
@@ -21,7 +22,7 @@ from common.param_def import ParamDef
 DECLARING: tuple[tuple[ModuleType, str], ...] = (
     (param_binding, "Controller"), (home, "Home"), (takeoff, "Mission"),
     (trajectory, "Multicopter Position Control"), (mission, "Mission"), (rtl, "Return Mode"),
-    (auto_disarm, "Commander"), (offboard, "Commander"), (failsafe, "Commander"),
+    (auto_disarm, "Commander"), (offboard, "Commander"), (failsafe, "Commander"), (tlog_file, "Logging"),
 )
 
 
