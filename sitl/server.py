@@ -16,6 +16,7 @@ from sitl.truth_log import TruthLog
 log = logging.getLogger("sitl")
 
 RESEND_AFTER_S = 0.5  #: lockstep: wall-clock wait for an answer before the frame is sent again
+PEER_SILENT_S = 1.0  #: wall seconds the autopilot must be silent before another address is taken as the autopilot
 
 
 class SimServer:
@@ -27,6 +28,8 @@ class SimServer:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind((opts.bind, opts.port))
         self.peer: tuple[str, int] | None = None
+        self._peer_heard = -1e9  #: wall time (monotonic s) of the autopilot's last valid datagram
+        self.strangers = 0  #: datagrams from other addresses ignored while the autopilot talks
         self._gate = LockstepGate(RESEND_AFTER_S)
         self.truth = TruthLog(open(opts.truth_log, "w")) if opts.truth_log else None
         self._truth_every = max(1, round(opts.rate / opts.truth_rate))
@@ -46,10 +49,20 @@ class SimServer:
             data, addr = self.sock.recvfrom(4096)
         except ConnectionRefusedError:  # ICMP port unreachable: the autopilot went away; keep waiting
             return False
+        now = time.monotonic()
+        if self.peer is not None and addr != self.peer and now - self._peer_heard < PEER_SILENT_S:
+            self.strangers += 1  # the autopilot is alive: nobody else flies the vehicle
+            if self.strangers <= 10 or self.strangers % 1000 == 0:
+                log.warning("datagram from %s:%d ignored: the autopilot is at %s:%d (%d so far)",
+                            *addr, *self.peer, self.strangers)
+            return False
         got = self.core.receive(data)
-        if addr != self.peer and self.core.decoded:  # learnt from valid MAVLink only: garbage steals nothing
+        if not self.core.decoded:
+            return got
+        if addr != self.peer:  # the first autopilot, or a new one after the last went silent
             log.info("autopilot at %s:%d", *addr)
             self.peer = addr
+        self._peer_heard = now
         return got
 
     def wait_for_autopilot(self) -> None:
