@@ -120,12 +120,12 @@ class OffboardHandler:
                 ap.commander.reject(Result.DENIED, f"Offboard setpoint refused: {why}")
             return []
         if sp.pos is not None:
-            why = ap.commander.target_refusal(sp.pos)
-            if why is not None:
+            refusal = ap.commander.target_refusal(sp.pos)
+            if refusal is not None:
                 wall = ap.clocks.wall
                 if wall - self._said.get("fence", -math.inf) >= 1.0:
                     self._said["fence"] = wall
-                    ap.commander.reject(Result.DENIED, f"Offboard setpoint refused: {why}")
+                    ap.commander.reject(Result.DENIED, f"Offboard setpoint refused: {refusal}")
                 return []
         ap.commander.offboard_setpoint(sp, ap.clocks.wall)
         return []

@@ -28,7 +28,7 @@ class RotatingFile:
         self.max_bytes = max_bytes
         self.rotations = 0  #: files rotated so far
         self._buffering = buffering
-        self._file: BinaryIO = open(self.path, "wb", buffering=buffering)
+        self._file: BinaryIO = open(self.path, "wb", buffering=buffering)  # noqa: SIM115 - owned, closed by close()
         self._size = 0
 
     def write(self, data: bytes) -> int:
@@ -42,7 +42,7 @@ class RotatingFile:
     def _rotate(self) -> None:
         self._file.close()
         os.replace(self.path, self.path.with_name(self.path.name + ".1"))
-        self._file = open(self.path, "wb", buffering=self._buffering)
+        self._file = open(self.path, "wb", buffering=self._buffering)  # noqa: SIM115 - as above
         self._size = 0
         self.rotations += 1
 

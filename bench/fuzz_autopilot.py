@@ -29,12 +29,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
-from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-from pymavlink.dialects.v20 import common as M  # noqa: E402
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
+from pymavlink.dialects.v20 import common as M
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from qspse.stack import Stack, wait_heartbeat  # noqa: E402
+from qspse.stack import Stack, wait_heartbeat
 
 HANG_S = 10.0  #: wall seconds the autopilot has to answer a liveness command
 HOVER_TOLERANCE_M = 0.1
@@ -237,7 +237,14 @@ class HoveringTarget:
         self.sysid = 1 + self.stack.instance
         gcs = wait_heartbeat(self.stack.ports.gcs_url, 60.0, self.stack)
         try:
-            gcs.arm()
+            for attempt in range(10):  # pre-arm wants frames fresh within 0.5 s of wall time: retried on a busy machine
+                try:
+                    gcs.arm()
+                    break
+                except CommandRejected:
+                    if attempt == 9:
+                        raise
+                    gcs.wait_until(lambda t: False, 1.0)
             gcs.takeoff(HOVER_ALT_M)
             assert gcs.wait_until(lambda t: abs(t.height_above_home - HOVER_ALT_M) < 0.05 and t.mode == "AUTO.LOITER",
                                   60.0), "never reached the hover"

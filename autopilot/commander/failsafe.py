@@ -62,7 +62,7 @@ PARAMS: tuple[ParamDef, ...] = (
     enum_param("NAV_DLL_ACT", 0, LINK_LOSS_ACTIONS, "GCS link loss action: 0 disabled, 1 hold, 2 return, 3 land"),
     enum_param("COM_CTRL_ERR_ACT", 0, CONTROL_FAULT_ACTIONS,
                "Non-finite controller output action: 0 land (law reset; terminate if still not finite), 1 terminate"),
-    real_param("COM_SIM_LOSS_T", 2.0, 0.05, 10.0, "s",
+    real_param("COM_SIM_LOSS_T", 5.0, 0.05, 60.0, "s",
                "Simulator data loss timeout: no valid frame for this long (wall or simulated time) lands in flight, "
                "cuts the motors on the ground"),
 ) + GEOFENCE_PARAMS
@@ -83,7 +83,7 @@ class FailsafeConfig:
     fence_z: float  #: m above home, 0: off (GF_MAX_VER_DIST)
     fence_action: FailsafeAction  #: GF_ACTION
     control_fault_action: FailsafeAction = FailsafeAction.LAND  #: COM_CTRL_ERR_ACT
-    sensor_timeout: float = 2.0  #: s without a valid simulator frame (COM_SIM_LOSS_T)
+    sensor_timeout: float = 5.0  #: s without a valid simulator frame (COM_SIM_LOSS_T)
     brake_acc: float = 0.0  #: m/s^2 the predictive fence assumes for braking (0: not predictive)
 
     @staticmethod

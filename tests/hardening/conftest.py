@@ -5,8 +5,9 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from harness import Autopilot, FakeSim  # noqa: E402
-from qspse.stack import free_instance  # noqa: E402
+from harness import Autopilot, FakeSim
+
+from qspse.stack import free_instance
 
 
 @pytest.fixture
@@ -22,9 +23,3 @@ def scripted(tmp_path):
     finally:
         ap.close()
         sim.close()
-
-
-@pytest.fixture
-def gcs_port():
-    """The GCS link port of an instance (for raw bytes)."""
-    return lambda i: ("127.0.0.1", GCS_LOCAL_BASE + i)

@@ -10,12 +10,11 @@ import time
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import common as M  # noqa: E402
+from pymavlink.dialects.v20 import common as M
 
-from common.link.fast_codec import FastCodec  # noqa: E402
-from common.link.sim_link import SIM_LINK_MESSAGES, FrameEncoder, make_mavlink  # noqa: E402
-from common.ports import GCS_LOCAL_BASE, SIM_BASE  # noqa: E402
-from qspse.stack import free_instance  # noqa: E402
+from common.link.fast_codec import FastCodec
+from common.link.sim_link import SIM_LINK_MESSAGES, FrameEncoder, make_mavlink
+from common.ports import SIM_BASE
 
 
 def _raw_client_class():
@@ -71,7 +70,7 @@ class FakeSim:
         """Read what waits (up to the socket timeout)."""
         try:
             data, addr = self.sock.recvfrom(65535)
-        except socket.timeout:
+        except TimeoutError:
             return
         self.autopilot = self.autopilot or addr
         for m in self.mav.parse_buffer(data) or []:
@@ -125,7 +124,7 @@ class Autopilot:
 
     def start(self) -> None:
         port = self.gcs_sock.getsockname()[1]
-        self._log = open(self.log_path, "a")
+        self._log = open(self.log_path, "a")  # noqa: SIM115 - closed by stop()
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "autopilot", "--instance", str(self.i), "--gcs-remote", f"127.0.0.1:{port}",
              "--tlog", str(self.folder / "ap.tlog"), "--param-file", str(self.folder / "params.json"),

@@ -19,7 +19,7 @@ from common.mission_items import check_item
 from common.modes import Mode
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "autopilot"))
-from test_commander import GROUND, IdealVehicle  # noqa: E402
+from test_commander import GROUND, IdealVehicle
 
 LOCAL = M.MAV_FRAME_LOCAL_NED
 REL = M.MAV_FRAME_GLOBAL_RELATIVE_ALT
@@ -92,7 +92,7 @@ def test_the_autopilot_boots_over_a_bad_mission_file_and_a_bad_parameter_file(tm
 
 
 def test_gains_the_law_fails_with_are_refused_at_boot_and_when_set(tmp_path, monkeypatch):
-    import autopilot.app as app
+    from autopilot import app
     from autopilot.control import gain_defaults
 
     gain = next(iter(gain_defaults("nftsmc")))
@@ -133,7 +133,7 @@ def test_a_second_mission_after_one_flown_to_the_end_takes_off(tmp_path):
         assert cmd.set_mode(Mode.MISSION, v.wall)[0] == Result.ACCEPTED
         top = [0.0]
 
-        def watch():
+        def watch(top=top):
             top[0] = max(top[0], v.pos[2])
             return not cmd.armed
 

@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import signal
 
+from harness import Autopilot, FakeSim, State
 from pymavlink import mavutil
 
 from autopilot.tlog_file import RotatingFile
-from harness import Autopilot, FakeSim, State
 from qspse.stack import free_instance
 
 

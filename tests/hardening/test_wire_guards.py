@@ -3,9 +3,8 @@ from __future__ import annotations
 
 import math
 
-from pymavlink.dialects.v20 import common as M
-
 from harness import State, said
+from pymavlink.dialects.v20 import common as M
 
 NAN, INF = math.nan, math.inf
 ATTITUDE = 30
@@ -31,7 +30,7 @@ def test_a_one_microsecond_interval_is_capped_at_ten_milliseconds(scripted):
     sim, ap = scripted
     c = ap.client
     _ground(sim)
-    step = lambda: sim.frame(GROUND)  # noqa: E731
+    step = lambda: sim.frame(GROUND)
     assert c.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, ATTITUDE, 1.0, every=step) == M.MAV_RESULT_ACCEPTED
     c.last.pop("MESSAGE_INTERVAL", None)
     assert c.command(M.MAV_CMD_GET_MESSAGE_INTERVAL, ATTITUDE, every=step) == M.MAV_RESULT_ACCEPTED
@@ -45,7 +44,7 @@ def test_takeoff_and_reposition_beyond_the_limits_are_denied_with_a_reason(scrip
     sim, ap = scripted
     c = ap.client
     _ground(sim)
-    step = lambda: sim.frame(GROUND)  # noqa: E731
+    step = lambda: sim.frame(GROUND)
     assert c.command(M.MAV_CMD_NAV_TAKEOFF, *(NAN,) * 6, 1e9, every=step) == M.MAV_RESULT_DENIED
     assert c.command(M.MAV_CMD_NAV_TAKEOFF, *(NAN,) * 6, INF, every=step) == M.MAV_RESULT_DENIED
     assert c.command(M.MAV_CMD_DO_REPOSITION, -1.0, 0, 0, NAN, 1e9, 8.5, 490.0, every=step) == M.MAV_RESULT_DENIED
@@ -92,10 +91,10 @@ def test_a_time_jump_in_flight_is_a_fault_the_vehicle_keeps_flying_and_telemetry
 def test_simulator_silence_in_flight_lands_and_on_the_ground_cuts_the_motors(scripted):
     sim, ap = scripted
     c = ap.client
-    step = lambda: sim.frame(GROUND)  # noqa: E731
+    step = lambda: sim.frame(GROUND)
     sim.t_us = 10_000_000
     sim.run(HOVER, 0.3)  # flying
-    assert c.wait(lambda: "simulator data lost" in said(c), 15.0)  # no frames for COM_SIM_LOSS_T (wall)
+    assert c.wait(lambda: "simulator data lost" in said(c), 30.0)  # no frames for COM_SIM_LOSS_T (wall)
     assert c.wait(lambda: c.mode == 0x06040000, 5.0)  # AUTO.LAND, heartbeats on the wall clock meanwhile
     assert sim.frame(HOVER) is not None  # data back: landing goes on
     assert c.wait(lambda: "Simulator data regained" in said(c), 5.0, every=lambda: sim.frame(HOVER))
@@ -104,7 +103,7 @@ def test_simulator_silence_in_flight_lands_and_on_the_ground_cuts_the_motors(scr
     sim.run(GROUND, 0.3)
     assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, 21196.0, every=step) == M.MAV_RESULT_ACCEPTED
     assert c.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1.0, every=step) == M.MAV_RESULT_ACCEPTED
-    assert c.wait(lambda: "Disarmed: simulator data lost on the ground" in said(c), 15.0)
+    assert c.wait(lambda: "Disarmed: simulator data lost on the ground" in said(c), 30.0)
     assert c.wait(lambda: not c.armed, 5.0)
 
 
