@@ -135,3 +135,30 @@ def test_a_restarted_autopilot_under_a_flying_vehicle_takes_over_in_a_hold(scrip
     holds = (0x00030000, 0x03040000)  # POSCTL (no sticks) or AUTO.LOITER: both hold the position
     assert c.wait(lambda: "HEARTBEAT" in c.last and c.armed and c.mode in holds, 10.0, every=lambda: sim.frame(moving))
     assert "taking over in a hold" in said(c)
+
+
+def test_a_local_item_at_1e30_m_is_refused_at_upload_and_the_autopilot_survives_restarts(scripted):
+    sim, ap = scripted
+    c = ap.client
+    step = lambda: sim.frame(GROUND)  # noqa: E731
+    _ground(sim)
+    c.last.pop("MISSION_ACK", None)
+    c.send(M.MAVLink_mission_count_message(c.sysid, 1, 1, 0))
+    assert c.wait(lambda: "MISSION_REQUEST_INT" in c.last or "MISSION_REQUEST" in c.last, 10.0, every=step)
+    c.send(M.MAVLink_mission_item_message(c.sysid, 1, 0, M.MAV_FRAME_LOCAL_NED, M.MAV_CMD_NAV_WAYPOINT, 0, 1,
+                                          0.0, 0.0, 0.0, NAN, 1e30, 0.0, -2.0, 0))
+    assert c.wait(lambda: "MISSION_ACK" in c.last, 10.0, every=step)
+    assert c.last["MISSION_ACK"].type == M.MAV_MISSION_INVALID_PARAM5_X
+    c.last.pop("MISSION_COUNT", None)
+    c.send(M.MAVLink_mission_request_list_message(c.sysid, 1, 0))
+    assert c.wait(lambda: "MISSION_COUNT" in c.last, 10.0, every=step) and c.last["MISSION_COUNT"].count == 0
+    ap.stop()
+    (ap.folder / "mission.json").write_text(
+        '{"items": [{"seq": 0, "frame": 1, "command": 16, "param1": 0, "param2": 0, "param3": 0, "param4": 0, '
+        '"x": 1e30, "y": 0, "z": -2, "autocontinue": 1, "current": 0}]}')  # as an older version saved it
+    ap.client.texts.clear()
+    sim.autopilot = None
+    ap.start()
+    sim.wait_autopilot()  # the new autopilot's address
+    assert c.wait(lambda: "no mission loaded" in said(c), 20.0, every=step)
+    assert ap.alive() and sim.frame(GROUND) is not None
