@@ -336,6 +336,10 @@ def fuzz(target: HoveringTarget, count: int, seed: int = 0, check_every: int = 1
         target.send(packet)
         if target.report.packets % check_every == 0:
             target.alive()
+            if target.report.packets % (10 * check_every) == 0:
+                r = target.report
+                print(f"{r.packets} packets, {r.crashes} crashes, {r.hangs} hangs, {time.monotonic() - start:.0f} s",
+                      file=sys.stderr, flush=True)
 
     import random
 
