@@ -1,8 +1,9 @@
 """`python -m autopilot`: the flight controller process, PX4-SITL style links over UDP.
 
 Simulator: to 127.0.0.1:(4560 + i) from an ephemeral port. Ground station: local port
-18570 + i, to 14550. API / offboard: local port 14580 + i, to 14540 + i. Each link answers
-whoever talked to it last. System id 1 + i, component 1.
+18570 + i, to 14550. API / offboard: local port 14580 + i, to 14540 + i. The ground-station and API
+links answer whoever talked to them last; the simulator link hears the simulator's address only.
+System id 1 + i, component 1.
 """
 from __future__ import annotations
 

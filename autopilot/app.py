@@ -214,6 +214,7 @@ class Autopilot:
         self._period = 0.001
         self._last_frame_wall = -math.inf
         self._last_wall_heartbeat = -math.inf
+        self._last_good_t = 0.0  #: s, simulated time of the last frame with valid values
         self._telemetry_t = 0.0  #: s, the telemetry schedule's clock: simulated time advanced by valid steps only
         self._rebase: tuple[float, int] | None = None  #: (last time, count) of frames stepping from a new time base
         self._fault_said = -math.inf  #: wall time the last frame fault was said
@@ -451,18 +452,19 @@ class Autopilot:
         why = sensor_fault(meas)
         if why is not None:  # not fed to the law; after COM_SIM_LOSS_T the failsafe lands on the last good state
             self._frame_fault(why, wall)
-            good = self.meas
-            lost = good is None or wall - self._last_frame_wall > cmd.config.failsafe.sensor_timeout or (
-                self._last_t is not None and t - self._last_t > cmd.config.failsafe.sensor_timeout)
+            good, timeout = self.meas, cmd.config.failsafe.sensor_timeout
+            lost = good is None or wall - self._last_frame_wall > timeout or t - self._last_good_t > timeout
             cmd.sensors(lost, self.clocks.now, wall)
             if not lost or good is None:
+                if self._last_t is not None:
+                    self._last_t = t  # its time was plausible: the next frame steps from it
                 self._answer_last(t)
                 return
             meas = Measurement(t, good.pos, good.vel, good.euler, good.rates, good.swing)
         else:
             if self.frames == 0 or self._last_t is None:
                 self._take_over_if_airborne(meas)
-            self._last_frame_wall = wall
+            self._last_frame_wall, self._last_good_t = wall, t
             cmd.sensors(False, t, wall)
         last = self._last_t
         if last is not None:

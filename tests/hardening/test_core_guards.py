@@ -171,3 +171,29 @@ def test_mission_run_wait_fails_when_the_vehicle_never_takes_off(capsys):
     flown = Vehicle()
     flown.wait_until = lambda condition, timeout: condition(tel) or (setattr(tel, "armed", False) or condition(tel))
     assert cli.cmd_mission_run(flown, args) == 0 and "mission: done" in capsys.readouterr().out
+
+
+def test_bad_frames_are_refused_then_after_the_timeout_the_vehicle_lands_on_the_last_good_state():
+    from test_app import make
+
+    ap, sim_t, gcs_t, plant, enc = make(armed=True)  # in flight at 2 m, holding
+    k = 1
+    for k in range(1, 200):
+        ap.on_sim_datagram(enc.encode(k * 1000, plant), k * 0.001)
+    good = plant.sensors
+    plant.sensors = lambda: (((math.nan, 0.0, 2.0),) + good()[1:])  # a position that is not a number
+    timeout = ap.commander.config.failsafe.sensor_timeout
+    burst = 300  # shorter than the timeout: refused, nothing else happens
+    for j in range(k + 1, k + 1 + burst):
+        ap.on_sim_datagram(enc.encode(j * 1000, plant), j * 0.001)
+    assert ap.commander.mode != Mode.LAND and ap.commander.armed
+    plant.sensors = good
+    ap.on_sim_datagram(enc.encode((k + 1 + burst) * 1000, plant), (k + 1 + burst) * 0.001)
+    assert "jump" not in said(gcs_t)  # the good frame after the burst steps from the refused ones
+    plant.sensors = lambda: (((math.nan, 0.0, 2.0),) + good()[1:])
+    start = k + 2 + burst
+    for j in range(start, start + round(timeout * 1000) + 50):
+        ap.on_sim_datagram(enc.encode(j * 1000, plant), j * 0.001)
+    text = said(gcs_t)
+    assert "Simulator frame refused: position nan" in text and "Failsafe: simulator data lost, land" in text
+    assert ap.commander.mode == Mode.LAND and ap.commander.armed  # landing on the last good estimate
