@@ -34,6 +34,7 @@ from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as M
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from gcs.vehicle import CommandRejected
 from qspse.stack import Stack, wait_heartbeat
 
 HANG_S = 10.0  #: wall seconds the autopilot has to answer a liveness command

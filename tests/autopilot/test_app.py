@@ -97,7 +97,7 @@ def test_simulator_time_going_back_is_a_fault_until_a_new_time_base_is_steady():
 def test_a_restarted_simulator_with_the_vehicle_on_the_ground_resets_the_commander():
     from autopilot.app import REBASE_FRAMES
 
-    ap, sim_t, gcs_t, plant, enc = make(armed=True)
+    ap, _sim_t, gcs_t, plant, enc = make(armed=True)
     ap.on_sim_datagram(enc.encode(9_000_000, plant), 0.0)
     plant.reset(pos=(0.0, 0.0, 0.15))
     for k in range(REBASE_FRAMES):
