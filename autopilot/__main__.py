@@ -1,8 +1,9 @@
 """`python -m autopilot`: the flight controller process, PX4-SITL style links over UDP.
 
 Simulator: to 127.0.0.1:(4560 + i) from an ephemeral port. Ground station: local port
-18570 + i, to 14550. API / offboard: local port 14580 + i, to 14540 + i. Each link answers
-whoever talked to it last. System id 1 + i, component 1.
+18570 + i, to 14550. API / offboard: local port 14580 + i, to 14540 + i. The ground-station and API
+links answer whoever talked to them last; the simulator link hears the simulator's address only.
+System id 1 + i, component 1.
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from common.link.sim_link import SIM_LINK_MESSAGES
 from common.link.tlog import TlogWriter
 from common.link.transport import UdpTransport
 from autopilot.param_binding import controller_value
+from autopilot.tlog_file import RotatingFile
 from common.build import build_name
 from common.cpu import pin_to_cpu
 from common.ports import API_LOCAL_BASE, API_REMOTE_BASE, GCS_LOCAL_BASE, GCS_REMOTE, SIM_BASE
@@ -124,19 +126,29 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
         instance=i, model=VehicleModel(Airframe(M=args.mass), Payload(m=args.load_mass, L0=args.cable_l0, k=args.cable_k)),
         params=_params(args.param, args.controller), param_file=str(param_file), mission_file=str(mission_file),
         idle=args.idle, start_armed=args.armed)
-    tlog = TlogWriter(open(tlog_path, "wb", buffering=TLOG_BUFFER), flush_each=False)  # run() flushes
+    tlog_file = RotatingFile(tlog_path, buffering=TLOG_BUFFER)  # capped by QSP_TLOG_MAX_MB, set below
+    tlog = TlogWriter(tlog_file, flush_each=False)  # type: ignore[arg-type]  # a file as far as it writes; run() flushes
     logging.getLogger("autopilot").info("tlog %s, parameters saved to %s, the mission to %s", tlog_path, param_file,
                                         mission_file)
     sysid = cfg.sysid
     sim_local = link_bind((args.host, 0))
-    sim = MavChannel("sim", UdpTransport((sim_local, 0), (args.host, SIM_BASE + i)), sysid, COMPONENT, tlog,
+    sim_address = (socket.gethostbyname(args.host), SIM_BASE + i)  # only the simulator is heard on its link
+    sim = MavChannel("sim", UdpTransport((sim_local, 0), sim_address, fixed_peer=True), sysid, COMPONENT, tlog,
                      robust=False, fast=SIM_LINK_MESSAGES)  # our own simulator: whole datagrams, parsed fast
     gcs_remote = args.gcs_remote or ("127.0.0.1", GCS_REMOTE)
     api_remote = args.api_remote or ("127.0.0.1", API_REMOTE_BASE + i)
     bind = args.bind or link_bind(gcs_remote, api_remote)
     gcs = MavChannel("gcs", UdpTransport((bind, GCS_LOCAL_BASE + i), gcs_remote), sysid, COMPONENT, tlog)
     api = MavChannel("api", UdpTransport((bind, API_LOCAL_BASE + i), api_remote), sysid, COMPONENT, tlog)
-    return Autopilot(cfg, sim, [gcs, api]), [(sim, True), (gcs, False), (api, False)]
+    ap = Autopilot(cfg, sim, [gcs, api])
+
+    def cap(name: str, value: float) -> None:
+        if name == "QSP_TLOG_MAX_MB":
+            tlog_file.max_bytes = value * 1e6
+
+    cap("QSP_TLOG_MAX_MB", ap.params["QSP_TLOG_MAX_MB"])
+    ap.params.subscribe(cap)
+    return ap, [(sim, True), (gcs, False), (api, False)]
 
 
 def run(ap: Autopilot, channels: list[tuple[MavChannel, bool]]) -> None:

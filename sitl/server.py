@@ -17,6 +17,7 @@ from sitl.truth_log import TruthLog
 log = logging.getLogger("sitl")
 
 RESEND_AFTER_S = 0.5  #: lockstep: wall-clock wait for an answer before the frame is sent again
+PEER_SILENT_S = 1.0  #: wall seconds the autopilot must be silent before another address is taken as the autopilot
 
 
 class SimServer:
@@ -28,6 +29,8 @@ class SimServer:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind((opts.bind, opts.port))
         self.peer: tuple[str, int] | None = None
+        self._peer_heard = -1e9  #: wall time (monotonic s) of the autopilot's last valid datagram
+        self.strangers = 0  #: datagrams from other addresses ignored while the autopilot talks
         self._gate = LockstepGate(RESEND_AFTER_S)
         self.truth = TruthLog(open(opts.truth_log, "w")) if opts.truth_log else None
         self._truth_every = max(1, round(opts.rate / opts.truth_rate))
@@ -47,10 +50,21 @@ class SimServer:
             data, addr = self.sock.recvfrom(4096)
         except ConnectionRefusedError:  # ICMP port unreachable: the autopilot went away; keep waiting
             return False
-        if addr != self.peer:
+        now = time.monotonic()
+        if self.peer is not None and addr != self.peer and now - self._peer_heard < PEER_SILENT_S:
+            self.strangers += 1  # the autopilot is alive: nobody else flies the vehicle
+            if self.strangers <= 10 or self.strangers % 1000 == 0:
+                log.warning("datagram from %s:%d ignored: the autopilot is at %s:%d (%d so far)",
+                            *addr, *self.peer, self.strangers)
+            return False
+        got = self.core.receive(data)
+        if not self.core.decoded:
+            return got
+        if addr != self.peer:  # the first autopilot, or a new one after the last went silent
             log.info("autopilot at %s:%d", *addr)
             self.peer = addr
-        return self.core.receive(data)
+        self._peer_heard = now
+        return got
 
     def wait_for_autopilot(self) -> None:
         """Block until the first datagram from an autopilot arrives (the simulator sends nothing before)."""
