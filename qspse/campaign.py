@@ -22,7 +22,7 @@ import multiprocessing as mp
 import os
 import time
 from dataclasses import dataclass, field, replace
-from typing import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -44,6 +44,8 @@ NUMPY_ENV = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR AVX512F A
 MAX_BATCH = 500
 #: memory a batch's kept columns may take, bytes (15 s at 1 kHz: 1.44 MB per vehicle, MAX_BATCH fit)
 BATCH_BYTES = 768 * 2**20
+#: batches per controller at least when the batch size is not given (so every core gets work)
+MIN_BATCHES = 4
 Progress = Callable[[int, int], None]  #: called with (vehicle-steps done, vehicle-steps in all)
 
 
@@ -59,12 +61,22 @@ class Axis:
     def parse(cls, text: str, kind: type = float) -> Axis:
         """'0.5' fixed, '0.2:1.0' range, '0.3,0.5,0.7' levels (kind converts each item)."""
         text = text.strip()
+        try:
+            if ":" in text and kind is float:
+                lo, hi = (float(v) for v in text.split(":"))
+                if not (math.isfinite(lo) and math.isfinite(hi)):
+                    raise ValueError
+            else:
+                levels = tuple(kind(v.strip()) for v in text.split(",") if v.strip())
+        except ValueError:
+            raise ValueError(f"{text!r} is not V, LO:HI or A,B,C") from None
         if ":" in text and kind is float:
-            lo, hi = (float(v) for v in text.split(":"))
             if not lo <= hi:
-                raise ValueError(f"range {text!r} needs low <= high")
+                raise ValueError(f"range {text!r} is empty: it needs low <= high")
             return cls(low=lo, high=hi)
-        return cls(levels=tuple(kind(v) for v in text.split(",") if v.strip()))
+        if not levels:
+            raise ValueError(f"{text!r} gives no value")
+        return cls(levels=levels)
 
     @property
     def is_range(self) -> bool:
@@ -73,6 +85,15 @@ class Axis:
 
     def __str__(self) -> str:
         return f"{self.low:g}:{self.high:g}" if self.is_range else ",".join(str(v) for v in self.levels)
+
+    def to_json(self) -> dict:
+        """The axis as JSON-ready data (levels a list; range bounds exact)."""
+        return {"levels": list(self.levels), "low": self.low, "high": self.high}
+
+    @classmethod
+    def from_json(cls, data: dict) -> Axis:
+        """The axis of to_json."""
+        return cls(levels=tuple(data["levels"]), low=data["low"], high=data["high"])
 
 
 #: the numeric axes in draw order, with the Draw field each feeds
@@ -121,6 +142,24 @@ class Campaign:
                 given = DEFAULT_AXES[name] if value == getattr(paper, _PARAM_OF[name]) else Axis(levels=(value,))
             out[name] = given
         return out
+
+    def to_json(self) -> dict:
+        """The campaign as JSON-ready data; from_json gives it back equal."""
+        out: dict = {"case": self.case, "runs": self.runs, "seed": self.seed, "duration": self.duration,
+                     "controller": self.controller.to_json(), "gains": dict(sorted(self.gains.items())),
+                     "setup": self.setup}
+        for name in NUMERIC_AXES:
+            axis = getattr(self, name)
+            out[name] = None if axis is None else axis.to_json()
+        return out
+
+    @classmethod
+    def from_json(cls, data: dict) -> Campaign:
+        """The campaign of to_json."""
+        axes = {name: None if data[name] is None else Axis.from_json(data[name]) for name in NUMERIC_AXES}
+        return cls(case=data["case"], runs=data["runs"], seed=data["seed"], duration=data["duration"],
+                   controller=Axis.from_json(data["controller"]), gains=dict(data["gains"]), setup=data["setup"],
+                   **axes)
 
 
 @dataclass(frozen=True)
@@ -218,6 +257,42 @@ def fly_single(base: Scenario, d: Draw, gains: dict | None = None, setup: str = 
     return {**d.row(), **metrics.flat(metrics.summary(tr)), **metrics.extras(tr)}
 
 
+def validate(c: Campaign) -> None:
+    """ValueError naming what is wrong (case, setup, runs, a law or gain, a law without a batched form), before any work."""
+    if c.runs < 1:
+        raise ValueError(f"--runs must be at least 1 (got {c.runs})")
+    base = c.base()
+    for name in c.controller.levels:
+        batch_controller([make_controller(str(name), base.params.vehicle_model, c.gains)])
+
+
+def default_batch_size(c: Campaign) -> int:
+    """Vehicles per batch when not given: each controller's runs in at least MIN_BATCHES batches, at most
+    max_batch; it depends on the campaign only, so every machine and every rerun flies the same batches."""
+    runs_per_law = math.ceil(c.runs / max(1, len(c.controller.levels)))
+    return max(1, min(max_batch(c.base()), math.ceil(runs_per_law / MIN_BATCHES)))
+
+
+def plan(c: Campaign, batch_size: int | None = None) -> list[list[Draw]]:
+    """The campaign's batches, in a fixed order: per controller (sorted), its draws by run in batches of
+    batch_size (default default_batch_size) vehicles; batch i of a plan is always the same draws."""
+    size = batch_size or default_batch_size(c)
+    if size < 1:
+        raise ValueError(f"--batch must be at least 1 (got {size})")
+    all_draws = draws(c)
+    jobs = []
+    for name in sorted({d.controller for d in all_draws}):
+        group = [d for d in all_draws if d.controller == name]
+        jobs += [group[i:i + size] for i in range(0, len(group), size)]
+    return jobs
+
+
+def fly_job(c: Campaign, batch: Sequence[Draw], tick: Callable[[int], None] | None = None) -> list[dict]:
+    """Fly one batch of a plan (draws of one controller); the Campaign travels, not its Scenario (whose
+    reference is a closure)."""
+    return fly_batch(c.base(), batch, c.gains, tick, c.setup)
+
+
 _counter = None
 
 
@@ -233,10 +308,10 @@ def _tick(n: int) -> None:
         _counter.value += n
 
 
-def _job(args: tuple) -> list[dict]:
-    """A pool task: fly a batch of draws of one controller."""
-    c, batch = args  # the Campaign travels, not its Scenario (whose reference is a closure)
-    return fly_batch(c.base(), batch, c.gains, _tick, c.setup)
+def _pool_job(args: tuple) -> tuple[int, list[dict]]:
+    """A pool task: fly batch `index` of a plan."""
+    c, index, batch = args
+    return index, fly_job(c, batch, _tick)
 
 
 def max_batch(sc: Scenario) -> int:
@@ -245,35 +320,33 @@ def max_batch(sc: Scenario) -> int:
     return max(1, min(MAX_BATCH, BATCH_BYTES // per_vehicle))
 
 
-def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | None = None) -> list[dict]:
-    """Fly every draw of c on `workers` processes (default: every core); rows ordered by run."""
-    base, all_draws = c.base(), draws(c)
+def fly_local(c: Campaign, jobs: dict[int, list[Draw]], workers: int | None = None,
+              progress: Progress | None = None) -> Iterator[tuple[int, list[dict]]]:
+    """Fly the batches `jobs` (plan index -> draws) on `workers` spawned processes (default: every core),
+    yielding (index, rows) as each batch finishes; progress(vehicle-steps done, in all) about 4 times a second."""
     workers = workers or os.cpu_count() or 1
-    jobs = []
-    for name in sorted({d.controller for d in all_draws}):
-        # ValueError for an unknown law or gain, or a law without a batched form, before any work
-        batch_controller([make_controller(name, base.params.vehicle_model, c.gains)])
-        group = [d for d in all_draws if d.controller == name]
-        # about `workers` jobs in all: a batch's cost is mostly per step, not per vehicle; more, in
-        # whole rounds of `workers`, when the batches would pass max_batch
-        chunks = max(1, round(workers * len(group) / len(all_draws)))
-        if math.ceil(len(group) / chunks) > max_batch(base):
-            chunks = workers * math.ceil(len(group) / (workers * max_batch(base)))
-        size = math.ceil(len(group) / chunks)
-        jobs += [(c, group[i:i + size]) for i in range(0, len(group), size)]
-    total = len(all_draws) * int(round(base.duration / base.dt))
+    if not jobs:
+        return
+    steps = int(round(c.base().duration / c.base().dt))
+    total = steps * sum(len(b) for b in jobs.values())
     ctx = mp.get_context("spawn")
     counter = ctx.Value("q", 0)
     saved = {k: os.environ.get(k) for k in NUMPY_ENV}
     os.environ.update(NUMPY_ENV)  # inherited by the spawned workers only: numpy reads it on import
     try:
         with ctx.Pool(min(workers, len(jobs)), initializer=_init_worker, initargs=(counter,)) as pool:
-            pending = pool.map_async(_job, jobs, chunksize=1)
-            while not pending.ready():
-                pending.wait(0.25)
+            results = pool.imap_unordered(_pool_job, [(c, i, b) for i, b in jobs.items()], chunksize=1)
+            left = len(jobs)
+            while left:
+                try:
+                    item = results.next(timeout=0.25)
+                except mp.TimeoutError:
+                    item = None
                 if progress is not None:
                     progress(counter.value, total)
-            results = pending.get()
+                if item is not None:
+                    left -= 1
+                    yield item
     finally:
         for k, v in saved.items():
             if v is None:
@@ -282,7 +355,14 @@ def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | N
                 os.environ[k] = v
     if progress is not None:
         progress(total, total)
-    return sorted((row for rows in results for row in rows), key=lambda r: r["run"])
+
+
+def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | None = None,
+                 batch_size: int | None = None) -> list[dict]:
+    """Fly every draw of c on `workers` processes (default: every core), in memory; rows ordered by run."""
+    validate(c)
+    jobs = dict(enumerate(plan(c, batch_size)))
+    return sorted((row for _, rows in fly_local(c, jobs, workers, progress) for row in rows), key=lambda r: r["run"])
 
 
 def timed_campaign(c: Campaign, workers: int | None = None, progress: Progress | None = None) -> tuple[list[dict], float]:

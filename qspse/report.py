@@ -305,13 +305,15 @@ def plot_case(traces: dict, case: str, out: Path) -> list[str]:
     return names + [name]
 
 
-def write_index(path: Path, markdown: str, figures: dict) -> None:
-    """index.html: the report text (pre-formatted Markdown) and every figure, grouped by case."""
+def write_index(path: Path, markdown: str, figures: dict, title: str = "qspse: paper results") -> None:
+    """index.html: the report text (pre-formatted Markdown) and every figure, grouped by case (no heading for
+    the case '')."""
     body = [f"<pre>{html.escape(markdown)}</pre>"]
     for case, names in figures.items():
-        body.append(f"<h2>Case {html.escape(case)}</h2>")
+        if case:
+            body.append(f"<h2>Case {html.escape(case)}</h2>")
         body += [f'<img src="{html.escape(n)}" alt="{html.escape(n)}" style="max-width:48%">' for n in names]
-    path.write_text("<!doctype html><html><head><meta charset='utf-8'><title>qspse: paper results</title></head>"
+    path.write_text(f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title></head>"
                     "<body style='font-family:sans-serif'>" + "\n".join(body) + "</body></html>\n")
 
 

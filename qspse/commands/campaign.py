@@ -1,19 +1,38 @@
 """`qspse campaign`: fly many runs of a scenario with varied load, cable, swing, wind and
-controller, on every core, and write the metrics table (CSV + Markdown) and plots (PNG)."""
+controller, on every core or on a Dask cluster, streaming each batch's rows to --out (a rerun
+resumes), then write the metrics table (CSV + Markdown), plots (PNG) and index.html.
+`qspse campaign report DIR` rebuilds the report from a finished or partial run's folder."""
 from __future__ import annotations
 
 import argparse
-import csv
+import math
 import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import NoReturn, TextIO
 
-from qspse.campaign import DEFAULT_AXES, KEY_FIGURES, NUMERIC_AXES, Axis, Campaign, markdown_summary, timed_campaign
+from qspse.campaign import (
+    DEFAULT_AXES,
+    KEY_FIGURES,
+    NUMERIC_AXES,
+    Axis,
+    Campaign,
+    Draw,
+    default_batch_size,
+    fly_local,
+    markdown_summary,
+    plan,
+    validate,
+)
+from qspse.campaign_store import METRICS_FILE, CampaignStore, digest, specification
 
-HELP = "fly a campaign of runs (grids or seeded random draws) in-process on every core; write table and plots"
+HELP = ("fly a campaign of runs (grids or seeded random draws) on every core or a Dask cluster, resumable; "
+        "write table and plots ('qspse campaign report DIR' rebuilds them)")
+#: the table of a partial run (metrics.csv is written only when every batch is done)
+PARTIAL_FILE = "metrics-partial.csv"
 
-#: option name, Campaign field, help
 _AXIS_OPTIONS = (
     ("--mass", "mass", "load mass, kg"),
     ("--stiffness", "stiffness", "cable stiffness k, N/m"),
@@ -24,9 +43,20 @@ _AXIS_OPTIONS = (
 )
 
 
+def _one_line_error(prog: str) -> Callable[[str], NoReturn]:
+    """An ArgumentParser.error that prints one line naming the problem and exits with 2."""
+    def error(message: str) -> NoReturn:
+        print(f"{prog}: {message}", file=sys.stderr)
+        sys.exit(2)
+    return error
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of `qspse campaign`."""
+    """Options of `qspse campaign`, and its `report DIR` action."""
+    parser.error = _one_line_error("qspse campaign")  # type: ignore[method-assign]
     d = Campaign()
+    parser.add_argument("action", nargs="*", metavar="report DIR",
+                        help="rebuild summary.md, the plots and index.html of a finished or partial run in DIR")
     parser.add_argument("--runs", type=int, default=d.runs, help=f"number of runs (default {d.runs})")
     parser.add_argument("--case", default=d.case, help="scenario: 1, 2, 2p, 3, noload (default 1)")
     parser.add_argument("--duration", type=float, default=None, help="seconds per run (default: the scenario's, 15)")
@@ -43,8 +73,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(quaternion rigid body, motor lag, semi-implicit, rotor speeds through the allocation)")
     parser.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
                         help="controller gain override by MAVLink name, repeatable (e.g. NFT_XY_K=2)")
-    parser.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
-    parser.add_argument("--out", default="campaign-out", help="output folder (default ./campaign-out)")
+    parser.add_argument("--workers", type=int, default=None, help="local processes (default: every core)")
+    parser.add_argument("--cluster", default=None, metavar="tcp://HOST:8786",
+                        help="fly the batches on the Dask scheduler at this address instead of local processes")
+    parser.add_argument("--batch", type=int, default=None, metavar="N",
+                        help="vehicles per batch (default: each controller's runs in at least 4 batches of at most "
+                             "500, fewer for long runs); part of the specification, as the seed")
+    parser.add_argument("--out", default="campaign-out",
+                        help="output folder (default ./campaign-out); rerunning with the same options resumes")
     parser.add_argument("--no-plots", action="store_true", help="write the tables only")
 
 
@@ -64,41 +100,56 @@ def _campaign(args: argparse.Namespace) -> Campaign:
         key, sep, value = item.partition("=")
         if not sep:
             raise ValueError(f"--gain {item!r}: expected NAME=VALUE")
-        gains[key.strip().upper()] = float(value)
-    if args.duration is not None and not args.duration > 0.0:
-        raise ValueError("--duration must be > 0")
+        try:
+            gains[key.strip().upper()] = float(value)
+        except ValueError:
+            raise ValueError(f"--gain {item!r}: {value!r} is not a number") from None
+    if args.duration is not None and not (args.duration > 0.0 and math.isfinite(args.duration)):
+        raise ValueError(f"--duration must be > 0 s (got {args.duration:g})")
+    if args.runs < 1:
+        raise ValueError(f"--runs must be at least 1 (got {args.runs})")
+    if args.batch is not None and args.batch < 1:
+        raise ValueError(f"--batch must be at least 1 (got {args.batch})")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be at least 1 (got {args.workers})")
     return Campaign(case=args.case, runs=args.runs, seed=args.seed, duration=args.duration,
                     controller=Axis.parse(args.controller, str), gains=gains, setup=args.plant, **axes)
 
 
 class ProgressBar:
-    """A one-line progress bar on stderr: percentage, runs-equivalent done, elapsed and remaining time."""
+    """Flights done, flights per second and time left on stderr: a bar redrawn in place on a terminal,
+    else a plain line every 10 % (or 30 s) and at the end."""
 
-    def __init__(self, runs: int, width: int = 30) -> None:
-        self.runs, self.width, self.t0, self.last = runs, width, time.perf_counter(), -1.0
+    def __init__(self, flights: int, done: float = 0.0, stream: TextIO | None = None, width: int = 30) -> None:
+        self.flights, self.width, self.stream = flights, width, stream or sys.stderr
+        self.tty = self.stream.isatty()
+        self.start, self.t0 = done, time.perf_counter()
+        self.last_tenth, self.last_t, self.last_done = -1, self.t0, -1.0
 
-    def __call__(self, done: int, total: int) -> None:
-        """Redraw for `done` of `total` vehicle-steps."""
-        frac = done / total if total else 1.0
-        if frac == self.last or (frac < 1.0 and frac - self.last < 0.005):
+    def __call__(self, done: float) -> None:
+        """Show `done` flights (a fraction counts the steps flown of unfinished batches)."""
+        done = min(float(done), float(self.flights))
+        if done == self.last_done:
             return
-        self.last = frac
-        elapsed = time.perf_counter() - self.t0
-        eta = elapsed * (1.0 - frac) / frac if frac > 0.0 else float("nan")
-        bar = "#" * int(frac * self.width)
-        sys.stderr.write(f"\r[{bar:<{self.width}}] {frac:6.1%} {frac * self.runs:7.1f}/{self.runs} runs "
-                         f"{elapsed:6.1f} s elapsed, {eta:5.1f} s left ")
-        if frac >= 1.0:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-
-def write_csv(rows: list[dict], path: Path) -> None:
-    """Every run's draw and figures, one line each (empty cell: not applicable)."""
-    with path.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows({k: ("" if v is None else v) for k, v in r.items()} for r in rows)
+        now = time.perf_counter()
+        frac = done / self.flights
+        tenth, final = int(frac * 10), done >= self.flights
+        if not final and self.last_done >= 0:
+            if not self.tty and tenth == self.last_tenth and now - self.last_t < 30.0:
+                return
+            if self.tty and now - self.last_t < 0.2:
+                return
+        self.last_done, self.last_t, self.last_tenth = done, now, tenth
+        elapsed = now - self.t0
+        rate = (done - self.start) / elapsed if elapsed > 0 else 0.0
+        left = f"{(self.flights - done) / rate:.0f} s left" if rate > 0 else "? s left"
+        text = f"{frac:6.1%} {int(done)}/{self.flights} flights, {rate:.1f} flights/s, {left}"
+        if self.tty:
+            bar = "#" * int(frac * self.width)
+            self.stream.write(f"\r[{bar:<{self.width}}] {text}   " + ("\n" if final else ""))
+        else:
+            self.stream.write(text.strip() + "\n")
+        self.stream.flush()
 
 
 def write_plots(rows: list[dict], c: Campaign, out: Path) -> list[Path]:
@@ -148,30 +199,126 @@ def write_plots(rows: list[dict], c: Campaign, out: Path) -> list[Path]:
     return paths
 
 
+
+
+def write_report(out: Path, plots: bool = True, wall_s: float | None = None) -> list[Path]:
+    """summary.md, figures.png, histograms.png and index.html of the run in `out`, from its streamed batches;
+    the table too: metrics.csv when every batch is done, else metrics-partial.csv. Returns the paths written."""
+    from qspse.report import write_index
+
+    store = CampaignStore(out)
+    spec = store.stored_spec()
+    if spec is None:
+        raise ValueError(f"{out} holds no campaign (no campaign.json)")
+    c = Campaign.from_json(spec["campaign"])
+    rows, complete = store.rows(), store.complete()
+    if complete:
+        (out / PARTIAL_FILE).unlink(missing_ok=True)
+    written = [store.write_table(out / (METRICS_FILE if complete else PARTIAL_FILE))]
+    md = markdown_summary(rows, c, wall_s)
+    if not complete:
+        title, rest = md.split("\n", 1)
+        md = (f"{title}\n\n**Partial run**: {len(rows)} of {c.runs} runs flown ({len(store.done())} of "
+              f"{spec['batches']} batches); rerun the same command to finish it.\n{rest}")
+    (out / "summary.md").write_text(md)
+    written.append(out / "summary.md")
+    pictures = write_plots(rows, c, out) if plots and rows else []
+    for stale in {"figures.png", "histograms.png"} - {p.name for p in pictures}:
+        (out / stale).unlink(missing_ok=True)  # from an earlier report, no longer true
+    write_index(out / "index.html", md, {"": [p.name for p in pictures]}, title=f"qspse campaign: case {c.case}")
+    return written + pictures + [out / "index.html"]
+
+
+def _fail(message: str) -> int:
+    """Print one line naming the problem; exit code 2."""
+    print(f"qspse campaign: {message}", file=sys.stderr)
+    return 2
+
+
+def _report_action(action: list[str]) -> int:
+    """`qspse campaign report DIR`."""
+    if action[0] != "report" or len(action) != 2:
+        return _fail(f"unknown action {' '.join(action)!r}; the one action is: qspse campaign report DIR")
+    try:
+        written = write_report(Path(action[1]))
+    except ValueError as exc:
+        return _fail(str(exc))
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
-    """Fly the campaign, write metrics.csv, summary.md and the plots into --out; 2 on bad options."""
+    """Fly the campaign's unfinished batches (locally or on --cluster), streaming each to --out, then write
+    metrics.csv, summary.md, the plots and index.html; 2 on bad options, a changed specification or an
+    unreachable scheduler, with nothing written."""
+    if args.action:
+        return _report_action(args.action)
     try:
         c = _campaign(args)
-        c.base()
+        validate(c)
+        batch_size = args.batch or default_batch_size(c)
+        jobs = plan(c, batch_size)
     except ValueError as exc:
-        print(f"qspse campaign: {exc}", file=sys.stderr)
-        return 2
-    workers = args.workers or os.cpu_count() or 1
-    print(f"campaign: case {c.case}, {c.runs} runs of {c.base().duration:g} s, plant {c.setup}, {workers} workers",
-          file=sys.stderr)
-    try:
-        rows, wall = timed_campaign(c, workers, ProgressBar(c.runs))
-    except ValueError as exc:
-        print(f"qspse campaign: {exc}", file=sys.stderr)
-        return 2
+        return _fail(str(exc))
+    spec = specification(c, batch_size, len(jobs))
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    write_csv(rows, out / "metrics.csv")
-    (out / "summary.md").write_text(markdown_summary(rows, c, wall))
-    written = [out / "metrics.csv", out / "summary.md"]
-    if not args.no_plots:
-        written += write_plots(rows, c, out)
-    steps = c.runs * round(c.base().duration / c.base().dt)
-    print(f"{c.runs} runs in {wall:.1f} s ({steps / wall:,.0f} vehicle-steps/s); wrote "
-          + ", ".join(str(p) for p in written))
+    store = CampaignStore(out)
+    if out.exists() and not out.is_dir():
+        return _fail(f"--out {out} is a file, not a folder")
+    try:
+        store.check(spec)  # before connecting or writing anything
+    except ValueError as exc:
+        return _fail(str(exc))
+    client = None
+    if args.cluster:
+        from qspse.cluster import ClusterError, connect
+
+        try:
+            client = connect(args.cluster)
+        except ClusterError as exc:
+            return _fail(str(exc))
+    try:
+        store.open(spec)
+        return _fly(args, c, jobs, store, client)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _fly(args: argparse.Namespace, c: Campaign, jobs: list[list[Draw]], store: CampaignStore, client) -> int:
+    """Fly the batches not yet in store, keep each as it finishes, then write the report."""
+    done = store.done()
+    pending = {i: b for i, b in enumerate(jobs) if i not in done}
+    already = sum(len(b) for i, b in enumerate(jobs) if i in done)
+    base = c.base()
+    steps = round(base.duration / base.dt)
+    where = f"the Dask cluster {args.cluster}" if client is not None else f"{args.workers or os.cpu_count()} processes"
+    resumed = f"; resuming, {len(done)} of {len(jobs)} batches done" if done else ""
+    print(f"campaign: case {c.case}, {c.runs} runs of {base.duration:g} s, plant {c.setup}, {len(jobs)} batches "
+          f"on {where}{resumed}", file=sys.stderr)
+    bar = ProgressBar(c.runs, done=already)
+    bar(already)
+    t0 = time.perf_counter()
+    flown = already
+    if client is not None:
+        from qspse.cluster import ClusterError, fly_on_cluster, workers_of
+
+        if not workers_of(client):
+            print(f"campaign: waiting for workers to join {args.cluster}", file=sys.stderr)
+        try:
+            for index, rows in fly_on_cluster(client, c, pending, digest(store.stored_spec() or {})):
+                store.write_batch(index, rows)
+                flown += len(rows)
+                bar(flown)
+        except ClusterError as exc:
+            return _fail(str(exc))
+    else:
+        for index, rows in fly_local(c, pending, args.workers, lambda d, total: bar(already + d / steps)):
+            store.write_batch(index, rows)
+    wall = time.perf_counter() - t0
+    bar(c.runs)
+    written = write_report(store.out, plots=not args.no_plots, wall_s=wall)
+    flights = sum(len(b) for b in pending.values())
+    rate = f" ({flights * steps / wall:,.0f} vehicle-steps/s)" if flights and wall > 0 else ""
+    print(f"{flights} runs flown in {wall:.1f} s{rate}; wrote " + ", ".join(str(p) for p in written))
     return 0
