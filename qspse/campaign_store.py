@@ -90,7 +90,7 @@ class CampaignStore:
             return
         changed = [k for k in sorted(set(stored) | set(want)) if stored.get(k) != want.get(k) and k != "campaign"]
         a, b = stored.get("campaign", {}), want["campaign"]
-        changed = [k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)] + changed
+        changed = list(dict.fromkeys([k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)] + changed))
         raise ValueError(f"{self.out} holds another campaign (its {', '.join(changed)} differ); "
                          "use another --out, or the same options to resume it")
 

@@ -70,7 +70,7 @@ def fly_on_cluster(client, c: Campaign, jobs: dict[int, list[Draw]], name: str) 
     futures = [client.submit(fly_on_worker, c, i, batch, key=f"qspse-{name}-batch-{i:05d}", pure=False)
                for i, batch in jobs.items()]
     try:
-        for future in as_completed(futures):
+        for future in as_completed(futures, loop=client.loop):
             yield future.result()
             future.release()
     finally:
