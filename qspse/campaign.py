@@ -21,8 +21,9 @@ import math
 import multiprocessing as mp
 import os
 import time
-from dataclasses import dataclass, field, replace
 from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field, replace
+from typing import cast
 
 import numpy as np
 
@@ -204,7 +205,8 @@ def draws(c: Campaign) -> list[Draw]:
     grid_names = [name for name, ax in given.items() if not ax.is_range]
     cells = list(itertools.product(*(given[name].levels for name in grid_names)))
     rng = np.random.default_rng(c.seed)
-    drawn = {name: rng.uniform(ax.low, ax.high, c.runs) for name, ax in given.items() if ax.is_range}
+    drawn = {name: rng.uniform(cast(float, ax.low), cast(float, ax.high), c.runs)
+             for name, ax in given.items() if ax.is_range}
     swing_dir = rng.uniform(0.0, 2.0 * math.pi, c.runs)
     wind_dir = rng.uniform(0.0, 2.0 * math.pi, c.runs)
     own_swing = tuple(base.initial.get("swing", (0.0, 0.0)))
@@ -304,6 +306,7 @@ def _init_worker(counter) -> None:
 
 def _tick(n: int) -> None:
     """Add n vehicle-steps to the shared progress counter."""
+    assert _counter is not None, "set by the pool initializer"
     with _counter.get_lock():
         _counter.value += n
 
@@ -316,7 +319,7 @@ def _pool_job(args: tuple) -> tuple[int, list[dict]]:
 
 def max_batch(sc: Scenario) -> int:
     """Vehicles per batch at most: MAX_BATCH, fewer when their kept columns would pass BATCH_BYTES."""
-    per_vehicle = 8 * len(BATCH_COLUMNS) * (int(round(sc.duration / sc.dt)) + 1)
+    per_vehicle = 8 * len(BATCH_COLUMNS) * (round(sc.duration / sc.dt) + 1)
     return max(1, min(MAX_BATCH, BATCH_BYTES // per_vehicle))
 
 
@@ -327,7 +330,7 @@ def fly_local(c: Campaign, jobs: dict[int, list[Draw]], workers: int | None = No
     workers = workers or os.cpu_count() or 1
     if not jobs:
         return
-    steps = int(round(c.base().duration / c.base().dt))
+    steps = round(c.base().duration / c.base().dt)
     total = steps * sum(len(b) for b in jobs.values())
     ctx = mp.get_context("spawn")
     counter = ctx.Value("q", 0)
@@ -386,8 +389,8 @@ def markdown_summary(rows: Sequence[dict], c: Campaign, wall_s: float | None = N
     lines += ["| axis | values |", "|---|---|"] + [f"| {k} | {'the scenario' + chr(39) + 's' if v is None else v} |"
                                                  for k, v in c.axes().items()]
     if wall_s is not None:
-        lines += ["", f"Wall time {wall_s:.1f} s. Adjusting time: last time the kinetic energy exceeds "
-                  f"{metrics.ENERGY_THRESHOLD_J:g} J (empty: not settled)."]
+        lines += ["", (f"Wall time {wall_s:.1f} s. Adjusting time: last time the kinetic energy exceeds "
+                       f"{metrics.ENERGY_THRESHOLD_J:g} J (empty: not settled).")]
     for name in sorted({r["controller"] for r in rows}):
         group = [r for r in rows if r["controller"] == name]
         lines += ["", f"## {name} ({len(group)} runs)", "", "| figure | runs | mean | median | p95 | max |",

@@ -11,6 +11,7 @@ a worker whose numpy has those loops on refuses the task rather than give other 
 """
 from __future__ import annotations
 
+import importlib
 import os
 import shutil
 import signal
@@ -35,9 +36,10 @@ class ClusterError(RuntimeError):
 def _numpy_has_avx512() -> bool:
     """True when this process's numpy dispatches to AVX-512 loops (NUMPY_ENV not applied on a CPU that has them)."""
     try:
-        from numpy._core._multiarray_umath import __cpu_features__ as features
+        umath = importlib.import_module("numpy._core._multiarray_umath")
     except ImportError:  # numpy 1.x
-        from numpy.core._multiarray_umath import __cpu_features__ as features  # type: ignore[no-redef]
+        umath = importlib.import_module("numpy.core._multiarray_umath")
+    features = umath.__cpu_features__
     return any(features.get(name) for name in NUMPY_ENV["NPY_DISABLE_CPU_FEATURES"].split())
 
 

@@ -53,7 +53,7 @@ def _one_line_error(prog: str) -> Callable[[str], NoReturn]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `qspse campaign`, and its `report DIR` action."""
-    parser.error = _one_line_error("qspse campaign")  # type: ignore[method-assign]
+    parser.error = _one_line_error("qspse campaign")  # type: ignore[method-assign,assignment]
     d = Campaign()
     parser.add_argument("action", nargs="*", metavar="report DIR",
                         help="rebuild summary.md, the plots and index.html of a finished or partial run in DIR")
@@ -162,7 +162,7 @@ def write_plots(rows: list[dict], c: Campaign, out: Path) -> list[Path]:
     columns = {"mass": "mass_kg", "stiffness": "k_N_m", "damping": "c_Ns_m", "swing_deg": "alpha0_deg",
                "wind": "wind_e_m_s", "gust": "gust_m_s"}
     axes = c.axes()
-    varied = [columns[n] for n in NUMERIC_AXES if axes[n] is not None and (axes[n].is_range or len(axes[n].levels) > 1)]
+    varied = [columns[n] for n in NUMERIC_AXES if (ax := axes[n]) is not None and (ax.is_range or len(ax.levels) > 1)]
     figures = [k for k in KEY_FIGURES if any(r.get(k) is not None for r in rows)]
     controllers = sorted({r["controller"] for r in rows})
     paths = []

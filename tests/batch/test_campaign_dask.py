@@ -27,7 +27,8 @@ TIMEOUT_S = 600
 
 def qspse(*args: str, timeout: float = TIMEOUT_S) -> subprocess.CompletedProcess:
     """Run the qspse command in a fresh interpreter."""
-    return subprocess.run([sys.executable, "-m", "qspse.cli", *args], capture_output=True, text=True, timeout=timeout)
+    return subprocess.run([sys.executable, "-m", "qspse.cli", *args], capture_output=True, text=True, timeout=timeout,
+                          check=False)
 
 
 def start_qspse(*args: str) -> subprocess.Popen:
