@@ -1,0 +1,94 @@
+"""Campaign wall time: the local process pool against Dask (a loopback cluster of one scheduler and 1 or 2
+single-threaded workers, and a LocalCluster), alternated in one run so that the load of other jobs on the
+machine hits every engine alike; prints each time and its ratio to the same round's local pool.
+
+    python bench/bench_campaign.py                       # 400 flights of 5 s, 2 rounds
+    python bench/bench_campaign.py --runs 10000 --duration 15 --rounds 1 --engines pool
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from qspse.campaign import NUMPY_ENV, Campaign, fly_local, plan  # noqa: E402
+from qspse.cluster import LoopbackCluster, connect, fly_on_cluster  # noqa: E402
+
+
+def time_pool(c: Campaign, jobs: dict, workers: int) -> float:
+    """Wall time, s, of every batch on the local pool (processes spawned within the time)."""
+    t0 = time.perf_counter()
+    rows = sum(len(r) for _, r in fly_local(c, jobs, workers))
+    assert rows == c.runs
+    return time.perf_counter() - t0
+
+
+def time_cluster(address: str, c: Campaign, jobs: dict, tag: str) -> float:
+    """Wall time, s, of every batch on a running Dask cluster (connecting included)."""
+    t0 = time.perf_counter()
+    client = connect(address)
+    try:
+        rows = sum(len(r) for _, r in fly_on_cluster(client, c, jobs, tag))
+    finally:
+        client.close()
+    assert rows == c.runs
+    return time.perf_counter() - t0
+
+
+def time_local_cluster(c: Campaign, jobs: dict, workers: int, tag: str) -> float:
+    """Wall time, s, of a distributed.LocalCluster started, used and closed within the time."""
+    from distributed import Client, LocalCluster
+
+    t0 = time.perf_counter()
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                      env=NUMPY_ENV) as lc, Client(lc) as client:
+        rows = sum(len(r) for _, r in fly_on_cluster(client, c, jobs, tag))
+    assert rows == c.runs
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    """Alternate the engines for --rounds rounds; print times and ratios to the round's pool."""
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--runs", type=int, default=400)
+    ap.add_argument("--duration", type=float, default=5.0, help="s per flight (1 kHz)")
+    ap.add_argument("--batch", type=int, default=None, help="vehicles per batch (default: the campaign's)")
+    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--engines", default="pool,dask2,dask1,localcluster")
+    args = ap.parse_args()
+    c = Campaign(runs=args.runs, duration=args.duration)
+    jobs = dict(enumerate(plan(c, args.batch)))
+    engines = args.engines.split(",")
+    steps = args.runs * round(args.duration / c.base().dt)
+    print(f"{args.runs} flights of {args.duration:g} s at 1 kHz in {len(jobs)} batches; {os.cpu_count()} cores; "
+          f"load average {os.getloadavg()[0]:.1f}")
+    clusters = {}
+    try:
+        for name in engines:
+            if name.startswith("dask"):
+                clusters[name] = LoopbackCluster(workers=int(name[4:])).start()
+        for r in range(args.rounds):
+            times: dict[str, float] = {}
+            for name in engines:
+                tag = f"bench-{r}-{name}"
+                if name == "pool":
+                    times[name] = time_pool(c, jobs, 2)
+                elif name == "localcluster":
+                    times[name] = time_local_cluster(c, jobs, 2, tag)
+                else:
+                    times[name] = time_cluster(clusters[name].address, c, jobs, tag)
+                ref = times.get("pool")
+                ratio = f"  {times[name] / ref:.2f} x pool" if ref else ""
+                print(f"round {r}: {name:12s} {times[name]:7.1f} s  {steps / times[name]:11,.0f} vehicle-steps/s"
+                      f"{ratio}  (load {os.getloadavg()[0]:.1f})", flush=True)
+    finally:
+        for cl in clusters.values():
+            cl.stop()
+
+
+if __name__ == "__main__":
+    main()
