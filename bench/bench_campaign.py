@@ -15,8 +15,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from qspse.campaign import NUMPY_ENV, Campaign, fly_local, plan  # noqa: E402
-from qspse.cluster import LoopbackCluster, connect, fly_on_cluster  # noqa: E402
+from qspse.campaign import NUMPY_ENV, Campaign, fly_local, plan
+from qspse.cluster import LoopbackCluster, connect, fly_on_cluster
 
 
 def time_pool(c: Campaign, jobs: dict, workers: int) -> float:
