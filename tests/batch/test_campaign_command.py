@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 import subprocess
 import sys
@@ -11,7 +12,7 @@ import pytest
 
 def qspse(*args: str) -> subprocess.CompletedProcess:
     """Run the qspse command in a fresh interpreter."""
-    return subprocess.run([sys.executable, "-m", "qspse.cli", *args], capture_output=True, text=True, timeout=300)
+    return subprocess.run([sys.executable, "-m", "qspse.cli", *args], capture_output=True, text=True, timeout=300, check=False)
 
 
 def test_campaign_writes_table_summary_and_plots(tmp_path):
@@ -57,3 +58,25 @@ def test_options_not_given_leave_the_scenario_as_it_is(tmp_path):
     assert swung.returncode == 0, swung.stderr
     row = next(csv.DictReader((tmp_path / "s" / "metrics.csv").open()))
     assert math.hypot(float(row["alpha0_deg"]), float(row["beta0_deg"])) == pytest.approx(10.0, abs=1e-9)  # given: it wins
+
+
+class _Terminal(io.StringIO):
+    """A text stream that says it is a terminal."""
+
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_bar_redraws_on_a_terminal_and_prints_few_plain_lines_otherwise():
+    from qspse.commands.campaign import ProgressBar
+
+    tty, plain = _Terminal(), io.StringIO()
+    for stream in (tty, plain):
+        bar = ProgressBar(1000, stream=stream)
+        for done in range(1001):
+            bar(done)
+    assert tty.getvalue().startswith("\r[") and tty.getvalue().endswith("\n") and tty.getvalue().count("\n") == 1
+    assert "1000/1000 flights" in tty.getvalue() and "flights/s" in tty.getvalue() and "s left" in tty.getvalue()
+    lines = plain.getvalue().splitlines()
+    assert "\r" not in plain.getvalue() and 2 <= len(lines) <= 12  # every 10 % and the end, not every call
+    assert lines[-1].startswith("100.0% 1000/1000 flights")
