@@ -57,6 +57,17 @@ def connect(address: str, timeout_s: float = CONNECT_TIMEOUT_S):
         from distributed import Client
     except ImportError as exc:  # pragma: no cover - a dependency
         raise ClusterError(f"--cluster needs dask distributed ({exc})") from None
+    from distributed.comm import parse_address, parse_host_port
+    from distributed.comm.registry import backends
+
+    try:  # a malformed address before a Client exists (a half-built one hangs on its way out)
+        scheme, location = parse_address(address)
+        if scheme not in backends:
+            raise ValueError(f"unknown scheme {scheme!r}")
+        if scheme in ("tcp", "tls"):
+            parse_host_port(location)
+    except ValueError as exc:
+        raise ClusterError(f"--cluster {address!r} is not a scheduler address such as tcp://HOST:8786 ({exc})") from None
     try:
         return Client(address, timeout=f"{timeout_s}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
