@@ -126,6 +126,7 @@ def _free_port() -> int:
     (["--runs", "many"], "--runs"),
     (["--batch", "0"], "--batch"),
     (["--cluster", "tcp://127.0.0.1:PORT"], "cannot reach the Dask scheduler"),
+    (["--cluster", "localhost"], "not a scheduler address"),
 ])
 def test_bad_input_is_refused_in_one_line_and_writes_nothing(args, reason, tmp_path):
     args = [a.replace("PORT", str(_free_port())) for a in args]
