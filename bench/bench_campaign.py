@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import sys
 import time
 from pathlib import Path
@@ -19,36 +20,59 @@ from qspse.campaign import NUMPY_ENV, Campaign, fly_local, plan
 from qspse.cluster import LoopbackCluster, connect, fly_on_cluster
 
 
-def time_pool(c: Campaign, jobs: dict, workers: int) -> float:
-    """Wall time, s, of every batch on the local pool (processes spawned within the time)."""
-    t0 = time.perf_counter()
+def _cpu_s(pids: list[int]) -> float:
+    """CPU time, s (user + system), of the processes pids so far."""
+    import psutil
+
+    total = 0.0
+    for pid in pids:
+        try:
+            t = psutil.Process(pid).cpu_times()
+            total += t.user + t.system
+        except psutil.NoSuchProcess:
+            pass
+    return total
+
+
+def _children_cpu_s() -> float:
+    """CPU time, s, of this process's finished (reaped) children."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def time_pool(c: Campaign, jobs: dict, workers: int) -> tuple[float, float]:
+    """Wall time and workers' CPU time, s, of every batch on the local pool (processes spawned within the time)."""
+    t0, cpu0 = time.perf_counter(), _children_cpu_s()
     rows = sum(len(r) for _, r in fly_local(c, jobs, workers))
     assert rows == c.runs
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, _children_cpu_s() - cpu0
 
 
-def time_cluster(address: str, c: Campaign, jobs: dict, tag: str) -> float:
-    """Wall time, s, of every batch on a running Dask cluster (connecting included)."""
-    t0 = time.perf_counter()
-    client = connect(address)
+def time_cluster(cluster: LoopbackCluster, c: Campaign, jobs: dict, tag: str) -> tuple[float, float]:
+    """Wall time and workers' CPU time, s, of every batch on a running Dask cluster (connecting included)."""
+    pids = [w.pid for w in cluster.workers]
+    t0, cpu0 = time.perf_counter(), _cpu_s(pids)
+    client = connect(cluster.address)
     try:
         rows = sum(len(r) for _, r in fly_on_cluster(client, c, jobs, tag))
     finally:
         client.close()
     assert rows == c.runs
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, _cpu_s(pids) - cpu0
 
 
-def time_local_cluster(c: Campaign, jobs: dict, workers: int, tag: str) -> float:
-    """Wall time, s, of a distributed.LocalCluster started, used and closed within the time."""
+def time_local_cluster(c: Campaign, jobs: dict, workers: int, tag: str) -> tuple[float, float]:
+    """Wall time and processes' CPU time, s, of a distributed.LocalCluster started, used and closed within the time."""
+    import psutil
     from distributed import Client, LocalCluster
 
     t0 = time.perf_counter()
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                       env=NUMPY_ENV) as lc, Client(lc) as client:
         rows = sum(len(r) for _, r in fly_on_cluster(client, c, jobs, tag))
+        cpu = _cpu_s([p.pid for p in psutil.Process().children(recursive=True)])
     assert rows == c.runs
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, cpu
 
 
 def main() -> None:
@@ -72,7 +96,7 @@ def main() -> None:
             if name.startswith("dask"):
                 clusters[name] = LoopbackCluster(workers=int(name[4:])).start()
         for r in range(args.rounds):
-            times: dict[str, float] = {}
+            times: dict[str, tuple[float, float]] = {}
             for name in engines:
                 tag = f"bench-{r}-{name}"
                 if name == "pool":
@@ -80,11 +104,13 @@ def main() -> None:
                 elif name == "localcluster":
                     times[name] = time_local_cluster(c, jobs, 2, tag)
                 else:
-                    times[name] = time_cluster(clusters[name].address, c, jobs, tag)
+                    times[name] = time_cluster(clusters[name], c, jobs, tag)
+                wall, cpu = times[name]
                 ref = times.get("pool")
-                ratio = f"  {times[name] / ref:.2f} x pool" if ref else ""
-                print(f"round {r}: {name:12s} {times[name]:7.1f} s  {steps / times[name]:11,.0f} vehicle-steps/s"
-                      f"{ratio}  (load {os.getloadavg()[0]:.1f})", flush=True)
+                ratio = f"  wall {wall / ref[0]:.2f} x pool, cpu {cpu / ref[1]:.2f} x pool" if ref else ""
+                print(f"round {r}: {name:12s} wall {wall:7.1f} s, workers' cpu {cpu:7.1f} s, "
+                      f"{steps / cpu:9,.0f} vehicle-steps per cpu-s{ratio}  (load {os.getloadavg()[0]:.1f})",
+                      flush=True)
     finally:
         for cl in clusters.values():
             cl.stop()
