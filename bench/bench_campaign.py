@@ -61,8 +61,9 @@ def time_cluster(cluster: LoopbackCluster, c: Campaign, jobs: dict, tag: str) ->
     return time.perf_counter() - t0, _cpu_s(pids) - cpu0
 
 
-def time_local_cluster(c: Campaign, jobs: dict, workers: int, tag: str) -> tuple[float, float]:
-    """Wall time and processes' CPU time, s, of a distributed.LocalCluster started, used and closed within the time."""
+def time_local_cluster(c: Campaign, jobs: dict, workers: int, tag: str, others: set[int]) -> tuple[float, float]:
+    """Wall time and processes' CPU time, s, of a distributed.LocalCluster started, used and closed within the
+    time (others: pids of this process's other children, not counted)."""
     import psutil
     from distributed import Client, LocalCluster
 
@@ -70,7 +71,7 @@ def time_local_cluster(c: Campaign, jobs: dict, workers: int, tag: str) -> tuple
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                       env=NUMPY_ENV) as lc, Client(lc) as client:
         rows = sum(len(r) for _, r in fly_on_cluster(client, c, jobs, tag))
-        cpu = _cpu_s([p.pid for p in psutil.Process().children(recursive=True)])
+        cpu = _cpu_s([p.pid for p in psutil.Process().children(recursive=True) if p.pid not in others])
     assert rows == c.runs
     return time.perf_counter() - t0, cpu
 
@@ -102,7 +103,8 @@ def main() -> None:
                 if name == "pool":
                     times[name] = time_pool(c, jobs, 2)
                 elif name == "localcluster":
-                    times[name] = time_local_cluster(c, jobs, 2, tag)
+                    others = {p.pid for cl in clusters.values() for p in [*cl.workers, cl.scheduler] if p}
+                    times[name] = time_local_cluster(c, jobs, 2, tag, others)
                 else:
                     times[name] = time_cluster(clusters[name], c, jobs, tag)
                 wall, cpu = times[name]

@@ -42,9 +42,9 @@ from sitl.physics import Plant, PlantParams, Wind
 NUMPY_ENV = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR AVX512F AVX512CD AVX512_SKX "
                                          "AVX512_CLX AVX512_CNL AVX512_KNL AVX512_KNM"}
 #: vehicles per batch at most: numpy's per-call cost is spread best around here (bench_inprocess)
-MAX_BATCH = 500
+MAX_BATCH = 1000
 #: memory a batch's kept columns may take, bytes (15 s at 1 kHz: 1.44 MB per vehicle, MAX_BATCH fit)
-BATCH_BYTES = 768 * 2**20
+BATCH_BYTES = 1536 * 2**20
 #: batches per controller at least when the batch size is not given (so every core gets work)
 MIN_BATCHES = 4
 Progress = Callable[[int, int], None]  #: called with (vehicle-steps done, vehicle-steps in all)
