@@ -22,7 +22,7 @@ from qspse.cluster import LoopbackCluster, connect, fly_on_cluster
 
 def _cpu_s(pids: list[int]) -> float:
     """CPU time, s (user + system), of the processes pids so far."""
-    import psutil
+    import psutil  # type: ignore[import-untyped]
 
     total = 0.0
     for pid in pids:
@@ -64,7 +64,7 @@ def time_cluster(cluster: LoopbackCluster, c: Campaign, jobs: dict, tag: str) ->
 def time_local_cluster(c: Campaign, jobs: dict, workers: int, tag: str, others: set[int]) -> tuple[float, float]:
     """Wall time and processes' CPU time, s, of a distributed.LocalCluster started, used and closed within the
     time (others: pids of this process's other children, not counted)."""
-    import psutil
+    import psutil  # type: ignore[import-untyped]
     from distributed import Client, LocalCluster
 
     t0 = time.perf_counter()
