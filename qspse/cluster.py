@@ -23,7 +23,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Self
 
-from qspse.campaign import NUMPY_ENV, Campaign, Draw, fly_job
+from qspse.campaign import NUMPY_ENV, Campaign, Draw, Progress, fly_job
 
 #: seconds to wait for the scheduler before giving up
 CONNECT_TIMEOUT_S = 10.0
@@ -43,12 +43,23 @@ def _numpy_has_avx512() -> bool:
     return any(features.get(name) for name in NUMPY_ENV["NPY_DISABLE_CPU_FEATURES"].split())
 
 
-def fly_on_worker(c: Campaign, index: int, batch: Sequence[Draw]) -> tuple[int, list[dict]]:
-    """A Dask task: fly batch `index` of c's plan; ClusterError on a worker whose numpy uses AVX-512 loops."""
+def fly_on_worker(c: Campaign, index: int, batch: Sequence[Draw], topic: str | None = None) -> tuple[int, list[dict]]:
+    """A Dask task: fly batch `index` of c's plan; with a topic, log [index, vehicle-steps flown so far] under it
+    as the batch goes. ClusterError on a worker whose numpy uses AVX-512 loops."""
     if _numpy_has_avx512():
         raise ClusterError(f"worker {os.uname().nodename} runs numpy with AVX-512 loops; start it with "
                            f"NPY_DISABLE_CPU_FEATURES=\"{NUMPY_ENV['NPY_DISABLE_CPU_FEATURES']}\"")
-    return index, fly_job(c, batch)
+    tick = None
+    if topic is not None:
+        from distributed import get_worker
+
+        worker, flown = get_worker(), [0]
+
+        def tick(n: int) -> None:
+            flown[0] += n
+            worker.log_event(topic, [index, flown[0]])
+
+    return index, fly_job(c, batch, tick)
 
 
 def connect(address: str, timeout_s: float = CONNECT_TIMEOUT_S):
@@ -75,19 +86,43 @@ def connect(address: str, timeout_s: float = CONNECT_TIMEOUT_S):
         raise ClusterError(f"cannot reach the Dask scheduler at {address}: {reason}") from None
 
 
-def fly_on_cluster(client, c: Campaign, jobs: dict[int, list[Draw]], name: str) -> Iterator[tuple[int, list[dict]]]:
+def fly_on_cluster(client, c: Campaign, jobs: dict[int, list[Draw]], name: str,
+                   progress: Progress | None = None) -> Iterator[tuple[int, list[dict]]]:
     """Fly the batches `jobs` (plan index -> draws) as tasks on client's cluster, yielding (index, rows) as
-    each finishes; `name` (the campaign's digest) names the tasks."""
+    each finishes; `name` (the campaign's digest) names the tasks; progress(vehicle-steps done, in all) about
+    4 times a second, from the steps the workers report inside unfinished batches."""
     from distributed import as_completed
 
-    futures = [client.submit(fly_on_worker, c, i, batch, key=f"qspse-{name}-batch-{i:05d}", pure=False)
+    base = c.base()
+    steps = round(base.duration / base.dt)
+    total = steps * sum(len(b) for b in jobs.values())
+    topic = f"qspse-progress-{name}" if progress is not None else None
+    inflight: dict[int, int] = {}  # batch -> its vehicle-steps flown (the latest attempt's)
+    if topic is not None:
+        client.subscribe_topic(topic, lambda event: inflight.__setitem__(*event[1]))
+    futures = [client.submit(fly_on_worker, c, i, batch, topic, key=f"qspse-{name}-batch-{i:05d}", pure=False)
                for i, batch in jobs.items()]
+    finished = 0  # vehicle-steps of the finished batches
     try:
-        for future in as_completed(futures, loop=client.loop):
-            yield future.result()
-            future.release()
+        ready = as_completed(futures, loop=client.loop)
+        while not ready.is_empty():
+            batch_done = ready.next_batch(block=False)
+            for future in batch_done:
+                index, rows = future.result()
+                finished += steps * len(rows)
+                inflight.pop(index, None)
+                future.release()
+                yield index, rows
+            if progress is not None:
+                progress(finished + sum(v for k, v in list(inflight.items()) if k in jobs), total)
+            if not batch_done:
+                time.sleep(0.25)
     finally:
         client.cancel(futures)
+        if topic is not None:
+            client.unsubscribe_topic(topic)
+    if progress is not None:
+        progress(total, total)
 
 
 def workers_of(client) -> int:

@@ -299,17 +299,15 @@ def _fly(args: argparse.Namespace, c: Campaign, jobs: list[list[Draw]], store: C
     bar = ProgressBar(c.runs, done=already)
     bar(already)
     t0 = time.perf_counter()
-    flown = already
     if client is not None:
         from qspse.cluster import ClusterError, fly_on_cluster, workers_of
 
         if not workers_of(client):
             print(f"campaign: waiting for workers to join {args.cluster}", file=sys.stderr)
         try:
-            for index, rows in fly_on_cluster(client, c, pending, digest(store.stored_spec() or {})):
+            name = digest(store.stored_spec() or {})
+            for index, rows in fly_on_cluster(client, c, pending, name, lambda d, total: bar(already + d / steps)):
                 store.write_batch(index, rows)
-                flown += len(rows)
-                bar(flown)
         except ClusterError as exc:
             return _fail(str(exc))
     else:
