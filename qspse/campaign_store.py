@@ -85,6 +85,9 @@ class CampaignStore:
     def check(self, spec: dict) -> None:
         """ValueError naming what differs when the folder holds another campaign than spec (reads only)."""
         stored = self.stored_spec() if self.out.is_dir() else None
+        if stored is None and (self.out / METRICS_FILE).exists():
+            raise ValueError(f"{self.out} holds a {METRICS_FILE} of a campaign without {SPEC_FILE} (an earlier "
+                             "version's); use another --out")
         want = json.loads(json.dumps(spec))
         if stored is None or stored == want:
             return
