@@ -159,11 +159,11 @@ def run(ap: Autopilot, channels: list[tuple[MavChannel, bool]]) -> None:
         for fd, _events in ready:
             ch, is_sim = by_fd[fd]
             # one simulator frame per wake-up (poll reports the next at once): no empty read per frame
-            for data, _addr in ch.transport.recv(1 if is_sim else 0):
+            for data, addr in ch.transport.recv(1 if is_sim else 0):
                 if is_sim:
                     ap.on_sim_datagram(data, wall)
                 else:
-                    ap.on_gcs_datagram(ch, data, wall)
+                    ap.on_gcs_datagram(ch, data, wall, addr)
         if wall - last_tick >= TICK_S:
             last_tick = wall
             ap.tick(wall)

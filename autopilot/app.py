@@ -108,13 +108,16 @@ class GcsHeartbeatHandler:
 class _WallClocked:
     """Routes a protocol server's message types to it with the wall clock (GCS protocols retry on wall time)."""
 
-    def __init__(self, server, msg_types: tuple[str, ...], clocks: Clocks, on_use=None) -> None:
-        self.server, self.msg_types, self.clocks, self.on_use = server, msg_types, clocks, on_use
+    def __init__(self, server, msg_types: tuple[str, ...], clocks: Clocks, on_use=None, asker=None) -> None:
+        """asker(): who sent the message being handled, for a server that answers each asker apart."""
+        self.server, self.msg_types, self.clocks, self.on_use, self.asker = server, msg_types, clocks, on_use, asker
 
     def handle(self, msg, now: float) -> list:
         """The server's answer at wall time."""
         if self.on_use is not None:
             self.on_use()
+        if self.asker is not None:
+            return self.server.handle(msg, self.clocks.wall, self.asker())
         return self.server.handle(msg, self.clocks.wall)
 
 
@@ -155,6 +158,7 @@ class Autopilot:
                 self.commander.events.append((Severity.WARNING, why))
         self._saved_items = self.mission_server.mission
         self._mission_link: MavChannel | None = None
+        self._mission_peer = None  #: the address on _mission_link the mission exchange is with
         self.params.subscribe(self._on_param)
         self.meas: Measurement | None = None
         self.ref: Reference | None = None  #: what the controller tracked at the last frame (None: not flying)
@@ -183,9 +187,9 @@ class Autopilot:
             ch.router.add(heartbeat)
             ch.router.add(ftp)
             ps = ParamServer(self.params, cfg.sysid, COMPONENT)
-            ch.router.add(_WallClocked(ps, PARAM_TYPES, self.clocks))
+            ch.router.add(_WallClocked(ps, PARAM_TYPES, self.clocks, asker=lambda ch=ch: ch.sender))
             ch.router.add(_WallClocked(self.mission_server, MISSION_TYPES, self.clocks,
-                                       lambda ch=ch: setattr(self, "_mission_link", ch)))
+                                       lambda ch=ch: self._use_mission_link(ch)))
             self.param_servers.append((ch, ps))
             self.links.append((ch, sched))
         if cfg.start_armed:
@@ -199,12 +203,17 @@ class Autopilot:
         for meas in self.assembler.measurements(self.sim.parse(data)):
             self._frame(meas, wall)
 
-    def on_gcs_datagram(self, ch: MavChannel, data: bytes, wall: float) -> None:
-        """A datagram from a ground station / API client on channel ch arrived at wall time wall (s)."""
+    def _use_mission_link(self, ch: MavChannel) -> None:
+        """The mission exchange is now with ch's current sender (its retries go there)."""
+        self._mission_link, self._mission_peer = ch, ch.sender
+
+    def on_gcs_datagram(self, ch: MavChannel, data: bytes, wall: float, addr=None) -> None:
+        """A datagram from a ground station / API client at addr (None: unknown, answered on the
+        stream) on channel ch arrived at wall time wall (s); replies go back to addr."""
         self.clocks.wall = wall
         now = self.clocks.now
         bad = ch.bad_packets
-        msgs = ch.parse(data)
+        msgs = ch.receive_datagram(data, addr, wall)
         if ch.bad_packets > bad and wall - self._bad_said.get(ch.name, -math.inf) >= 5.0:
             self._bad_said[ch.name] = wall
             self.commander.reject(Result.FAILED, f"Bad MAVLink data on the {ch.name} link ({ch.bad_packets} so far)")
@@ -215,7 +224,7 @@ class Autopilot:
                 log.exception("handling %s", msg.get_type())
                 self.commander.reject(Result.FAILED, f"{msg.get_type()} failed: {type(e).__name__}: {e}")
                 replies = []
-            ch.send(replies)
+            ch.reply(replies)
         if self.mission_server.mission is not self._saved_items and self.cfg.mission_file is not None:
             self._saved_items = self.mission_server.mission  # uploaded or cleared: kept for the next start
             save_mission(Path(self.cfg.mission_file), self._saved_items)
@@ -231,9 +240,10 @@ class Autopilot:
             for ch, _ in self.links:
                 ch.send([hb])
         for ch, ps in self.param_servers:
-            ch.send(ps.poll(wall))
+            for asker, msgs in ps.poll_each(wall):
+                ch.send_to(msgs, asker)
         if self._mission_link is not None:
-            self._mission_link.send(self.mission_server.poll(wall))
+            self._mission_link.send_to(self.mission_server.poll(wall), self._mission_peer)
         self._flush_events()
 
     # ---------------------------------------------------------------- parameters

@@ -1,13 +1,17 @@
 """Parameter protocol handler (vehicle side), a pure state machine.
 
 API: ``ParamServer(store, rate=200.0, burst=20)``.
-- ``handle(msg, now) -> list``: answers PARAM_REQUEST_LIST (starts a paced stream of every
-  PARAM_VALUE), PARAM_REQUEST_READ (by index, or by name when param_index is -1) and
-  PARAM_SET (stores and echoes PARAM_VALUE; a refused value is answered with a warning
-  STATUSTEXT and PARAM_VALUE carrying the old value). Unknown names or indices get a
-  STATUSTEXT. Other messages, or ones for another system, give ``[]``.
-- ``poll(now) -> list``: the next PARAM_VALUEs of a running stream, at most ``rate`` per
-  second and ``burst`` per call (``now`` in seconds, explicit clock).
+- ``handle(msg, now, asker=None) -> list``: answers PARAM_REQUEST_LIST (starts a paced stream
+  of every PARAM_VALUE for that asker), PARAM_REQUEST_READ (by index, or by name when
+  param_index is -1) and PARAM_SET (stores and echoes PARAM_VALUE; a refused value is answered
+  with a warning STATUSTEXT and PARAM_VALUE carrying the old value). Unknown names or indices
+  get a STATUSTEXT. Other messages, or ones for another system, give ``[]``. ``asker`` is
+  whatever tells ground stations apart (the link gives their UDP address): each has its own list
+  stream, so several ground stations can read the list at once; a new request restarts only
+  the asker's own stream. At most ``MAX_ASKERS`` streams run at once (the oldest is dropped).
+- ``poll_each(now) -> list[(asker, list)]``: the next PARAM_VALUEs of each running stream, at
+  most ``rate`` per second and ``burst`` per call for each asker (``now`` in seconds, explicit
+  clock); ``poll(now) -> list`` gives them all in one list (one asker).
 
 Values travel PX4-style: INT32 bytewise in the float field (``encoding``). PARAM_SET is
 decoded by the type it declares: INT types bytewise, REAL32 as a float (an integral float
@@ -16,6 +20,7 @@ is accepted for an INT32 parameter).
 from __future__ import annotations
 
 from collections import deque
+from typing import Hashable
 
 from pymavlink.dialects.v20 import common as mav
 
@@ -23,6 +28,19 @@ from common.link.statustext import statustext
 
 from common.param_encoding import INT_TYPES, REAL32, from_wire, to_wire
 from .store import ParamStore
+
+
+MAX_ASKERS = 32  #: list streams running at once
+
+
+class _ListStream:
+    """The indices one asker still has to receive and when the next is due (s)."""
+
+    __slots__ = ("queue", "next_at")
+
+    def __init__(self, count: int, now: float) -> None:
+        self.queue: deque[int] = deque(range(count))
+        self.next_at = now
 
 
 class ParamServer:
@@ -33,8 +51,7 @@ class ParamServer:
         self.store = store
         self.sysid, self.compid = sysid, compid
         self.rate, self.burst = rate, burst
-        self._queue: deque[int] = deque()
-        self._next_at = 0.0
+        self._streams: dict[Hashable, _ListStream] = {}
 
     def value_msg(self, name: str) -> mav.MAVLink_param_value_message:
         """PARAM_VALUE for the parameter's current value."""
@@ -45,26 +62,50 @@ class ParamServer:
     def _for_us(self, msg) -> bool:
         return msg.target_system in (0, self.sysid) and msg.target_component in (0, self.compid)
 
-    def handle(self, msg, now: float) -> list:
-        """Messages to send in answer to msg (decoded pymavlink message) at time now (s)."""
+    def handle(self, msg, now: float, asker: Hashable = None) -> list:
+        """Messages to send to asker in answer to msg (decoded pymavlink message) at time now (s)."""
         kind = msg.get_type()
         if kind not in ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET") or not self._for_us(msg):
             return []
         if kind == "PARAM_REQUEST_LIST":
-            self._queue = deque(range(len(self.store)))
-            self._next_at = now
-            return self.poll(now)
+            streams = self._streams
+            streams.pop(asker, None)
+            streams[asker] = stream = _ListStream(len(self.store), now)
+            if len(streams) > MAX_ASKERS:
+                del streams[next(iter(streams))]
+            return self._next(stream, now)
         if kind == "PARAM_REQUEST_READ":
             return self._read(msg)
         return self._set(msg)
 
+    @property
+    def streaming(self) -> int:
+        """List streams still running."""
+        return len(self._streams)
+
+    def poll_each(self, now: float) -> list[tuple[Hashable, list]]:
+        """(asker, next PARAM_VALUEs of its list stream) for every stream with values due at time now (s)."""
+        out: list[tuple[Hashable, list]] = []
+        for asker, stream in list(self._streams.items()):
+            msgs = self._next(stream, now)
+            if not stream.queue:
+                del self._streams[asker]
+            if msgs:
+                out.append((asker, msgs))
+        return out
+
     def poll(self, now: float) -> list:
-        """Next PARAM_VALUEs of the list stream that are due at time now (s)."""
+        """Next PARAM_VALUEs of every list stream that are due at time now (s), in one list."""
+        return [m for _, msgs in self.poll_each(now) for m in msgs]
+
+    def _next(self, stream: _ListStream, now: float) -> list:
         out: list = []
-        self._next_at = max(self._next_at, now - 1.0 / self.rate)
-        while self._queue and self._next_at <= now and len(out) < self.burst:
-            out.append(self.value_msg(self.store.name_at(self._queue.popleft())))
-            self._next_at += 1.0 / self.rate
+        step = 1.0 / self.rate
+        stream.next_at = max(stream.next_at, now - step)
+        queue = stream.queue
+        while queue and stream.next_at <= now and len(out) < self.burst:
+            out.append(self.value_msg(self.store.name_at(queue.popleft())))
+            stream.next_at += step
         return out
 
     def _read(self, msg) -> list:

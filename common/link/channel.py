@@ -1,4 +1,10 @@
-"""A MAVLink channel: one transport, one pymavlink MAVLink object (encode, parse, later signing), a tlog."""
+"""A MAVLink channel: one transport, one pymavlink MAVLink object (encode, parse, signing), a tlog.
+
+Receiving (`receive_datagram`): a datagram's messages are parsed (a keyed channel drops what is
+not correctly signed, see `common.link.signing`), its source is told to the transport (partner
+or secondary peer, see `common.link.transport`) and remembered as `sender` while its messages
+are handled. Sending: `send` streams to the transport's destinations, `reply` answers `sender`.
+"""
 from __future__ import annotations
 
 import os
@@ -9,8 +15,9 @@ from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
 from common.link.fast_codec import FastCodec  # noqa: E402
 from common.link.router import Message, Router  # noqa: E402
+from common.link.signing import Signer, unsign  # noqa: E402
 from common.link.tlog import TlogWriter  # noqa: E402
-from common.link.transport import Transport  # noqa: E402
+from common.link.transport import Address, Transport  # noqa: E402
 
 
 class MavChannel:
@@ -26,10 +33,26 @@ class MavChannel:
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         self.mav.robust_parsing = robust
         self.codec = FastCodec(self.mav, fast)
-        self.router = Router()
+        self.router = Router(sysid, compid)
         self.tlog = tlog
         self.time_us = 0  #: stamp for the tlog, us (the autopilot's clock)
         self.bad_packets = 0
+        self.signer: Signer | None = None
+        self.sender: Address | None = None  #: source of the datagram being handled (None: the partner)
+
+    def set_key(self, key: bytes | None, link_id: int = 0, timestamp: int = 0) -> None:
+        """Sign and verify with a 32-byte key from now on (None: unkeyed, everything accepted);
+        link_id: this channel's id in its signatures; timestamp: one to start after (10 us units)."""
+        if key is None:
+            unsign(self.mav)
+            self.signer = None
+        else:
+            self.signer = Signer(self.mav, key, link_id, timestamp)
+
+    @property
+    def refused_packets(self) -> int:
+        """Packets dropped because the channel is keyed: unsigned, wrongly signed or replayed."""
+        return self.codec.refused
 
     def parse(self, data: bytes) -> list[Message]:
         """Messages in one datagram; undecodable bytes are counted in bad_packets and skipped."""
@@ -65,9 +88,33 @@ class MavChannel:
         if msgs:
             self.transport.send(self.pack(msgs))
 
-    def receive(self) -> list[Message]:
-        """Parse everything waiting on the transport."""
+    def receive_datagram(self, data: bytes, addr: Address | None, now: float) -> list[Message]:
+        """The messages of one datagram from addr at wall time now (s); addr becomes `sender`, and
+        the transport hears of it if the datagram held MAVLink the channel accepts (on a keyed channel
+        only a correctly signed message can make it the partner; an allowed unsigned one a peer)."""
+        signer = self.signer
+        verified = signer.verified if signer is not None else 0
+        msgs = self.parse(data)
+        self.sender = addr
+        if msgs and addr is not None:
+            self.transport.heard(addr, now, signer is None or signer.verified > verified)
+        return msgs
+
+    def send_to(self, msgs: list[Message], addr: Address | None) -> None:
+        """Encode messages and send them as one datagram to addr only (None: the stream's destinations)."""
+        if msgs:
+            if addr is None:
+                self.transport.send(self.pack(msgs))
+            else:
+                self.transport.send_to(self.pack(msgs), addr)
+
+    def reply(self, msgs: list[Message]) -> None:
+        """Encode messages and send them as one datagram to `sender` (the stream's destinations if None)."""
+        self.send_to(msgs, self.sender)
+
+    def receive(self, now: float = 0.0) -> list[Message]:
+        """Parse everything waiting on the transport (now: wall time, s, for the peers it hears)."""
         out: list[Message] = []
-        for data, _addr in self.transport.recv():
-            out.extend(self.parse(data))
+        for data, addr in self.transport.recv():
+            out.extend(self.receive_datagram(data, addr, now))
         return out

@@ -19,11 +19,14 @@ from typing import Any, Callable, Iterable
 from fastcrc.crc16 import mcrf4xx  # pymavlink's own CRC dependency
 from pymavlink.dialects.v20 import common as mavlink
 
+from common.link.signing import sign_packet
+
 _HEADER = struct.Struct("<BBBBBBHB")  # after the magic: len, incompat, compat, seq, sysid, compid, msgid (24 bit)
 _PEEK = struct.Struct("<BBB4xHB")  # what parsing needs of a header: magic, len, incompat flags, msgid
 MAGIC_V2 = 0xFD
 HEADER_LEN = 10
 SIGNATURE_LEN = 13
+IFLAG_SIGNED = mavlink.MAVLINK_IFLAG_SIGNED
 
 Encoder = Callable[..., bytes]
 
@@ -71,8 +74,6 @@ class MessageCodec:
 
     def encode(self, mav: mavlink.MAVLink, *values: Any) -> bytes:
         """One packet from the fields in pymavlink's constructor order, char fields as bytes (advances seq)."""
-        if mav.signing.sign_outgoing:  # pymavlink owns the signing keys and timestamps
-            return pymavlink_packet(mav, self.cls(*values))
         items: list[Any] = []
         for j, n, _ in self.wire:
             if n:
@@ -80,11 +81,14 @@ class MessageCodec:
             else:
                 items.append(values[j])
         payload = self.pack(*items).rstrip(b"\0") or b"\0"  # MAVLink 2 drops trailing zeros
-        body = _HEADER.pack(len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
-                            self.id_lo, self.id_hi) + payload
+        signing = mav.signing
+        signed = signing.sign_outgoing
+        body = _HEADER.pack(len(payload), IFLAG_SIGNED if signed else 0, 0, mav.seq, mav.srcSystem,
+                            mav.srcComponent, self.id_lo, self.id_hi) + payload
         crc = mcrf4xx(self.extra, mcrf4xx(body, 0xFFFF))
         mav.seq = (mav.seq + 1) & 0xFF
-        return b"\xfd" + body + bytes((crc & 0xFF, crc >> 8))
+        packet = b"\xfd" + body + bytes((crc & 0xFF, crc >> 8))
+        return sign_packet(signing, packet) if signed else packet
 
     def decode(self, packet: bytes, plen: int) -> tuple:
         """The light tuple of one checked packet whose payload is plen bytes (zero-truncated or not)."""
@@ -115,6 +119,7 @@ class FastCodec:
     def __init__(self, mav: mavlink.MAVLink, classes: Iterable[MessageClass]) -> None:
         self.mav = mav
         self.bad = 0  #: packets that could not be decoded (bad checksum, unknown id, garbage)
+        self.refused = 0  #: packets a keyed link dropped: unsigned, wrongly signed or replayed
         self._encoders: dict[type, Encoder] = {}
         self._decoders: dict[int, MessageCodec] = {}
         for cls in classes:
@@ -139,10 +144,13 @@ class FastCodec:
         return self.pack_message(cls(*values))
 
     def parse(self, data: bytes) -> tuple[list, list[bytes]]:
-        """Decodable messages in one datagram and the raw bytes of each; other packets go through pymavlink."""
+        """Decodable messages in one datagram and the raw bytes of each; other packets go through pymavlink.
+        When the MAVLink object has a signing key, packets of the codec's types must be signed (a good
+        signature, a new timestamp) or allowed unsigned; the others are counted in `refused`."""
         msgs: list = []
         raws: list[bytes] = []
         decoders, unpack_header = self._decoders, _PEEK.unpack_from
+        keyed = self.mav.signing.secret_key is not None
         i, n = 0, len(data)
         while i < n:
             try:
@@ -154,9 +162,12 @@ class FastCodec:
                 break
             end = i + HEADER_LEN + plen + 2
             known = decoders.get(id_lo | id_hi << 16)
-            if known is None or flags or end > n:
-                end = min(end + (SIGNATURE_LEN if flags & mavlink.MAVLINK_IFLAG_SIGNED else 0), n)
-                self._slow(data[i:end], msgs, raws)
+            if known is None or flags or end > n or keyed:
+                end = min(end + (SIGNATURE_LEN if flags & IFLAG_SIGNED else 0), n)
+                if keyed and known is not None:
+                    self._keyed(data[i:end], known, plen, flags, msgs, raws)
+                else:
+                    self._slow(data[i:end], msgs, raws)
                 i = end
                 continue
             packet = data[i:end]
@@ -167,6 +178,28 @@ class FastCodec:
             msgs.append(known.decode(packet, plen))
             raws.append(packet)
         return msgs, raws
+
+    def _keyed(self, packet: bytes, known: MessageCodec, plen: int, flags: int, msgs: list, raws: list[bytes]) -> None:
+        """One packet of a codec type on a keyed link: decoded if signed and verified, or if its type may
+        travel unsigned; else counted in `refused`."""
+        mav = self.mav
+        body_len = HEADER_LEN + plen + 2
+        signed = flags == IFLAG_SIGNED and len(packet) == body_len + SIGNATURE_LEN
+        if (flags and not signed) or len(packet) < body_len:
+            self._slow(packet, msgs, raws)  # damaged or unknown flags: pymavlink's verdict
+            return
+        body = packet[:body_len]
+        if mcrf4xx(body[1:-2] + known.extra) != body[-2] | body[-1] << 8:
+            self.bad += 1
+            return
+        ok = (mav.check_signature(packet, packet[5], packet[6]) if signed else False)
+        if not ok:
+            allow = mav.signing.allow_unsigned_callback
+            if allow is None or not allow(mav, known.cls.id):
+                self.refused += 1
+                return
+        msgs.append(known.decode(body, plen))
+        raws.append(packet)
 
     def drop_partial(self) -> bool:
         """Forget a packet the last datagram left unfinished in pymavlink's buffer; True if there was one."""
@@ -181,7 +214,9 @@ class FastCodec:
         data when the MAVLink object is not robust)."""
         for m in self.mav.parse_buffer(chunk) or ():
             kind = m.get_type()
-            if kind == "BAD_DATA" or kind.startswith("UNKNOWN_"):
+            if kind == "BAD_DATA" and m.reason == "Invalid signature":
+                self.refused += 1
+            elif kind == "BAD_DATA" or kind.startswith("UNKNOWN_"):
                 self.bad += 1
             else:
                 msgs.append(m)
