@@ -1,8 +1,11 @@
 """`python -m autopilot`: the flight controller process, PX4-SITL style links over UDP.
 
 Simulator: to 127.0.0.1:(4560 + i) from an ephemeral port. Ground station: local port
-18570 + i, to 14550. API / offboard: local port 14580 + i, to 14540 + i. Each link answers
-whoever talked to it last. System id 1 + i, component 1.
+18570 + i, to 14550. API / offboard: local port 14580 + i, to 14540 + i. Each link locks onto
+the first address that talks to it (re-targeted after --partner-timeout s of its silence), also
+streams to other ground stations that talk to it, and answers each asker. System id 1 + i,
+component 1. With a signing key (--key, or one provisioned by SETUP_SIGNING into
+<data dir>/signing/instance-<i>.key) the GCS and API links sign and drop unsigned commands.
 """
 from __future__ import annotations
 
@@ -20,9 +23,10 @@ from pathlib import Path
 from autopilot.app import COMPONENT, Autopilot, AutopilotConfig
 from autopilot.control import CONTROLLER_NAMES
 from common.link.channel import MavChannel
+from common.link.signing import SigningSetup, load_key
 from common.link.sim_link import SIM_LINK_MESSAGES
 from common.link.tlog import TlogWriter
-from common.link.transport import UdpTransport
+from common.link.transport import PARTNER_TIMEOUT_S, UdpTransport
 from autopilot.param_binding import controller_value
 from common.build import build_name
 from common.cpu import pin_to_cpu
@@ -51,6 +55,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"where the GCS stream goes until someone talks (default 127.0.0.1:{GCS_REMOTE})")
     p.add_argument("--api-remote", type=_address, default=None, metavar="HOST:PORT",
                    help=f"where the API stream goes until someone talks (default 127.0.0.1:{API_REMOTE_BASE} + i)")
+    p.add_argument("--partner-timeout", type=float, default=PARTNER_TIMEOUT_S, metavar="S",
+                   help="GCS and API links: another address may take the stream over once the partner has been "
+                        f"silent this many wall seconds (default {PARTNER_TIMEOUT_S:g}; inf: never, as PX4)")
+    p.add_argument("--key", default=None, metavar="FILE",
+                   help="MAVLink 2 signing key of the GCS and API links (32 bytes or 64 hex digits; default "
+                        "<data dir>/signing/instance-<i>.key when it exists, where SETUP_SIGNING saves one)")
+    p.add_argument("--sim-key", default=None, metavar="FILE",
+                   help="signing key of the simulator link (the simulator's --key; default: unsigned)")
     p.add_argument("--controller", choices=CONTROLLER_NAMES, default=None,
                    help="control law, sets parameter QSP_CTRL (default: the parameter's value, nftsmc)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
@@ -134,9 +146,38 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
     gcs_remote = args.gcs_remote or ("127.0.0.1", GCS_REMOTE)
     api_remote = args.api_remote or ("127.0.0.1", API_REMOTE_BASE + i)
     bind = args.bind or link_bind(gcs_remote, api_remote)
-    gcs = MavChannel("gcs", UdpTransport((bind, GCS_LOCAL_BASE + i), gcs_remote), sysid, COMPONENT, tlog)
-    api = MavChannel("api", UdpTransport((bind, API_LOCAL_BASE + i), api_remote), sysid, COMPONENT, tlog)
-    return Autopilot(cfg, sim, [gcs, api]), [(sim, True), (gcs, False), (api, False)]
+    timeout = args.partner_timeout
+    gcs = MavChannel("gcs", UdpTransport((bind, GCS_LOCAL_BASE + i), gcs_remote, timeout), sysid, COMPONENT, tlog)
+    api = MavChannel("api", UdpTransport((bind, API_LOCAL_BASE + i), api_remote, timeout), sysid, COMPONENT, tlog)
+    ap = Autopilot(cfg, sim, [gcs, api])
+    _wire_signing(ap, args, sim, [gcs, api])
+    return ap, [(sim, True), (gcs, False), (api, False)]
+
+
+def _wire_signing(ap: Autopilot, args: argparse.Namespace, sim: MavChannel, links: list[MavChannel]) -> None:
+    """Key the links from their key files; SETUP_SIGNING on the GCS link (links[0]) sets the vehicle's key."""
+    key_path = Path(args.key) if args.key else data_dir() / "signing" / f"instance-{args.instance}.key"
+    log = logging.getLogger("autopilot")
+
+    def apply(key: bytes | None, stamp: int) -> None:
+        for link_id, ch in enumerate(links):
+            ch.set_key(key, link_id, stamp)
+        log.info("signing %s on the GCS and API links", "on" if key else "off")
+
+    try:
+        found = load_key(key_path)
+        sim_key = load_key(args.sim_key) if args.sim_key else None
+    except (OSError, ValueError) as e:
+        raise SystemExit(f"python -m autopilot: signing key: {e}") from None
+    if args.key and found is None:
+        log.warning("no signing key in %s yet: unsigned until SETUP_SIGNING provisions one there", key_path)
+    if found is not None:
+        apply(*found)
+    if args.sim_key:
+        if sim_key is None:
+            raise SystemExit(f"python -m autopilot: --sim-key {args.sim_key}: no key in that file")
+        sim.set_key(sim_key[0], len(links), sim_key[1])
+    links[0].router.add(SigningSetup(apply, key_path, lambda: not ap.commander.armed, ap.cfg.sysid))
 
 
 def run(ap: Autopilot, channels: list[tuple[MavChannel, bool]]) -> None:

@@ -14,7 +14,7 @@ from gcs.mission_files import MissionFileError, load_mission, save_mission
 from gcs.param_client import ParamClient, ParamError
 from gcs.report import main as report_main
 from gcs.trajectories import TRAJECTORIES, Shape
-from gcs.vehicle import DEFAULT_URL, CommandRejected, Vehicle
+from gcs.vehicle import DEFAULT_URL, CommandRejected, Vehicle, read_key
 
 
 def _print_statustext(severity: int, text: str) -> None:
@@ -233,6 +233,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--url", default=DEFAULT_URL,
                         help=f"pymavlink connection (default {DEFAULT_URL}; e.g. udpout:127.0.0.1:18570 to talk first)")
     parser.add_argument("--timeout", type=float, default=10.0, help="wait this long for the vehicle's heartbeat, s")
+    parser.add_argument("--key", default=None, metavar="FILE",
+                        help="sign with this MAVLink 2 signing key (32 bytes or 64 hex digits), as a keyed vehicle needs")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("status", help="print a snapshot of the vehicle's state")
     p.add_argument("--listen", type=float, default=1.5, help="listen this long first, s (default 1.5)")
@@ -323,7 +325,12 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if hasattr(args, "offline"):
         return args.offline(args)
-    vehicle = Vehicle.connect(args.url)
+    try:
+        key = read_key(args.key) if args.key else None
+    except (OSError, ValueError) as exc:
+        print(f"error: --key: {exc}", file=sys.stderr, flush=True)
+        return 2
+    vehicle = Vehicle.connect(args.url, key=key)
     vehicle.on_statustext = _print_statustext
     try:
         vehicle.wait_vehicle(args.timeout)

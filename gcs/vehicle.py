@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import random
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -16,6 +17,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
+from common.link.signing import Signer, load_key  # noqa: E402
 from common.ports import GCS_COMPONENT, GCS_LISTEN_URL, GCS_SYSTEM  # noqa: E402
 from common.geo import Home, local_to_global  # noqa: E402
 from common.modes import Mode, mode_from_label  # noqa: E402
@@ -58,6 +60,20 @@ class Setpoint:
         return cls(frames.enu_to_ned(point.pos), frames.enu_to_ned(point.vel), frames.enu_to_ned(point.acc), yaw)
 
 
+def sign(conn, key: bytes) -> Signer:
+    """Sign what a pymavlink connection sends with key (32 bytes) and drop what it receives unsigned
+    (but HEARTBEAT and RADIO_STATUS); a random link id keeps two ground stations' streams apart."""
+    return Signer(conn.mav, key, link_id=random.randint(1, 255))
+
+
+def read_key(path: str) -> bytes:
+    """The signing key in a key file (32 bytes, or 64 hex digits); ValueError if there is none."""
+    found = load_key(path)
+    if found is None:
+        raise ValueError(f"{path}: no signing key")
+    return found[0]
+
+
 class Vehicle:
     """One autopilot seen through a pymavlink connection; telemetry is folded in by every read."""
 
@@ -78,10 +94,13 @@ class Vehicle:
 
     @classmethod
     def connect(cls, url: str = DEFAULT_URL, source_system: int = GCS_SYSTEM,
-                source_component: int = GCS_COMPONENT) -> Vehicle:
-        """Open a pymavlink connection (e.g. 'udpin:0.0.0.0:14550', 'udpout:127.0.0.1:18570') and greet."""
+                source_component: int = GCS_COMPONENT, key: bytes | None = None) -> Vehicle:
+        """Open a pymavlink connection (e.g. 'udpin:0.0.0.0:14550', 'udpout:127.0.0.1:18570') and greet;
+        with a 32-byte key every message is signed and only signed ones (and HEARTBEATs) are read."""
         conn = mavutil.mavlink_connection(url, source_system=source_system, source_component=source_component,
                                           dialect="common", autoreconnect=True)
+        if key is not None:
+            sign(conn, key)
         vehicle = cls(conn)
         vehicle.tick()
         return vehicle

@@ -20,15 +20,14 @@ is accepted for an INT32 parameter).
 from __future__ import annotations
 
 from collections import deque
-from typing import Hashable
+from collections.abc import Hashable
 
 from pymavlink.dialects.v20 import common as mav
 
 from common.link.statustext import statustext
-
 from common.param_encoding import INT_TYPES, REAL32, from_wire, to_wire
-from .store import ParamStore
 
+from .store import ParamStore
 
 MAX_ASKERS = 32  #: list streams running at once
 
@@ -36,7 +35,7 @@ MAX_ASKERS = 32  #: list streams running at once
 class _ListStream:
     """The indices one asker still has to receive and when the next is due (s)."""
 
-    __slots__ = ("queue", "next_at")
+    __slots__ = ("next_at", "queue")
 
     def __init__(self, count: int, now: float) -> None:
         self.queue: deque[int] = deque(range(count))

@@ -8,16 +8,17 @@ are handled. Sending: `send` streams to the transport's destinations, `reply` an
 from __future__ import annotations
 
 import os
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink
 
-from common.link.fast_codec import FastCodec  # noqa: E402
-from common.link.router import Message, Router  # noqa: E402
-from common.link.signing import Signer, unsign  # noqa: E402
-from common.link.tlog import TlogWriter  # noqa: E402
-from common.link.transport import Address, Transport  # noqa: E402
+from common.link.fast_codec import FastCodec
+from common.link.router import Message, Router
+from common.link.signing import Signer, unsign
+from common.link.tlog import TlogWriter
+from common.link.transport import Address, Transport
 
 
 class MavChannel:

@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import struct
 from collections import namedtuple
+from collections.abc import Callable, Iterable
 from functools import partial
-from typing import Any, Callable, Iterable
+from typing import Any
 
 from fastcrc.crc16 import mcrf4xx  # pymavlink's own CRC dependency
 from pymavlink.dialects.v20 import common as mavlink

@@ -22,8 +22,9 @@ import hmac
 import os
 import struct
 import time
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -154,8 +155,7 @@ class Signer:
             return False
         s.stream_timestamps[stream] = stamp
         self.verified += 1
-        if stamp > s.timestamp:
-            s.timestamp = stamp
+        s.timestamp = max(s.timestamp, stamp)
         return True
 
 
