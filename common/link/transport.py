@@ -24,7 +24,7 @@ Address = tuple[str, int]
 
 PARTNER_TIMEOUT_S = 5.0  #: default: wall seconds of partner silence after which another sender may replace it
 PEER_TIMEOUT_S = 5.0  #: wall seconds a secondary peer keeps getting the stream after it last talked
-MAX_PEERS = 8  #: secondary peers per link
+MAX_PEERS = 16  #: secondary peers per link
 STREAM_DATAGRAMS_PER_S = 4000.0  #: default stream budget per destination, datagrams per wall second
 STREAM_BYTES_PER_S = 1_000_000.0  #: ... and bytes per wall second
 BUDGET_BURST_S = 0.25  #: the budget can be spent this many seconds' worth at once
