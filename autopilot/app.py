@@ -158,7 +158,7 @@ class Autopilot:
                 self.commander.events.append((Severity.WARNING, why))
         self._saved_items = self.mission_server.mission
         self._mission_link: MavChannel | None = None
-        self._mission_peer = None  #: the address on _mission_link the mission exchange is with
+        self._mission_peer: tuple[str, int] | None = None  #: the address on _mission_link the exchange is with
         self.params.subscribe(self._on_param)
         self.meas: Measurement | None = None
         self.ref: Reference | None = None  #: what the controller tracked at the last frame (None: not flying)
@@ -241,7 +241,7 @@ class Autopilot:
                 ch.send([hb])
         for ch, ps in self.param_servers:
             for asker, msgs in ps.poll_each(wall):
-                ch.send_to(msgs, asker)
+                ch.send_to(msgs, asker if isinstance(asker, tuple) else None)  # the asker's UDP address
         if self._mission_link is not None:
             self._mission_link.send_to(self.mission_server.poll(wall), self._mission_peer)
         self._flush_events()
