@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import ipaddress
 import logging
+import math
 import os
 import select
 import signal
@@ -141,7 +142,9 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
                                         mission_file)
     sysid = cfg.sysid
     sim_local = link_bind((args.host, 0))
-    sim = MavChannel("sim", UdpTransport((sim_local, 0), (args.host, SIM_BASE + i)), sysid, COMPONENT, tlog,
+    unlimited = math.inf  # the simulator link: one partner, no stream budget (every frame answered)
+    sim_transport = UdpTransport((sim_local, 0), (args.host, SIM_BASE + i), unlimited, unlimited, unlimited)
+    sim = MavChannel("sim", sim_transport, sysid, COMPONENT, tlog,
                      robust=False, fast=SIM_LINK_MESSAGES)  # our own simulator: whole datagrams, parsed fast
     gcs_remote = args.gcs_remote or ("127.0.0.1", GCS_REMOTE)
     api_remote = args.api_remote or ("127.0.0.1", API_REMOTE_BASE + i)

@@ -8,6 +8,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from common.link.fast_codec import FastCodec
 from common.link.sim_link import SIM_LINK_MESSAGES
 from sitl.actuators import MotorInput
+from common.link.signing import Signer
 from common.link.sim_link import FrameEncoder, make_mavlink
 from sitl.options import SimOptions
 from sitl.scenario import build_plant
@@ -27,6 +28,8 @@ class SimCore:
         self.substeps = opts.substeps
         self.t_us = 0  #: simulated time of the current state (and of the next frame), us
         self.mav = make_mavlink(opts.instance)
+        if opts.key is not None:  # a keyed link: frames signed, unsigned commands dropped
+            Signer(self.mav, opts.key)
         self._codec = FastCodec(self.mav, SIM_LINK_MESSAGES)
         self.motors = MotorInput(params.w_max)
         self.encoder = FrameEncoder(self._codec, max(1, round(1e6 / opts.cable_rate)))

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from common.airframe import DEFAULT_PAYLOAD
+from common.link.signing import load_key
 from common.ports import SIM_BASE
 
 SCENARIOS = ("ground", "hover", "case1", "case2", "case3")
@@ -42,6 +43,7 @@ class SimOptions:
     truth_rate: float = 100.0  #: ground-truth log rate, Hz
     cpu: int | None = None  #: run on this CPU core only (None: wherever the OS puts it)
     bind: str = "127.0.0.1"  #: local address to listen on (0.0.0.0: autopilots on other machines too)
+    key: bytes | None = None  #: MAVLink 2 signing key of the link (32 bytes; None: unsigned), the autopilot's --sim-key
 
     @property
     def port(self) -> int:
@@ -80,6 +82,17 @@ def _non_negative(text: str) -> float:
     return value
 
 
+def _key_file(path: str) -> bytes:
+    """Parse --key: the signing key in a key file."""
+    try:
+        found = load_key(path)
+    except (OSError, ValueError) as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    if found is None:
+        raise argparse.ArgumentTypeError(f"{path}: no signing key")
+    return found[0]
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the simulator's options to an argparse parser."""
     d = SimOptions()
@@ -88,6 +101,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                       help="instance number: listens on UDP port 4560 + i, system id 1 + i (default 0)")
     link.add_argument("--bind", default=d.bind, metavar="ADDR",
                       help="local address to listen on (default 127.0.0.1; 0.0.0.0 for an autopilot elsewhere)")
+    link.add_argument("--key", type=_key_file, default=None, metavar="FILE",
+                      help="sign the link with this MAVLink 2 key (32 bytes or 64 hex digits; the autopilot's --sim-key)")
     link.add_argument("--rate", type=_positive, default=d.rate, help="control rate, Hz, at most 1000 (default 1000)")
     link.add_argument("--substeps", type=int, default=d.substeps, help="physics steps per control period (default 1)")
     link.add_argument("--cable-rate", type=_positive, default=d.cable_rate,
@@ -144,7 +159,7 @@ def from_namespace(ns: argparse.Namespace) -> SimOptions:
         ground=ns.ground, wind=tuple(ns.wind), gust=ns.gust, seed=ns.seed,
         force_pulses=tuple(tuple(p) for p in ns.pulse), swing_pulses=tuple(tuple(p) for p in ns.swing_pulse),
         speed=ns.speed, free_run=ns.free_run, duration=ns.duration,
-        truth_log=ns.truth_log, truth_rate=ns.truth_rate, cpu=ns.cpu, bind=ns.bind,
+        truth_log=ns.truth_log, truth_rate=ns.truth_rate, cpu=ns.cpu, bind=ns.bind, key=ns.key,
     )
 
 

@@ -154,3 +154,27 @@ def test_unkeyed_links_are_open_as_px4s(make_stack):
         assert [a.result for a in anyone.acks(ARM, 3.0)] == [mavlink.MAV_RESULT_ACCEPTED]
     finally:
         anyone.close()
+
+
+def test_a_keyed_simulator_link_flies(make_stack, tmp_path):
+    path = tmp_path / "sim.key"
+    save_key(path, bytes(range(100, 132)))
+    stack = make_stack(sim_args=("--key", str(path)), ap_args=("--sim-key", str(path)))
+    observer = stack.observer()
+    try:
+        observer.arm()
+        observer.takeoff(1.0)
+        assert observer.wait_until(lambda t: t.altitude > 0.7, 30.0), "took off over the signed link"
+    finally:
+        observer.close()
+
+
+def test_a_keyed_simulator_ignores_an_unkeyed_autopilot(make_stack, tmp_path):
+    path = tmp_path / "sim.key"
+    save_key(path, bytes(range(100, 132)))
+    stack = make_stack(sim_args=("--key", str(path)))  # the autopilot has no --sim-key: its answers are unsigned
+    stack.observer().close()  # the autopilot is up (and hears the signed frames: an unkeyed link is open)
+    time.sleep(3.0)
+    rows = stack.truth_rows()
+    assert max((r["t"] for r in rows), default=0.0) < 0.01, "lockstep never advanced past the first frame"
+    assert "sent again" in stack.log("sitl")
