@@ -6,9 +6,9 @@ import logging
 from pymavlink.dialects.v20 import common as mavlink
 
 from common.link.fast_codec import FastCodec
+from common.link.signing import Signer
 from common.link.sim_link import SIM_LINK_MESSAGES
 from sitl.actuators import MotorInput
-from common.link.signing import Signer
 from common.link.sim_link import FrameEncoder, make_mavlink
 from sitl.options import SimOptions
 from sitl.scenario import build_plant

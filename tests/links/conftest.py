@@ -6,7 +6,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "integration"))
 sys.path.insert(0, str(Path(__file__).parent))
-from stack import Stack  # noqa: E402
+from stack import Stack
 
 
 @pytest.fixture

@@ -80,7 +80,8 @@ def test_ten_ground_stations_each_get_every_parameter_list(make_stack):
     wait_heartbeat(stack.ports.gcs_url, 30.0, stack).close()
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     out = subprocess.run([sys.executable, str(ROOT / "bench" / "bench_many_gcs.py"), "--port", str(stack.ports.gcs),
-                          "--gcs", "10", "--duration", "10"], capture_output=True, text=True, env=env, timeout=240)
+                          "--gcs", "10", "--duration", "10"], capture_output=True, text=True, env=env, timeout=240,
+                         check=False)
     result = json.loads(out.stdout.strip().splitlines()[-1])
     assert result["failures"] == [], result["failures"][:3]
     per = result["per_station"]

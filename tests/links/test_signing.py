@@ -8,11 +8,11 @@ import sys
 import time
 
 import pytest
+from pymavlink.dialects.v20 import common as mavlink
 from wire import RawPeer, arm, heartbeat
 
 from common.link.signing import load_key, save_key
 from gcs.vehicle import Vehicle, read_key
-from pymavlink.dialects.v20 import common as mavlink
 
 KEY = bytes(range(32))
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
@@ -32,7 +32,7 @@ def _gcs(stack, *args: str, key=None, timeout: float = 60.0) -> subprocess.Compl
     """`python -m gcs` as its own process on the GCS link."""
     argv = [sys.executable, "-m", "gcs", "--url", stack.ports.gcs_url, "--timeout", "30",
             *(("--key", str(key)) if key else ()), *args]
-    return subprocess.run(argv, capture_output=True, text=True, env=ENV, timeout=timeout)
+    return subprocess.run(argv, capture_output=True, text=True, env=ENV, timeout=timeout, check=False)
 
 
 @pytest.fixture

@@ -6,9 +6,9 @@ import socket
 import time
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink
 
-from common.link.signing import Signer  # noqa: E402
+from common.link.signing import Signer
 
 
 class RawPeer:
