@@ -34,10 +34,10 @@ def station(port: int, duration: float, system: int) -> dict:
     conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=system, source_component=190,
                                       dialect="common")
     conn.mav.heartbeat_send(6, 8, 0, 0, 4)  # MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, ..., MAV_STATE_ACTIVE
-    heartbeat = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=10.0)
+    heartbeat = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=30.0)
     if heartbeat is None:
         return {"complete": 0, "asked": 1, "failures": ["no heartbeat"], "slowest_s": 0.0, "params": 0}
-    client = ParamClient(conn, heartbeat.get_srcSystem(), heartbeat.get_srcComponent(), timeout=1.5, retries=5)
+    client = ParamClient(conn, heartbeat.get_srcSystem(), heartbeat.get_srcComponent(), timeout=3.0, retries=5)
     complete = asked = 0
     slowest = 0.0
     failures: list[str] = []

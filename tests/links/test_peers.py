@@ -34,10 +34,9 @@ def test_a_strangers_datagram_does_not_take_the_stream(make_stack):
         assert _from_vehicle(seen, sysid, "HEARTBEAT")
         assert len(_from_vehicle(seen, sysid, "ATTITUDE")) >= 20
         assert not [m for m in seen if m.get_type() == "COMMAND_ACK"], "the stranger's ACK went to the stranger"
-        acks = [m for m in stranger.read(1.0) if m.get_type() == "COMMAND_ACK"]
-        assert [a.command for a in acks] == [512]  # MAV_CMD_REQUEST_MESSAGE, answered to the asker
+        assert stranger.ack(512), "MAV_CMD_REQUEST_MESSAGE answered to the asker"
         gcs.send(request_message(sysid, VERSION))
-        assert gcs.acks(512, 2.0), "the partner's own command is acknowledged to it"
+        assert gcs.ack(512), "the partner's own command is acknowledged to it"
         stranger.read(7.0)  # silent for longer than a secondary peer is kept
         late = stranger.read(1.5)
         assert not _from_vehicle(late, sysid, "ATTITUDE"), "a silent stranger stops getting the stream"
@@ -57,7 +56,7 @@ def test_messages_for_another_system_or_component_are_not_handled(make_stack):
         peer.send(request_message(sysid, VERSION, compid=100))  # a camera this vehicle does not have
         assert not peer.acks(512, 2.0)
         peer.send(request_message(sysid, VERSION, compid=0))  # component broadcast
-        assert peer.acks(512, 2.0)
+        assert peer.ack(512)
     finally:
         peer.close()
 

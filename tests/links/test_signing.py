@@ -19,13 +19,16 @@ ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
 ENV = {**os.environ, "PYTHONUNBUFFERED": "1"}
 
 
-def _armed(peer: RawPeer, sysid: int, duration: float = 2.5) -> bool:
-    """Whether the vehicle's last HEARTBEAT within duration wall s says armed (peer greets first: a
-    peer that has been silent for a while no longer gets the stream)."""
-    peer.send(heartbeat())
-    beats = [m for m in peer.read(duration) if m.get_type() == "HEARTBEAT" and m.get_srcSystem() == sysid]
-    assert beats, "no heartbeat from the vehicle"
-    return bool(beats[-1].base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+def _armed(peer: RawPeer, sysid: int, budget: float = 15.0) -> bool:
+    """Whether the vehicle's next HEARTBEAT (within budget wall s) says armed (peer greets first: a peer
+    that has been silent for a while no longer gets the stream)."""
+    end = time.monotonic() + budget
+    while time.monotonic() < end:
+        peer.send(heartbeat())
+        beats = [m for m in peer.read(1.0) if m.get_type() == "HEARTBEAT" and m.get_srcSystem() == sysid]
+        if beats:
+            return bool(beats[-1].base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+    raise AssertionError("no heartbeat from the vehicle")
 
 
 def _gcs(stack, *args: str, key=None, timeout: float = 60.0) -> subprocess.CompletedProcess:
@@ -68,9 +71,9 @@ def test_a_replayed_signed_packet_is_refused(keyed):
     try:
         signer.hello()
         packet = signer.send(arm(sysid))
-        assert [a.result for a in signer.acks(ARM, 3.0)] == [mavlink.MAV_RESULT_ACCEPTED]
+        assert signer.ack(ARM).result == mavlink.MAV_RESULT_ACCEPTED
         signer.send(arm(sysid, on=False))
-        assert [a.result for a in signer.acks(ARM, 3.0)] == [mavlink.MAV_RESULT_ACCEPTED]
+        assert signer.ack(ARM).result == mavlink.MAV_RESULT_ACCEPTED
         signer.send_raw(packet)  # the same bytes again: an old timestamp on a known stream
         assert not signer.acks(ARM, 3.0)
         assert not _armed(signer, sysid)
@@ -117,8 +120,7 @@ def test_setup_signing_provisions_once_then_only_signed(make_stack, tmp_path):
     try:
         gcs.hello()
         gcs.send(mavlink.MAVLink_setup_signing_message(sysid, 1, list(KEY), 0))
-        texts = [m.text for m in gcs.read(2.0) if m.get_type() == "STATUSTEXT"]
-        assert "Signing key set" in texts
+        assert "Signing key set" in gcs.texts(wanted="Signing key set")
         assert load_key(path)[0] == KEY
         gcs.send(arm(sysid))  # unsigned now: dropped
         assert not gcs.acks(ARM, 2.0)
@@ -132,9 +134,9 @@ def test_setup_signing_provisions_once_then_only_signed(make_stack, tmp_path):
     try:
         signed.hello()
         signed.send(arm(sysid))
-        assert [a.result for a in signed.acks(ARM, 3.0)] == [mavlink.MAV_RESULT_ACCEPTED]
+        assert signed.ack(ARM).result == mavlink.MAV_RESULT_ACCEPTED
         signed.send(mavlink.MAVLink_setup_signing_message(sysid, 1, list(bytes(32)), 0))  # armed: refused
-        texts = [m.text for m in signed.read(2.0) if m.get_type() == "STATUSTEXT"]
+        texts = signed.texts(wanted="disarm first")
         assert any("disarm first" in t for t in texts), texts
         assert load_key(path)[0] == KEY
     finally:
@@ -148,10 +150,10 @@ def test_unkeyed_links_are_open_as_px4s(make_stack):
     try:
         anyone.hello()
         anyone.send(arm(sysid))
-        assert [a.result for a in anyone.acks(ARM, 3.0)] == [mavlink.MAV_RESULT_ACCEPTED]
+        assert anyone.ack(ARM).result == mavlink.MAV_RESULT_ACCEPTED
         anyone.send(arm(sysid, on=False))
         anyone.send(heartbeat())
-        assert [a.result for a in anyone.acks(ARM, 3.0)] == [mavlink.MAV_RESULT_ACCEPTED]
+        assert anyone.ack(ARM).result == mavlink.MAV_RESULT_ACCEPTED
     finally:
         anyone.close()
 

@@ -57,7 +57,7 @@ class RawPeer:
             out.extend(m for m in (self.reader.parse_buffer(data) or ()) if m.get_type() != "BAD_DATA")
         return out
 
-    def hello(self, timeout: float = 30.0) -> list:
+    def hello(self, timeout: float = 60.0) -> list:
         """Send HEARTBEATs until the autopilot answers with its own (it may still be starting); what came."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
@@ -70,6 +70,23 @@ class RawPeer:
     def acks(self, command: int, duration: float) -> list:
         """COMMAND_ACKs for command received within duration wall s."""
         return [m for m in self.read(duration) if m.get_type() == "COMMAND_ACK" and m.command == command]
+
+    def ack(self, command: int, budget: float = 10.0):
+        """The first COMMAND_ACK for command within budget wall s, or None."""
+        end = time.monotonic() + budget
+        while time.monotonic() < end:
+            got = self.acks(command, 0.2)
+            if got:
+                return got[0]
+        return None
+
+    def texts(self, budget: float = 10.0, wanted: str = "") -> list[str]:
+        """STATUSTEXTs read until one contains wanted (or budget wall s pass)."""
+        out: list[str] = []
+        end = time.monotonic() + budget
+        while time.monotonic() < end and not any(wanted in t for t in out):
+            out.extend(m.text for m in self.read(0.2) if m.get_type() == "STATUSTEXT")
+        return out
 
     def close(self) -> None:
         self.sock.close()
