@@ -85,7 +85,7 @@ def test_the_stream_budget_drops_what_exceeds_it():
     sent = sum(budget.take(10, 0.0) for _ in range(1000))
     assert sent == 25  # a burst of 0.25 s
     assert sum(budget.take(10, 1.0) for _ in range(1000)) == 25  # refilled up to the burst
-    t, clock = _transport(datagrams_per_s=100.0)
+    t, _clock = _transport(datagrams_per_s=100.0)
     for _ in range(100):
         t.send(b"x")
     assert t.sock.to(REMOTE) == 25 and t.over_budget == 75
