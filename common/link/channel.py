@@ -40,6 +40,9 @@ class MavChannel:
         self.bad_packets = 0
         self.signer: Signer | None = None
         self.sender: Address | None = None  #: source of the datagram being handled (None: the partner)
+        #: whether that datagram is authenticated: a correctly signed message in it, or the channel unkeyed
+        #: (False: only HEARTBEAT / RADIO_STATUS let through unsigned; e.g. not proof of a live ground station)
+        self.sender_trusted = True
 
     def set_key(self, key: bytes | None, link_id: int = 0, timestamp: int = 0) -> None:
         """Sign and verify with a 32-byte key from now on (None: unkeyed, everything accepted);
@@ -97,8 +100,9 @@ class MavChannel:
         verified = signer.verified if signer is not None else 0
         msgs = self.parse(data)
         self.sender = addr
+        self.sender_trusted = trusted = signer is None or signer.verified > verified
         if msgs and addr is not None:
-            self.transport.heard(addr, now, signer is None or signer.verified > verified)
+            self.transport.heard(addr, now, trusted)
         return msgs
 
     def send_to(self, msgs: list[Message], addr: Address | None) -> None:
