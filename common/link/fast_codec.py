@@ -4,10 +4,15 @@ pymavlink parses byte by byte and builds an object per message (about 7 us a mes
 and the simulator link carries four to six messages each way every millisecond. `FastCodec`
 encodes and decodes the message types it is given straight from pymavlink's own definitions
 of them (wire field order, struct format, CRC_EXTRA), one `MessageCodec` per type set up at
-start (compiled with the rest, README), and hands every other packet (other ids, signed,
-MAVLink 1, damaged) to the pymavlink parser of the same MAVLink object. The bytes on the wire
-are the ones pymavlink makes (tested); decoded messages are light tuples with pymavlink's field names,
-`get_type()` and `id`.
+start (compiled with the rest, README), and hands every other packet (other ids, MAVLink 1,
+damaged, signed ones on an unkeyed object) to the pymavlink parser of the same MAVLink object.
+The bytes on the wire are the ones pymavlink makes (tested); decoded messages are light tuples
+with pymavlink's field names, `get_type()` and `id`.
+
+Signing (`common.link.signing`): when the MAVLink object's `signing` has a key, the codec signs
+what it encodes with it and accepts its types only correctly signed with a new timestamp (its
+`check_signature`, the `Signer`'s) or allowed unsigned; the unkeyed path is the one it was, one
+attribute test more per datagram and per encoded packet.
 """
 from __future__ import annotations
 
