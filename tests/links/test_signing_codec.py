@@ -91,3 +91,15 @@ def test_key_files(tmp_path):
     assert load_key(path) is None  # the all-zero key: unkeyed
     with pytest.raises(ValueError):
         parse_key(b"short")
+
+
+def test_pymavlinks_path_uses_the_same_check():
+    sender, _ = _mav(sysid=255, compid=190)
+    cmd = mavlink.MAVLink_command_long_message(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
+    good = bytes(cmd.pack(sender))
+    future = struct.pack("<Q", sender.signing.timestamp + 10**9)[:6]
+    receiver, signer = _mav()
+    codec = FastCodec(receiver, ())  # everything through pymavlink
+    assert codec.parse(good[:-12] + future + bytes(6))[0] == [] and signer.bad_signatures == 1
+    assert [m.get_type() for m in codec.parse(good)[0]] == ["COMMAND_LONG"]  # not locked out by the forgery
+    assert codec.parse(good)[0] == [] and signer.replays == 1
