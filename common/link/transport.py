@@ -166,9 +166,17 @@ class UdpTransport:
             self._sendto(data, addr)
 
     def _sendto(self, data: bytes, addr: Address) -> None:
+        sock = self.sock
         try:
-            self.sock.sendto(data, addr)
-        except OSError:  # ICMP port unreachable from an earlier send, or buffer full
+            sock.sendto(data, addr)
+        except ConnectionRefusedError:
+            # an ICMP port unreachable for an earlier datagram, to any destination (a ground station that
+            # went away), surfaced here and this one was not sent: the error is cleared, send it again
+            try:
+                sock.sendto(data, addr)
+            except OSError:
+                self.sent_errors += 1
+        except OSError:  # buffer full
             self.sent_errors += 1
 
     def recv(self, limit: int = 0) -> list[tuple[bytes, Address]]:

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import math
+import socket
+import time
 
 from common.link.transport import MAX_PEERS, PEER_TIMEOUT_S, LinkBudget, UdpTransport
 
@@ -89,3 +91,30 @@ def test_the_stream_budget_drops_what_exceeds_it():
     for _ in range(100):
         t.send(b"x")
     assert t.sock.to(REMOTE) == 25 and t.over_budget == 75
+
+
+def test_a_gone_destination_does_not_cost_the_others_their_datagrams():
+    gone = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    gone.bind(("127.0.0.1", 0))
+    gone_addr = gone.getsockname()
+    gone.close()  # its port now answers with ICMP port unreachable
+    live = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    live.bind(("127.0.0.1", 0))
+    live.settimeout(1.0)
+    t = UdpTransport(("127.0.0.1", 0), gone_addr)
+    t.heard(gone_addr, time.monotonic())
+    t.heard(live.getsockname(), time.monotonic())
+    try:
+        for k in range(50):
+            t.send(bytes([k]))
+        got = set()
+        live.settimeout(0.5)
+        try:
+            while len(got) < 50:
+                got.add(live.recv(16)[0])
+        except TimeoutError:
+            pass
+        assert len(got) == 50
+    finally:
+        t.close()
+        live.close()
