@@ -8,6 +8,8 @@ simulator in fast lockstep neither trips a timeout nor stretches a trajectory.
 from __future__ import annotations
 
 import math
+import os
+import random
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -17,6 +19,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
 from common import frames
+from common.link.signing import Signer, load_key
 from common.geo import Home, local_to_global
 from common.modes import Mode, mode_from_label
 from common.ports import GCS_COMPONENT, GCS_LISTEN_URL, GCS_SYSTEM
@@ -58,6 +61,20 @@ class Setpoint:
         return cls(frames.enu_to_ned(point.pos), frames.enu_to_ned(point.vel), frames.enu_to_ned(point.acc), yaw)
 
 
+def sign(conn, key: bytes) -> Signer:
+    """Sign what a pymavlink connection sends with key (32 bytes) and drop what it receives unsigned
+    (but HEARTBEAT and RADIO_STATUS); a random link id keeps two ground stations' streams apart."""
+    return Signer(conn.mav, key, link_id=random.randint(1, 255))
+
+
+def read_key(path: str) -> bytes:
+    """The signing key in a key file (32 bytes, or 64 hex digits); ValueError if there is none."""
+    found = load_key(path)
+    if found is None:
+        raise ValueError(f"{path}: no signing key")
+    return found[0]
+
+
 class Vehicle:
     """One autopilot seen through a pymavlink connection; telemetry is folded in by every read."""
 
@@ -77,13 +94,14 @@ class Vehicle:
         self._t0 = clock()
 
     @classmethod
-    def connect(
-        cls, url: str = DEFAULT_URL, source_system: int = GCS_SYSTEM, source_component: int = GCS_COMPONENT
-    ) -> Vehicle:
-        """Open a pymavlink connection (e.g. 'udpin:0.0.0.0:14550', 'udpout:127.0.0.1:18570') and greet."""
-        conn = mavutil.mavlink_connection(
-            url, source_system=source_system, source_component=source_component, dialect="common", autoreconnect=True
-        )
+    def connect(cls, url: str = DEFAULT_URL, source_system: int = GCS_SYSTEM,
+                source_component: int = GCS_COMPONENT, key: bytes | None = None) -> Vehicle:
+        """Open a pymavlink connection (e.g. 'udpin:0.0.0.0:14550', 'udpout:127.0.0.1:18570') and greet;
+        with a 32-byte key every message is signed and only signed ones (and HEARTBEATs) are read."""
+        conn = mavutil.mavlink_connection(url, source_system=source_system, source_component=source_component,
+                                          dialect="common", autoreconnect=True)
+        if key is not None:
+            sign(conn, key)
         vehicle = cls(conn)
         vehicle.tick()
         return vehicle
