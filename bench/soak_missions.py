@@ -33,6 +33,9 @@ def main() -> None:
         cells = "  ".join(f"{n} {record.rss_mib[n][i]:6.1f} MiB {record.fds[n][i]:3d} fds" for n in record.rss_mib)
         print(f"mission {i + 1:3d}: {'flown' if ok else 'FAILED'}  {cells}")
     print(f"flown {sum(record.flown)} of {len(record.flown)}")
+    failed = [out for ok, out in zip(record.flown, record.outputs) if not ok]
+    if failed:
+        print("the first failure's output:\n" + failed[0][-600:])
     for n in record.rss_mib:
         rss, fds = record.rss_mib[n], record.fds[n]
         if len(rss) > 1:
