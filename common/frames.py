@@ -4,11 +4,18 @@ Internal: world x east, y north, z up; body x forward, y left, z up; Z-Y-X Euler
 (phi, theta, psi) with R = Rz(psi) Ry(theta) Rx(phi). Wire: north, east, down; body forward,
 right, down. So north = y, east = x, down = -z; roll_frd = phi, pitch_frd = -theta,
 yaw_ned = pi/2 - psi; FRD body rates are (p, -q, -r).
+
+Dual form (`common.numeric`): every conversion runs on floats and, through
+`common.numeric.array_form("common.frames")`, on arrays over vehicles (`sitl.physics.batch`).
 """
 
 from __future__ import annotations
 
-from math import asin, atan2, cos, pi, sin
+from math import pi
+
+from common.numeric import asin, atan2, clamp, cos, sin
+
+DUAL_FORM = True
 
 Vec3 = tuple[float, float, float]
 
@@ -54,11 +61,9 @@ def thrust_direction(phi: float, theta: float, psi: float) -> Vec3:
 
 def euler_from_quaternion(qw: float, qx: float, qy: float, qz: float) -> Vec3:
     """Z-Y-X Euler angles (phi, theta, psi) of a unit quaternion (body to world), rad."""
-    s = 2.0 * (qw * qy - qz * qx)
-    s = 1.0 if s > 1.0 else -1.0 if s < -1.0 else s
     return (
         atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy)),
-        asin(s),
+        asin(clamp(2.0 * (qw * qy - qz * qx), -1.0, 1.0)),
         atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz)),
     )
 

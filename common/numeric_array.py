@@ -3,6 +3,7 @@ dual-form module's array form (`common.numeric.array_form`) calls."""
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 select = np.where
 maximum = np.maximum
@@ -17,13 +18,20 @@ hypot = np.hypot
 exp = np.exp
 zeros_like = np.zeros_like
 
+ArrayOrFloat = NDArray[np.float64] | float
 
-def clamp(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+
+def clamp(x: NDArray[np.float64], lo: ArrayOrFloat, hi: ArrayOrFloat) -> NDArray[np.float64]:
     """x limited to [lo, hi]: min(max(x, lo), hi)."""
     return np.minimum(np.maximum(x, lo), hi)
 
 
-def safe_div(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def safe_div(a: ArrayOrFloat, b: ArrayOrFloat) -> NDArray[np.float64]:
     """a / b, and 0 where b == 0."""
     nonzero = b != 0.0
     return np.where(nonzero, a / np.where(nonzero, b, 1.0), 0.0)
+
+
+def add_scaled(y: NDArray[np.float64], h: float, k: NDArray[np.float64]) -> NDArray[np.float64]:
+    """y + h k over states of shape (rows, N)."""
+    return y + h * k

@@ -1,6 +1,7 @@
-"""N plants stepped together: the equations of `dynamics.py` and the step of `integrators.py`
-run over numpy arrays (their array form, `common.numeric.array_form`: one source for both), so
-each vehicle matches a `Plant` operation for operation.
+"""N plants stepped together: the equations and the initial state of `dynamics.py`, the steps of
+`integrators.py`, the mixer (`common.allocation`) and the frame conversions (`common.frames`) run
+over numpy arrays (their array forms, `common.numeric.array_form`: one source for both), so each
+vehicle matches a `Plant` operation for operation.
 
 Scope: both attitude models ("euler", the paper's Eq. 15, and "rigid", quaternion with motor
 lag), torques applied directly (`step_wrench`) or rotor speeds (`step_rotors`), no ground,
@@ -11,73 +12,128 @@ velocity, then the model's attitude rows, then four rotor speeds); world ENU, SI
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import fields
-from typing import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from common.numeric import array_form
-from sitl.physics.dynamics import ATT, ATT_SIZE
 from sitl.physics.disturbances import ForcePulse, Pulse, SwingPulse, Wind
+from sitl.physics.dynamics import ATT, ATT_SIZE
 from sitl.physics.params import PlantParams
+
+Array = NDArray[np.float64]
+Geometry = tuple[Array, Array, Array]  #: cable length (N,) m, unit vectors (3, N), length rate (N,) m/s
 
 BATCH_INTEGRATORS = ("euler", "semi-implicit")
 _dyn = array_form("sitl.physics.dynamics")  #: the equations of motion over arrays
 _int = array_form("sitl.physics.integrators")
 _dist = array_form("sitl.physics.disturbances")
+_frames = array_form("common.frames")
+_mixer = array_form("common.allocation")
 
 
 class BatchParams:
-    """PlantParams of N vehicles as arrays of shape (N,), one attribute per field."""
+    """PlantParams of N vehicles as arrays of shape (N,), one attribute per field (units as PlantParams)."""
+
+    M: Array
+    m: Array
+    L0: Array
+    k: Array
+    c: Array
+    g: Array
+    Ixx: Array
+    Iyy: Array
+    Izz: Array
+    J_rp: Array
+    c_T: Array
+    c_M: Array
+    d: Array
+    w_max: Array
+    tau_motor: Array
+    K0: Array
+    K1: Array
+    K2: Array
+    quad_K1: Array
+    quad_K2: Array
+    gear_height: Array
+    friction: Array
 
     def __init__(self, params: Sequence[PlantParams]) -> None:
         for f in fields(PlantParams):
-            setattr(self, f.name, np.array([getattr(p, f.name) for p in params], dtype=float))
-        self.has_load = self.m > 0.0
-        self.m_safe = np.where(self.has_load, self.m, 1.0)  #: load mass with 1 kg where there is none
+            setattr(self, f.name, np.array([getattr(p, f.name) for p in params], dtype=np.float64))
+        self.has_load: NDArray[np.bool_] = self.m > 0.0  #: as PlantParams.has_load
+
+    @property
+    def static_length(self) -> Array:
+        """Cable lengths with the loads hanging at rest, L0 + m g / k, m (as PlantParams.static_length)."""
+        return self.L0 + self.m * self.g / self.k
+
+    @property
+    def hover_speed(self) -> Array:
+        """Rotor speeds that carry quadrotor and load, sqrt((M + m) g / (4 c_T)), rad/s (as PlantParams)."""
+        return np.sqrt((self.M + self.m) * self.g / (4.0 * self.c_T))
 
 
-def thrust_direction(euler: np.ndarray) -> np.ndarray:
-    """Body z axis in world ENU, shape (3, N), of Z-Y-X Euler angles of shape (3, N)."""
-    return np.array(_dyn.euler_z_axis(euler[0], euler[1], euler[2]))
+# --- the conversions and the mixer of common/ over vehicles (their array forms) ---------------
 
 
-def body_rates_from_euler_rates(euler: np.ndarray, rates: np.ndarray) -> np.ndarray:
-    """Body FLU rates (p, q, r), shape (3, N), from Euler angles and their derivatives, rad/s."""
-    cph, sph, cth, sth = np.cos(euler[0]), np.sin(euler[0]), np.cos(euler[1]), np.sin(euler[1])
-    dphi, dtheta, dpsi = rates
-    return np.array([dphi - dpsi * sth, dtheta * cph + dpsi * sph * cth, -dtheta * sph + dpsi * cph * cth])
+def thrust_direction(euler: Array) -> Array:
+    """Body z axis in world ENU, shape (3, ...), of Z-Y-X Euler angles (rad) of shape (3, ...) (frames)."""
+    return np.array(_frames.thrust_direction(euler[0], euler[1], euler[2]))
 
 
-def euler_rates_from_body_rates(euler: np.ndarray, rates: np.ndarray) -> np.ndarray:
-    """Z-Y-X Euler angle derivatives, shape (3, N), from body FLU rates (p, q, r), rad/s."""
-    cph, sph, cth = np.cos(euler[0]), np.sin(euler[0]), np.cos(euler[1])
-    p, q, r = rates
-    a = q * sph + r * cph
-    return np.array([p + a * np.sin(euler[1]) / cth, q * cph - r * sph, a / cth])
+def body_rates_from_euler_rates(euler: Array, rates: Array) -> Array:
+    """Body FLU rates (p, q, r), rad/s, shape (3, ...), from Z-Y-X Euler angles (rad) and their
+    derivatives (rad/s), each shape (3, ...) (frames.body_rates_from_euler_rates)."""
+    return np.array(_frames.body_rates_from_euler_rates(euler, rates))
 
 
-def rotors_from_wrench(p: BatchParams, thrust: np.ndarray, torque: np.ndarray) -> np.ndarray:
-    """Rotor speeds, shape (4, N), rad/s clamped to [0, w_max], for thrusts (N) and torques (3, N)."""
-    a = p.d * np.sqrt(0.5)
-    b, c, e = torque[0] / a, torque[1] / a, torque[2] * p.c_T / p.c_M
-    forces = np.array([thrust - b - c - e, thrust + b + c - e, thrust + b - c + e, thrust - b + c + e])
-    w = np.sqrt(np.maximum(forces * (0.25 / p.c_T), 0.0))
-    return np.minimum(w, p.w_max)
+def euler_rates_from_body_rates(euler: Array, rates: Array) -> Array:
+    """Z-Y-X Euler angle derivatives, rad/s, shape (3, ...), from Euler angles (rad) and body FLU
+    rates (p, q, r) rad/s, each shape (3, ...) (frames.euler_rates_from_body_rates)."""
+    return np.array(_frames.euler_rates_from_body_rates(euler, rates))
+
+
+def quaternion_from_euler(euler: Array) -> Array:
+    """Unit quaternions (w, x, y, z), body to world, shape (4, ...), of Z-Y-X Euler angles (rad) of
+    shape (3, ...) (frames.quaternion_from_euler)."""
+    return np.array(_frames.quaternion_from_euler(euler[0], euler[1], euler[2]))
+
+
+def euler_from_quaternion(q: Array) -> Array:
+    """Z-Y-X Euler angles, rad, shape (3, ...), of unit quaternions (w, x, y, z) of shape (4, ...)
+    (frames.euler_from_quaternion)."""
+    return np.array(_frames.euler_from_quaternion(q[0], q[1], q[2], q[3]))
+
+
+def rotors_from_wrench(p: BatchParams, thrust: Array, torque: Array) -> Array:
+    """Rotor speeds, shape (4, N), rad/s clamped to [0, w_max], PX4 quad-X order, for thrusts (N,)
+    in N along body z and body FLU torques (3, N) in N m (allocation.rotors_from_wrench)."""
+    return np.array(_mixer.rotors_from_wrench(p, thrust, torque))
+
+
+def wrench_from_rotors(p: BatchParams, w: Array) -> tuple[Array, Array]:
+    """Collective thrusts (N,) in N and body FLU torques (3, N) in N m of rotor speeds (4, N) rad/s
+    (allocation.wrench_from_rotors)."""
+    thrust, torque = _mixer.wrench_from_rotors(p, w)
+    return thrust, np.array(torque)
 
 
 class BatchWind:
     """Winds of N vehicles (`Wind` each, or None for still air) evaluated together, world ENU m/s."""
 
     def __init__(self, winds: Sequence[Wind | None]) -> None:
-        winds = [w or Wind() for w in winds]
-        self.mean = np.array([w.mean for w in winds], dtype=float).T  # (3, N)
-        self.gust = np.array([w.gust for w in winds], dtype=float)
+        each = [Wind() if w is None else w for w in winds]
+        self.mean: Array = np.array([w.mean for w in each], dtype=np.float64).T  # (3, N)
+        self.gust: Array = np.array([w.gust for w in each], dtype=np.float64)
         self.gusty = bool(np.any(self.gust != 0.0))
-        self.phases = np.array([w._phases for w in winds], dtype=float).transpose(1, 2, 0)  # (3 axes, F, N)
+        #: gust phases, rad, shape (3 axes, 3 components, N)
+        self.phases: Array = np.array([w._phases for w in each], dtype=np.float64).transpose(1, 2, 0)
         self.calm = not self.gusty and not np.any(self.mean != 0.0)
 
-    def at(self, t: float) -> np.ndarray:
+    def at(self, t: float) -> Array:
         """Wind velocity of every vehicle at time t (s), shape (3, N), as Wind.at."""
         if not self.gusty:
             return self.mean
@@ -89,8 +145,15 @@ class BatchWind:
 class BatchPlant:
     """N quadrotor-cable-load plants (one attitude model, no ground) stepped at one rate."""
 
-    def __init__(self, params: Sequence[PlantParams], model: str = "euler", integrator: str = "euler",
-                 dt: float = 0.001, winds: Sequence[Wind | None] | None = None, pulses: Sequence[Pulse] = ()) -> None:
+    def __init__(
+        self,
+        params: Sequence[PlantParams],
+        model: str = "euler",
+        integrator: str = "euler",
+        dt: float = 0.001,
+        winds: Sequence[Wind | None] | None = None,
+        pulses: Sequence[Pulse] = (),
+    ) -> None:
         if model not in ATT_SIZE:
             raise ValueError(f"unknown attitude model {model!r}; choose 'euler' or 'rigid'")
         if integrator not in BATCH_INTEGRATORS:
@@ -98,226 +161,203 @@ class BatchPlant:
         self.n = len(params)
         self.p = BatchParams(params)
         self.model = model
+        self._euler_model = model == "euler"
         self.r = ATT + ATT_SIZE[model]  #: first rotor row
         self.dt = dt
         self.integrator = integrator
         self.wind = BatchWind(winds if winds is not None else [None] * self.n)
         self.pulses = tuple(pulses)
         self.t = 0.0
-        self.y = np.zeros((self.r + 4, self.n))
-        self._geo: tuple | None = None
-        self._thrust = self._torque = self._cmd = None  # held wrench, or rotor commands (rigid lag)
+        self.y: Array = np.zeros((self.r + 4, self.n))
+        self._geo: Geometry | None = None
+        # the held wrench (N, N m), or the rotor commands (rad/s) the lagged rotors follow (rigid)
+        self._thrust: Array = np.zeros(self.n)
+        self._torque: Array = np.zeros((3, self.n))
+        self._cmd: Array | None = None
         self.reset()
 
     # --- initial state ------------------------------------------------------------------
 
-    def reset(self, pos=(0.0, 0.0, 0.0), vel=(0.0, 0.0, 0.0), euler=(0.0, 0.0, 0.0), rates=(0.0, 0.0, 0.0),
-              swing=(0.0, 0.0), swing_rates=(0.0, 0.0), cable_length=None, cable_rate=0.0, t: float = 0.0) -> None:
-        """Set every state as Plant.reset does; each argument a value for all or one per vehicle (last axis N)."""
+    def reset(
+        self,
+        pos: ArrayLike = (0.0, 0.0, 0.0),
+        vel: ArrayLike = (0.0, 0.0, 0.0),
+        euler: ArrayLike = (0.0, 0.0, 0.0),
+        rates: ArrayLike = (0.0, 0.0, 0.0),
+        swing: ArrayLike = (0.0, 0.0),
+        swing_rates: ArrayLike = (0.0, 0.0),
+        cable_length: ArrayLike | None = None,
+        cable_rate: ArrayLike = 0.0,
+        rotor_speeds: ArrayLike | None = None,
+        t: float = 0.0,
+    ) -> None:
+        """Set every state as Plant.reset does (dynamics.initial_state); each argument a value for all
+        or one per vehicle (last axis N): world ENU m, m/s, rad, body FLU rad/s, rotors rad/s."""
         p, n = self.p, self.n
 
-        def arr(v, rows: int) -> np.ndarray:
-            return np.broadcast_to(np.asarray(v, dtype=float).reshape(rows, -1), (rows, n))
+        def rows(v: ArrayLike, count: int) -> Array:
+            return np.broadcast_to(np.asarray(v, dtype=np.float64).reshape(count, -1), (count, n))
 
-        pos, vel, euler, rates = arr(pos, 3), arr(vel, 3), arr(euler, 3), arr(rates, 3)
-        (a, b), (da, db) = arr(swing, 2), arr(swing_rates, 2)
-        length = p.L0 + p.m * p.g / p.k if cable_length is None else arr(cable_length, 1)[0]
-        ldot = arr(cable_rate, 1)[0]
-        ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
-        nv = (sa * cb, sb, ca * cb)
-        n_a = (ca * cb, 0.0, -sa * cb)
-        n_b = (-sa * sb, cb, -ca * sb)
-        y = np.zeros((self.r + 4, n))
-        for i in range(3):
-            y[i], y[3 + i] = pos[i], vel[i]
-            y[6 + i] = pos[i] - length * nv[i]
-            y[9 + i] = vel[i] - ldot * nv[i] - length * (da * n_a[i] + db * n_b[i])
-        if self.model == "euler":
-            y[12:15] = euler
-            y[15:18] = euler_rates_from_body_rates(euler, rates)
-        else:
-            y[12:16] = quaternion_from_euler(euler)
-            y[16:19] = rates
-        y[self.r:] = np.sqrt((p.M + p.m) * p.g / (4.0 * p.c_T))
-        self.y, self.t, self._geo = y, t, None
+        length = p.static_length if cable_length is None else rows(cable_length, 1)[0]
+        rotors = np.broadcast_to(p.hover_speed, (4, n)) if rotor_speeds is None else rows(rotor_speeds, 4)
+        state = _dyn.initial_state(p, self._euler_model, rows(pos, 3), rows(vel, 3), rows(euler, 3), rows(rates, 3),
+                                   rows(swing, 2), rows(swing_rates, 2), length, rows(cable_rate, 1)[0], rotors)
+        self.y = np.array([np.broadcast_to(row, (n,)) for row in state])
+        self.t, self._geo = t, None
 
     # --- equations of motion ------------------------------------------------------------
 
-    def geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def geometry(self) -> Geometry:
         """Cable length L (m), unit vectors n (3, N) from load to quadrotor, L_dot (m/s) of the current state."""
         if self._geo is None:
             self._geo = cable_geometry(self.y)
         return self._geo
 
-    def _deriv(self, y: np.ndarray, geo: tuple, tension: np.ndarray | float | None) -> np.ndarray:
+    def _deriv(self, y: Array, geo: Geometry, tension: Array | float | None) -> Array:
         """State derivative with the held wrench or the lagged rotors; tension None: from the state."""
-        p, t, r = self.p, self.t, self.r
+        p, t, cmd = self.p, self.t, self._cmd
         length, n, ldot = geo
         T = cable_tension(p, length, ldot) if tension is None else tension
-        if self._cmd is None:
+        if cmd is None:
             thrust, torque = self._thrust, self._torque
         else:
-            thrust, torque = wrench_from_rotors(p, y[r:r + 4])
+            thrust, torque = wrench_from_rotors(p, y[self.r : self.r + 4])
         w = self.wind.at(t)
-        extra = 0.0
+        extra: Array | float = 0.0
         for pulse in self.pulses:
             f = _pulse_force(pulse, t, n, length, p.m)
             if f is not None:
                 extra = extra + f
         ex = np.zeros((3, self.n)) + extra
-        lag = self._cmd is not None
-        return np.array(_dyn.state_derivative(p, self.model == "euler", y, thrust, torque[0], torque[1], torque[2], T,
-                                              n[0], n[1], n[2], w[0], w[1], w[2], ex[0], ex[1], ex[2], lag,
-                                              self._cmd if lag else None))
+        return np.array(
+            _dyn.state_derivative(p, self._euler_model, y, thrust, torque[0], torque[1], torque[2], T, n[0], n[1],
+                                  n[2], w[0], w[1], w[2], ex[0], ex[1], ex[2], cmd is not None, cmd)
+        )
 
-    def derivative(self) -> np.ndarray:
+    def derivative(self) -> Array:
         """Time derivative (rows, N) of the current state with the held inputs (as Dynamics.deriv)."""
         return self._deriv(self.y, self.geometry(), None)
 
     # --- stepping -----------------------------------------------------------------------
 
-    def step_wrench(self, thrust: np.ndarray, torque: np.ndarray) -> None:
+    def step_wrench(self, thrust: Array, torque: Array) -> None:
         """Advance dt seconds with collective thrusts (N,) in N and body torques (3, N) in N m."""
         self._cmd, self._thrust, self._torque = None, thrust, torque
-        self.y[self.r:] = rotors_from_wrench(self.p, thrust, torque)
+        self.y[self.r :] = rotors_from_wrench(self.p, thrust, torque)
         self._advance()
 
-    def step_rotors(self, speeds: np.ndarray) -> None:
+    def step_rotors(self, speeds: Array) -> None:
         """Advance dt seconds with rotor speed commands (4, N), rad/s clamped to [0, w_max] (as Plant.step_rotors)."""
         cmd = np.clip(speeds, 0.0, self.p.w_max)
         if self.model == "rigid":
             self._cmd = cmd
         else:  # the Euler form has no motor dynamics: speeds act at once
             self._cmd = None
-            self.y[self.r:] = cmd
+            self.y[self.r :] = cmd
             self._thrust, self._torque = wrench_from_rotors(self.p, cmd)
         self._advance()
 
     def _advance(self) -> None:
-        """One integrator step of dt, then the quaternion renormalised (rigid), as Plant._advance."""
-        y, h = self.y, self.dt
+        """One integrator step of dt (integrators.py's updates), then the quaternion renormalised
+        (rigid), as Plant._advance."""
+        y, h, geo = self.y, self.dt, self.geometry()
         if self.integrator == "euler":
-            y = y + h * self._deriv(y, self.geometry(), None)
-        else:
-            y = self._semi_implicit(y, self.geometry(), h)
-        if self.model == "rigid":
-            y[12:16] = y[12:16] * (1.0 / np.sqrt(y[12] * y[12] + y[13] * y[13] + y[14] * y[14] + y[15] * y[15]))
+            y = _int.euler_update(y, self._deriv(y, geo, None), h)
+        else:  # semi-implicit, as integrators.semi_implicit_step
+            k = self._deriv(y, geo, 0.0)  # every force but the cable's
+            length, n, ldot = geo
+            T = _int.implicit_tension(self.p, h, length, n[0], n[1], n[2], ldot, k)
+            cmd = self._cmd
+            y = np.array(_int.semi_implicit_update(self.p, self._euler_model, y, k, h, T, n[0], n[1], n[2],
+                                                   cmd is not None, cmd))
+        if not self._euler_model:
+            y[12:16] = _int.unit_quaternion(y[12], y[13], y[14], y[15])
         self.y, self.t, self._geo = y, self.t + self.dt, None
-
-    def _semi_implicit(self, y: np.ndarray, geo: tuple, h: float) -> np.ndarray:
-        """One symplectic-Euler step with the cable tension implicit along the cable (integrators.py's)."""
-        p = self.p
-        k = self._deriv(y, geo, 0.0)
-        length, n, ldot = geo
-        arel = n[0] * (k[3] - k[9]) + n[1] * (k[4] - k[10]) + n[2] * (k[5] - k[11])
-        T = _int.implicit_tension(p, h, length, n[0], n[1], n[2], ldot, arel)
-        lag = self._cmd is not None
-        return np.array(_int.semi_implicit_update(p, self.model == "euler", y, k, h, T, n[0], n[1], n[2], lag,
-                                                  self._cmd if lag else None))
 
     # --- outputs ------------------------------------------------------------------------
 
     @property
-    def pos(self) -> np.ndarray:
+    def pos(self) -> Array:
         """Quadrotor positions, world ENU, m, shape (3, N)."""
         return self.y[0:3]
 
     @property
-    def vel(self) -> np.ndarray:
+    def vel(self) -> Array:
         """Quadrotor velocities, world ENU, m/s, shape (3, N)."""
         return self.y[3:6]
 
     @property
-    def euler(self) -> np.ndarray:
+    def euler(self) -> Array:
         """Z-Y-X Euler angles (phi, theta, psi), rad, shape (3, N)."""
-        return self.y[12:15] if self.model == "euler" else euler_from_quaternion(self.y[12:16])
+        return self.y[12:15] if self._euler_model else euler_from_quaternion(self.y[12:16])
 
     @property
-    def body_rates(self) -> np.ndarray:
+    def body_rates(self) -> Array:
         """Body FLU rates (p, q, r), rad/s, shape (3, N)."""
-        if self.model == "euler":
+        if self._euler_model:
             return body_rates_from_euler_rates(self.y[12:15], self.y[15:18])
         return self.y[16:19]
 
     @property
-    def rotor_speeds(self) -> np.ndarray:
+    def rotor_speeds(self) -> Array:
         """Rotor speeds in PX4 quad-X order, rad/s, shape (4, N)."""
-        return self.y[self.r:]
+        return self.y[self.r :]
 
     @property
-    def swing(self) -> np.ndarray:
+    def swing(self) -> Array:
         """Swing angles (alpha, beta), rad, shape (2, N) (meaningless where there is no load)."""
         return swing_of(self.geometry()[1])
 
     @property
-    def cable_length(self) -> np.ndarray:
+    def cable_length(self) -> Array:
         """Distances between quadrotors and loads, m, shape (N,)."""
         return self.geometry()[0]
 
     @property
-    def tension(self) -> np.ndarray:
+    def tension(self) -> Array:
         """Cable tensions, N, shape (N,)."""
         length, _, ldot = self.geometry()
         return cable_tension(self.p, length, ldot)
 
-    def kinetic_energy(self, body_rates: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def kinetic_energy(self, body_rates: Array | None = None) -> tuple[Array, Array, Array]:
         """Kinetic energy (quadrotor translational + rotational, load, total), J, each shape (N,)."""
         return kinetic_energy(self.p, self.y, self.body_rates if body_rates is None else body_rates)
 
 
-def kinetic_energy(p: BatchParams, y: np.ndarray, body_rates: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Kinetic energy (quadrotor translational + rotational, load, total), J, of states y (rows, N) with
-    body rates (3, N) rad/s (dynamics.kinetic_energy)."""
-    return _dyn.kinetic_energy(p, y, body_rates[0], body_rates[1], body_rates[2])
+# --- the equations of dynamics.py over vehicles (their array forms) --------------------------
 
 
-def cable_tension(p: BatchParams, length: np.ndarray, ldot: np.ndarray) -> np.ndarray:
-    """Cable tension (N), zero when slack, pushing or without a load (dynamics.cable_tension)."""
+def kinetic_energy(p: BatchParams, y: Array, body_rates: Array) -> tuple[Array, Array, Array]:
+    """Kinetic energy (quadrotor translational + rotational, load, total), J, of states y (rows, ...)
+    with body FLU rates (3, ...) rad/s (dynamics.kinetic_energy)."""
+    quad, load, total = _dyn.kinetic_energy(p, y, body_rates[0], body_rates[1], body_rates[2])
+    return quad, load, total
+
+
+def cable_tension(p: BatchParams, length: Array, ldot: Array) -> Array:
+    """Cable tension (N), zero when slack, pushing or without a load, of cable lengths (m) and
+    length rates (m/s) (dynamics.cable_tension)."""
     return np.broadcast_to(_dyn.cable_tension(p, length, ldot), np.shape(length))
 
 
-def swing_of(n: np.ndarray) -> np.ndarray:
-    """Swing angles (alpha, beta), rad, shape (2, N), of cable unit vectors n (3, N) (dynamics.swing_of)."""
+def swing_of(n: Array) -> Array:
+    """Swing angles (alpha, beta), rad, shape (2, ...), of cable unit vectors n (3, ...) (dynamics.swing_of)."""
     return np.array(_dyn.swing_of(n[0], n[1], n[2]))
 
 
-def quaternion_from_euler(euler: np.ndarray) -> np.ndarray:
-    """Unit quaternions (w, x, y, z), shape (4, N), of Z-Y-X Euler angles (3, N) (as frames.quaternion_from_euler)."""
-    cr, sr = np.cos(euler[0] / 2.0), np.sin(euler[0] / 2.0)
-    cp, sp = np.cos(euler[1] / 2.0), np.sin(euler[1] / 2.0)
-    cy, sy = np.cos(euler[2] / 2.0), np.sin(euler[2] / 2.0)
-    return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
-
-
-def euler_from_quaternion(q: np.ndarray) -> np.ndarray:
-    """Z-Y-X Euler angles (3, N), rad, of unit quaternions (4, N) (as frames.euler_from_quaternion)."""
-    qw, qx, qy, qz = q
-    s = np.clip(2.0 * (qw * qy - qz * qx), -1.0, 1.0)
-    return np.array([np.arctan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy)), np.arcsin(s),
-                     np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))])
-
-
-def wrench_from_rotors(p: BatchParams, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Collective thrusts (N,) in N and body torques (3, N) in N m of rotor speeds (4, N) (as allocation)."""
-    f1, f2, f3, f4 = p.c_T * w * w
-    a = p.d * np.sqrt(0.5)
-    km = p.c_M / p.c_T
-    return f1 + f2 + f3 + f4, np.array([a * (-f1 + f2 + f3 - f4), a * (-f1 + f2 - f3 + f4), km * (-f1 - f2 + f3 + f4)])
-
-
-def cable_geometry(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Cable length (N,), unit vector (3, N) and length rate (N,) of a state (rows, N) (dynamics.cable_geometry)."""
+def cable_geometry(y: Array) -> Geometry:
+    """Cable length (m), unit vector from load to quadrotor (3, ...) and length rate (m/s) of states
+    y (rows, ...) (dynamics.cable_geometry)."""
     length, nx, ny, nz, ldot = _dyn.cable_geometry(y)
     return length, np.array([nx, ny, nz]), ldot
 
 
-def _pulse_force(pulse: Pulse, t: float, n: np.ndarray, length: np.ndarray, m: np.ndarray) -> np.ndarray | None:
+def _pulse_force(pulse: Pulse, t: float, n: Array, length: Array, m: Array) -> Array | None:
     """Force of a pulse on every load (3, N), N world ENU, or None outside it (as Pulse.force_on_load)."""
     if not pulse.start <= t < pulse.start + pulse.duration:
         return None
     if isinstance(pulse, ForcePulse):
-        return np.asarray(pulse.force, dtype=float).reshape(3, 1)
+        return np.asarray(pulse.force, dtype=np.float64).reshape(3, 1)
     if not isinstance(pulse, SwingPulse):
         raise TypeError(f"unsupported pulse {pulse!r}")
     alpha, beta = swing_of(n)

@@ -13,13 +13,11 @@ Dual form (`common.numeric`): `cable_geometry`, `cable_tension`, `accelerations`
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
-from common import frames
 from common.allocation import wrench_from_rotors
-from common.numeric import asin, atan2, clamp, maximum, safe_div, select, sqrt, zeros_like
-from common.numeric import cos as ncos
-from common.numeric import sin as nsin
+from common.frames import euler_rates_from_body_rates, quaternion_from_euler, thrust_direction
+from common.numeric import asin, atan2, clamp, cos, maximum, safe_div, select, sin, sqrt, zeros_like
 from sitl.physics.disturbances import Pulse, Wind
 from sitl.physics.params import PlantParams
 
@@ -66,12 +64,6 @@ def kinetic_energy(p: PlantParams, y: list[float], wp: float, wq: float, wr: flo
     return quad, load, quad + load
 
 
-def euler_z_axis(phi: float, theta: float, psi: float) -> tuple[float, float, float]:
-    """Body z axis in world ENU of Z-Y-X Euler angles (rad)."""
-    cph, sph, cth, sth, cps, sps = ncos(phi), nsin(phi), ncos(theta), nsin(theta), ncos(psi), nsin(psi)
-    return cph * sth * cps + sph * sps, cph * sth * sps - sph * cps, cph * cth
-
-
 def quaternion_z_axis(qw: float, qx: float, qy: float, qz: float) -> tuple[float, float, float]:
     """Body z axis in world ENU of a unit quaternion (w, x, y, z), body to world."""
     return 2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy)
@@ -106,6 +98,31 @@ def accelerations(p: PlantParams, y: list[float], u1: float, a0: float, a1: floa
             select(has_load, safe_div(fz, m) - p.g, az))
 
 
+def initial_state(p: PlantParams, euler_model: bool, pos: Vec3, vel: Vec3, euler: Vec3, rates: Vec3,
+                  swing: tuple[float, float], swing_rates: tuple[float, float], length: float, cable_rate: float,
+                  rotors: Sequence[float]) -> list[float]:
+    """The state (layout of this module) of a quadrotor at pos (m), vel (m/s), Z-Y-X Euler angles (rad)
+    and body FLU rates (rad/s), its load on a cable of length (m) and rate (m/s) at swing angles
+    (alpha, beta) rad with rates rad/s, and rotor speeds rad/s."""
+    a, b = swing
+    da, db = swing_rates
+    ca, sa, cb, sb = cos(a), sin(a), cos(b), sin(b)
+    n = (sa * cb, sb, ca * cb)
+    n_a = (ca * cb, 0.0, -sa * cb)  # dn/dalpha
+    n_b = (-sa * sb, cb, -ca * sb)  # dn/dbeta
+    y = [pos[0], pos[1], pos[2], vel[0], vel[1], vel[2]]
+    y += [pos[0] - length * n[0], pos[1] - length * n[1], pos[2] - length * n[2]]
+    y += [vel[i] - cable_rate * n[i] - length * (da * n_a[i] + db * n_b[i]) for i in range(3)]
+    if euler_model:
+        dphi, dtheta, dpsi = euler_rates_from_body_rates(euler, rates)
+        y += [euler[0], euler[1], euler[2], dphi, dtheta, dpsi]
+    else:
+        qw, qx, qy, qz = quaternion_from_euler(euler[0], euler[1], euler[2])
+        y += [qw, qx, qy, qz, rates[0], rates[1], rates[2]]
+    y += [rotors[0], rotors[1], rotors[2], rotors[3]]
+    return y
+
+
 def state_derivative(p: PlantParams, euler_model: bool, y: list[float], u1: float, tx: float, ty: float, tz: float,
                      T: float, nx: float, ny: float, nz: float, wx: float, wy: float, wz: float, ex: float,
                      ey: float, ez: float, lag: bool, cmd: tuple[float, ...]) -> list[float]:
@@ -113,7 +130,7 @@ def state_derivative(p: PlantParams, euler_model: bool, y: list[float], u1: floa
     (N) along n, wind (m/s), extra load force (N); lag: rotors follow cmd (rad/s) with tau_motor."""
     r = ATT + (6 if euler_model else 7)
     if euler_model:
-        a0, a1, a2 = euler_z_axis(y[12], y[13], y[14])
+        a0, a1, a2 = thrust_direction(y[12], y[13], y[14])
     else:
         a0, a1, a2 = quaternion_z_axis(y[12], y[13], y[14], y[15])
     ax, ay, az, alx, aly, alz = accelerations(p, y, u1, a0, a1, a2, T, nx, ny, nz, wx, wy, wz, ex, ey, ez)
@@ -164,7 +181,7 @@ class Dynamics:
     def thrust_direction(self, y: list[float]) -> Vec3:
         """Body z axis in world ENU for state y."""
         if self.model == "euler":
-            return frames.thrust_direction(y[12], y[13], y[14])
+            return thrust_direction(y[12], y[13], y[14])
         return quaternion_z_axis(y[12], y[13], y[14], y[15])
 
     @staticmethod

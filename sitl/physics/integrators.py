@@ -13,9 +13,9 @@ from __future__ import annotations
 
 from math import ceil
 from math import sqrt as fsqrt
-from typing import Callable
+from collections.abc import Callable
 
-from common.numeric import exp, maximum, safe_div, select, sqrt
+from common.numeric import add_scaled, exp, maximum, safe_div, select, sqrt
 from sitl.physics.dynamics import Dynamics, cable_geometry, quaternion_rate
 from sitl.physics.params import PlantParams
 
@@ -26,17 +26,12 @@ INTEGRATORS = ("semi-implicit", "rk4", "euler")
 
 def euler_step(dyn: Dynamics, t: float, y: list[float], h: float) -> list[float]:
     """One forward-Euler step of length h (s)."""
-    k = dyn.deriv(t, y)
-    # y + h k written out over the 22 entries both models have (a comprehension costs ~10k more
-    # CPU instructions a step, about 7 % of a closed-loop step), then any further entries
-    out = [y[0] + h * k[0], y[1] + h * k[1], y[2] + h * k[2], y[3] + h * k[3], y[4] + h * k[4],
-           y[5] + h * k[5], y[6] + h * k[6], y[7] + h * k[7], y[8] + h * k[8], y[9] + h * k[9],
-           y[10] + h * k[10], y[11] + h * k[11], y[12] + h * k[12], y[13] + h * k[13], y[14] + h * k[14],
-           y[15] + h * k[15], y[16] + h * k[16], y[17] + h * k[17], y[18] + h * k[18], y[19] + h * k[19],
-           y[20] + h * k[20], y[21] + h * k[21]]
-    for i in range(22, len(y)):
-        out.append(y[i] + h * k[i])
-    return out
+    return euler_update(y, dyn.deriv(t, y), h)
+
+
+def euler_update(y: list[float], k: list[float], h: float) -> list[float]:
+    """The state after a forward-Euler step of h (s) with derivative k: y + h k."""
+    return add_scaled(y, h, k)
 
 
 def rk4_step(dyn: Dynamics, t: float, y: list[float], h: float) -> list[float]:
@@ -61,13 +56,20 @@ def rk4_substeps(dyn: Dynamics, h: float) -> int:
 
 
 def implicit_tension(p: PlantParams, h: float, length: float, nx: float, ny: float, nz: float, ldot: float,
-                     arel: float) -> float:
+                     k: list[float]) -> float:
     """Cable tension (N) over a step of h (s) solved implicitly along the cable: length L (m), unit
-    vector n, L_dot (m/s), arel (m/s^2) the relative acceleration along n of every force but the cable's."""
+    vector n, L_dot (m/s), k the state derivative of every force but the cable's."""
+    arel = nx * (k[3] - k[9]) + ny * (k[4] - k[10]) + nz * (k[5] - k[11])  # along n, m/s^2
     inv_mu = 1.0 / p.M + safe_div(1.0, p.m)
     u1 = (ldot + h * arel - h * inv_mu * p.k * (length - p.L0)) / (1.0 + h * inv_mu * (p.c + h * p.k))
     T = p.k * (length + h * u1 - p.L0) + p.c * u1
     return select(p.has_load & (length > 0.0) & (length + h * u1 > p.L0), maximum(T, 0.0), 0.0)
+
+
+def unit_quaternion(qw: float, qx: float, qy: float, qz: float) -> tuple[float, float, float, float]:
+    """A quaternion (w, x, y, z) scaled to unit length."""
+    s = 1.0 / sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    return qw * s, qx * s, qy * s, qz * s
 
 
 def semi_implicit_update(p: PlantParams, euler_model: bool, y: list[float], k: list[float], h: float, T: float,
@@ -96,8 +98,7 @@ def semi_implicit_update(p: PlantParams, euler_model: bool, y: list[float], k: l
         hh = 0.5 * h
         d0, d1, d2, d3 = quaternion_rate(qw, qx, qy, qz, wp, wq, wr)
         qw, qx, qy, qz = qw + hh * d0, qx + hh * d1, qy + hh * d2, qz + hh * d3
-        s = 1.0 / sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-        out[12], out[13], out[14], out[15] = qw * s, qx * s, qy * s, qz * s
+        out[12], out[13], out[14], out[15] = unit_quaternion(qw, qx, qy, qz)
         r = 19
     if lag:
         decay = exp(-h / p.tau_motor)
@@ -116,8 +117,7 @@ def semi_implicit_step(dyn: Dynamics, t: float, y: list[float], h: float) -> lis
     length, nx, ny, nz, ldot = cable_geometry(y)
     T = 0.0
     if dyn.has_load and length > 0.0:
-        arel = nx * (k[3] - k[9]) + ny * (k[4] - k[10]) + nz * (k[5] - k[11])
-        T = implicit_tension(p, h, length, nx, ny, nz, ldot, arel)
+        T = implicit_tension(p, h, length, nx, ny, nz, ldot, k)
     cmd = dyn.rotor_cmd
     return semi_implicit_update(p, dyn.euler_model, y, k, h, T, nx, ny, nz, cmd is not None,
                                 _NO_CMD if cmd is None else cmd)

@@ -1,17 +1,18 @@
 """The plant: quadrotor, elastic cable and load, stepped at a fixed rate; outputs computed from the state."""
 from __future__ import annotations
 
-from math import cos, sin, sqrt
-from typing import Sequence
+from collections.abc import Sequence
+from math import sqrt
 
 from common import frames
 from common.allocation import rotors_from_wrench, wrench_from_rotors
 from sitl.physics.disturbances import Pulse, Wind
-from sitl.physics.dynamics import ATT, Dynamics, cable_geometry, cable_tension, kinetic_energy
-from sitl.physics.integrators import rk4_substeps, stepper
+from sitl.physics.dynamics import Dynamics, cable_geometry, cable_tension, initial_state, kinetic_energy
+from sitl.physics.integrators import rk4_substeps, stepper, unit_quaternion
 from sitl.physics.params import PlantParams
 
 Vec3 = tuple[float, float, float]
+DEFAULT_PARAMS = PlantParams()  #: the paper's vehicle and load (frozen: one instance serves every default)
 
 
 class Plant:
@@ -19,7 +20,7 @@ class Plant:
 
     def __init__(
         self,
-        params: PlantParams = PlantParams(),
+        params: PlantParams = DEFAULT_PARAMS,
         model: str = "rigid",
         integrator: str = "semi-implicit",
         dt: float = 0.001,
@@ -64,26 +65,10 @@ class Plant:
         """Set the state: quadrotor pose and body FLU rates, load by swing angles and cable length (m)."""
         p = self.params
         length = p.static_length if cable_length is None else cable_length
-        a, b = swing
-        da, db = swing_rates
-        ca, sa, cb, sb = cos(a), sin(a), cos(b), sin(b)
-        n = (sa * cb, sb, ca * cb)
-        n_a = (ca * cb, 0.0, -sa * cb)  # dn/dalpha
-        n_b = (-sa * sb, cb, -ca * sb)  # dn/dbeta
-        y = [0.0] * self._dyn.size
-        for i in range(3):
-            y[i], y[3 + i] = pos[i], vel[i]
-            y[6 + i] = pos[i] - length * n[i]
-            y[9 + i] = vel[i] - cable_rate * n[i] - length * (da * n_a[i] + db * n_b[i])
-        if self.model == "euler":
-            y[ATT : ATT + 3] = euler
-            y[ATT + 3 : ATT + 6] = frames.euler_rates_from_body_rates(euler, rates)
-        else:
-            y[ATT : ATT + 4] = frames.quaternion_from_euler(*euler)
-            y[ATT + 4 : ATT + 7] = rates
-        r = self._dyn.rotor_index
-        y[r : r + 4] = [p.hover_speed] * 4 if rotor_speeds is None else list(rotor_speeds)
-        self.y, self.t = y, t
+        rotors = [p.hover_speed] * 4 if rotor_speeds is None else list(rotor_speeds)
+        self.y = initial_state(p, not self._rigid, pos, vel, euler, rates, swing, swing_rates, length, cable_rate,
+                               rotors)
+        self.t = t
 
     def reset_on_ground(self, pos_xy: tuple[float, float] = (0.0, 0.0), yaw: float = 0.0) -> None:
         """Landed: level on the ground, rotors stopped, the load resting below with the cable slack."""
@@ -129,8 +114,7 @@ class Plant:
                 y = self._step(self._dyn, t, y, h)
                 t += h
         if self._rigid:
-            s = 1.0 / sqrt(y[12] * y[12] + y[13] * y[13] + y[14] * y[14] + y[15] * y[15])
-            y[12], y[13], y[14], y[15] = y[12] * s, y[13] * s, y[14] * s, y[15] * s
+            y[12], y[13], y[14], y[15] = unit_quaternion(y[12], y[13], y[14], y[15])
         if self.ground:
             self._contact(y)
         self.y, self.t = y, self.t + self.dt
