@@ -1,4 +1,5 @@
 """Home: where the local frame's origin (world ENU 0, 0, 0) is on the globe."""
+
 from __future__ import annotations
 
 from autopilot.param_source import ParamSource

@@ -1,5 +1,6 @@
 """The controller's parameters: QSP_CTRL (which law flies, its values from the control registry) and every
 law's gains (declared by `autopilot.control.gain_params`)."""
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
@@ -20,8 +21,12 @@ if TYPE_CHECKING:  # the store gathers this module's declarations: no import at 
 CONTROLLERS: dict[int, str] = dict(enumerate(CONTROLLER_NAMES))
 
 PARAMS: tuple[ParamDef, ...] = (
-    enum_param("QSP_CTRL", CONTROLLER_NAMES.index(DEFAULT_CONTROLLER), CONTROLLERS,
-               "Control law: " + ", ".join(f"{k} {v}" for k, v in CONTROLLERS.items())),
+    enum_param(
+        "QSP_CTRL",
+        CONTROLLER_NAMES.index(DEFAULT_CONTROLLER),
+        CONTROLLERS,
+        "Control law: " + ", ".join(f"{k} {v}" for k, v in CONTROLLERS.items()),
+    ),
 )
 
 

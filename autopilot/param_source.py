@@ -4,6 +4,7 @@ The `ParamStore` is one; `declared_defaults(declarations)` is another, holding e
 as the store would type it (int for INT32, float32-rounded for REAL32), so a configuration built from
 the defaults is the one the vehicle boots with. Both raise KeyError on an undeclared name.
 """
+
 from __future__ import annotations
 
 from collections.abc import Iterable

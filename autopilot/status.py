@@ -1,5 +1,6 @@
 """What the commander and the navigator share: the vehicle state, offboard setpoints and the MAVLink enums
 they report in (world ENU, SI units)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -4,6 +4,7 @@ A cascade of a shaped velocity command (straight line to the target, slowing so 
 stop with half the acceleration limit), an acceleration command and a jerk limit, integrated
 one step at a time: pure code, time comes in as dt.
 """
+
 from __future__ import annotations
 
 import math
@@ -51,9 +52,12 @@ class TrajectoryLimits:
     def from_params(p: ParamSource) -> TrajectoryLimits:
         """The limits the MPC_* parameters set."""
         return TrajectoryLimits(
-            speed_xy=p["MPC_XY_VEL_MAX"], speed_up=min(p["MPC_Z_VEL_MAX_UP"], p["MPC_TKO_SPEED"]),
-            speed_down=p["MPC_Z_VEL_MAX_DN"], acc=min(p["MPC_ACC_HOR"], p["MPC_ACC_UP_MAX"], p["MPC_ACC_DOWN_MAX"]),
-            land_speed=p["MPC_LAND_SPEED"])
+            speed_xy=p["MPC_XY_VEL_MAX"],
+            speed_up=min(p["MPC_Z_VEL_MAX_UP"], p["MPC_TKO_SPEED"]),
+            speed_down=p["MPC_Z_VEL_MAX_DN"],
+            acc=min(p["MPC_ACC_HOR"], p["MPC_ACC_UP_MAX"], p["MPC_ACC_DOWN_MAX"]),
+            land_speed=p["MPC_LAND_SPEED"],
+        )
 
 
 def wrap_pi(a: float) -> float:
@@ -98,8 +102,9 @@ class TrajectoryGenerator:
         k = s / self.limits.acc  # s^2 / (2 * acc/2) / s
         return (self.pos[0] + v[0] * k, self.pos[1] + v[1] * k, self.pos[2] + v[2] * k)
 
-    def set_target(self, pos: Vec3, yaw: float | None = None, speed_xy: float | None = None,
-                   speed_down: float | None = None) -> None:
+    def set_target(
+        self, pos: Vec3, yaw: float | None = None, speed_xy: float | None = None, speed_down: float | None = None
+    ) -> None:
         """Go to pos (m) and yaw (rad, None keeps it); speeds (m/s) capped at the limits, None: the limit."""
         self.target = (float(pos[0]), float(pos[1]), float(pos[2]))
         if yaw is not None:

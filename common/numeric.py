@@ -8,6 +8,7 @@ runs the same source as plain Python with these helpers rebound to their numpy
 counterparts (`common.numeric_array`), so every float becomes an array over vehicles
 (shape (N,)), bit for bit the same arithmetic vehicle by vehicle.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -97,19 +98,53 @@ def add_scaled(y: list[float], h: float, k: list[float]) -> list[float]:
     operation over a state of rows in the array form)."""
     # written out over the first 22 entries (a plant state has 22 or 23): a comprehension costs
     # ~10k more CPU instructions a step compiled, about 7 % of a closed-loop step
-    out = [y[0] + h * k[0], y[1] + h * k[1], y[2] + h * k[2], y[3] + h * k[3], y[4] + h * k[4],
-           y[5] + h * k[5], y[6] + h * k[6], y[7] + h * k[7], y[8] + h * k[8], y[9] + h * k[9],
-           y[10] + h * k[10], y[11] + h * k[11], y[12] + h * k[12], y[13] + h * k[13], y[14] + h * k[14],
-           y[15] + h * k[15], y[16] + h * k[16], y[17] + h * k[17], y[18] + h * k[18], y[19] + h * k[19],
-           y[20] + h * k[20], y[21] + h * k[21]]
+    out = [
+        y[0] + h * k[0],
+        y[1] + h * k[1],
+        y[2] + h * k[2],
+        y[3] + h * k[3],
+        y[4] + h * k[4],
+        y[5] + h * k[5],
+        y[6] + h * k[6],
+        y[7] + h * k[7],
+        y[8] + h * k[8],
+        y[9] + h * k[9],
+        y[10] + h * k[10],
+        y[11] + h * k[11],
+        y[12] + h * k[12],
+        y[13] + h * k[13],
+        y[14] + h * k[14],
+        y[15] + h * k[15],
+        y[16] + h * k[16],
+        y[17] + h * k[17],
+        y[18] + h * k[18],
+        y[19] + h * k[19],
+        y[20] + h * k[20],
+        y[21] + h * k[21],
+    ]
     for i in range(22, len(y)):
         out.append(y[i] + h * k[i])
     return out
 
 
 #: the helpers a dual-form module may use; common.numeric_array defines each for arrays
-HELPERS = ("select", "maximum", "minimum", "clamp", "safe_div", "zeros_like", "power", "sqrt", "sin", "cos",
-           "asin", "atan2", "hypot", "exp", "add_scaled")
+HELPERS = (
+    "select",
+    "maximum",
+    "minimum",
+    "clamp",
+    "safe_div",
+    "zeros_like",
+    "power",
+    "sqrt",
+    "sin",
+    "cos",
+    "asin",
+    "atan2",
+    "hypot",
+    "exp",
+    "add_scaled",
+)
 
 
 def array_form(name: str) -> ModuleType:

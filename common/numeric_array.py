@@ -1,5 +1,6 @@
 """The helpers of `common.numeric` over numpy arrays (vehicles on the last axis): what a
 dual-form module's array form (`common.numeric.array_form`) calls."""
+
 from __future__ import annotations
 
 import numpy as np

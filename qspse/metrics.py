@@ -18,6 +18,7 @@ For one run a figure is a float, or None where it does not apply; for a batch it
 - phase lag (s) of x and y behind the reference in case 3, from a least-squares fit of
   a sin t + b cos t + c + d t to each over t in [5, 15] s.
 """
+
 from __future__ import annotations
 
 import math
@@ -147,17 +148,22 @@ def summary(tr: AnyTrace) -> dict:
         "max_swing_deg": {a: max_swing_deg(tr, a) for a in ("alpha", "beta")},
         "cable_force_N": est("force_est", "tension"),
         "cable_length_m": est("length_est", "cable_length"),
-        "adjusting_time_s": {"position": adjusting_time(tr, "ke_quad"),
-                             "swing": _loaded(tr, adjusting_time(tr, "ke_load")),
-                             "system": adjusting_time(tr, "ke_total")},
+        "adjusting_time_s": {
+            "position": adjusting_time(tr, "ke_quad"),
+            "swing": _loaded(tr, adjusting_time(tr, "ke_load")),
+            "system": adjusting_time(tr, "ke_total"),
+        },
         "phase_lag_s": {a: phase_lag_s(tr, a) for a in "xy"},
     }
 
 
 def extras(tr: AnyTrace) -> dict:
     """Figures beyond the paper's tables: hold error after 10 s (m), 90 % rise time (s), threshold (J)."""
-    return {"hold_error_m": hold_error_m(tr) if tr.scenario.target is not None else None,
-            "rise_time_s": rise_time_s(tr), "energy_threshold_J": ENERGY_THRESHOLD_J}
+    return {
+        "hold_error_m": hold_error_m(tr) if tr.scenario.target is not None else None,
+        "rise_time_s": rise_time_s(tr),
+        "energy_threshold_J": ENERGY_THRESHOLD_J,
+    }
 
 
 def flat(figures: dict) -> dict:

@@ -8,6 +8,7 @@ run is judged. Cases (15 s at 1 ms, no wind): 1 hover at HOVER_TARGET from rest 
 origin; '2p' the same with the swing pulse of `sitl.scenario.CASE2_PULSE`; 3 the spiral
 (2 sin t, 2 cos t, 0.5 t); 'noload' case 1's flight with no load attached (m = 0).
 """
+
 from __future__ import annotations
 
 import math
@@ -55,8 +56,9 @@ def spiral(t: float) -> Reference:
     """The paper's case 3 reference (2 sin t, 2 cos t, 0.5 t), m, with its derivatives (m/s, m/s^2)."""
     r, w, climb = SPIRAL_RADIUS_M, SPIRAL_RATE_RAD_S, SPIRAL_CLIMB_M_S
     s, c = math.sin(w * t), math.cos(w * t)
-    return Reference(pos=(r * s, r * c, climb * t), vel=(r * w * c, -r * w * s, climb),
-                     acc=(-r * w * w * s, -r * w * w * c, 0.0))
+    return Reference(
+        pos=(r * s, r * c, climb * t), vel=(r * w * c, -r * w * s, climb), acc=(-r * w * w * s, -r * w * w * c, 0.0)
+    )
 
 
 def _world(start: Start) -> dict:
@@ -72,14 +74,34 @@ def _build() -> dict[str, Scenario]:
     r, w, climb = SPIRAL_RADIUS_M, SPIRAL_RATE_RAD_S, SPIRAL_CLIMB_M_S
     helix = f"({r:g} sin {w:g}t, {r:g} cos {w:g}t, {climb:g} t)".replace(" 1t", " t")
     out = [
-        Scenario("1", f"Case 1: hover at {hover}", constant(HOVER_TARGET), target=HOVER_TARGET, **_world(STARTS["case1"])),
-        Scenario("2", f"Case 2: anti-swing from {release}", constant(ORIGIN), target=ORIGIN,
-                 swing_after_release=True, **_world(STARTS["case2"])),
-        Scenario("2p", f"Case 2 with {pulse}", constant(ORIGIN), target=ORIGIN,
-                 swing_after_release=True, **_world(STARTS["case2p"])),
+        Scenario(
+            "1", f"Case 1: hover at {hover}", constant(HOVER_TARGET), target=HOVER_TARGET, **_world(STARTS["case1"])
+        ),
+        Scenario(
+            "2",
+            f"Case 2: anti-swing from {release}",
+            constant(ORIGIN),
+            target=ORIGIN,
+            swing_after_release=True,
+            **_world(STARTS["case2"]),
+        ),
+        Scenario(
+            "2p",
+            f"Case 2 with {pulse}",
+            constant(ORIGIN),
+            target=ORIGIN,
+            swing_after_release=True,
+            **_world(STARTS["case2p"]),
+        ),
         Scenario("3", f"Case 3: spiral {helix}", spiral, estimate_time=10.0, **_world(STARTS["case3"])),
-        Scenario("noload", "Case 1 with no load attached", constant(HOVER_TARGET), target=HOVER_TARGET,
-                 params=PlantParams(m=0.0), **_world(STARTS["case1"])),
+        Scenario(
+            "noload",
+            "Case 1 with no load attached",
+            constant(HOVER_TARGET),
+            target=HOVER_TARGET,
+            params=PlantParams(m=0.0),
+            **_world(STARTS["case1"]),
+        ),
     ]
     return {s.key: s for s in out}
 

@@ -16,19 +16,20 @@ The measurement is built from the plant's outputs (position, velocity, Euler ang
 rates, swing angles); the controller never sees the swing rates, the load mass or the cable
 tension.
 """
+
 from __future__ import annotations
 
 from array import array
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from struct import Struct
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 import numpy as np
 
 from autopilot.control import Controller, Measurement, make_controller
-from autopilot.control.base import Reference
-from autopilot.control.batch import batch_controller
+from autopilot.control.base import Command, Reference
+from autopilot.control.batch import BatchLaw, batch_controller
 from common.allocation import rotors_from_wrench
 from qspse.scenarios import Scenario
 from sitl.physics import Plant, PlantParams, Wind
@@ -37,12 +38,43 @@ from sitl.physics import batch as bp
 SETUPS = {"paper": ("euler", "euler"), "rigid": ("rigid", "semi-implicit")}  #: setup -> (model, integrator)
 
 #: recorded columns, in order (world ENU, rad, m, N, J)
-COLUMNS = ("t", "x", "y", "z", "x_ref", "y_ref", "z_ref", "phi", "theta", "psi",
-           "alpha", "beta", "cable_length", "tension", "force_est", "length_est",
-           "ke_quad", "ke_load", "ke_total", "thrust")
+COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "z",
+    "x_ref",
+    "y_ref",
+    "z_ref",
+    "phi",
+    "theta",
+    "psi",
+    "alpha",
+    "beta",
+    "cable_length",
+    "tension",
+    "force_est",
+    "length_est",
+    "ke_quad",
+    "ke_load",
+    "ke_total",
+    "thrust",
+)
 #: the columns a batch keeps per vehicle: those the figures of qspse.metrics read
-BATCH_COLUMNS = ("x", "y", "z", "alpha", "beta", "cable_length", "tension", "force_est", "length_est",
-                 "ke_quad", "ke_load", "ke_total")
+BATCH_COLUMNS = (
+    "x",
+    "y",
+    "z",
+    "alpha",
+    "beta",
+    "cable_length",
+    "tension",
+    "force_est",
+    "length_est",
+    "ke_quad",
+    "ke_load",
+    "ke_total",
+)
 #: rows a batch derives its columns from at once
 CHUNK_STEPS = 250
 
@@ -87,20 +119,23 @@ def setup_of(setup: str) -> tuple[str, str]:
     return SETUPS[setup]
 
 
-class Vehicles(Protocol):
-    """One vehicle or a batch in the closed loop."""
+CommandT = TypeVar("CommandT")
+
+
+class Vehicles(Protocol[CommandT]):
+    """One vehicle or a batch in the closed loop, with its kind of command."""
 
     def record(self, ref: Reference) -> None:
         """Keep this step's state, reference point and controller estimates."""
 
-    def command(self, t: float, ref: Reference) -> object:
+    def command(self, t: float, ref: Reference) -> CommandT:
         """The controllers' command for the measurements now, at time t (s)."""
 
-    def actuate(self, command: object) -> None:
+    def actuate(self, command: CommandT) -> None:
         """Apply a command for one step."""
 
 
-def closed_loop(vehicles: Vehicles, reference: Callable[[float], Reference], steps: int, dt: float) -> None:
+def closed_loop(vehicles: Vehicles[CommandT], reference: Callable[[float], Reference], steps: int, dt: float) -> None:
     """Fly `steps` steps of dt seconds tracking reference(t); the state is recorded before each
     step and once after the last (steps + 1 rows)."""
     record, command, actuate = vehicles.record, vehicles.command, vehicles.actuate
@@ -115,8 +150,9 @@ def closed_loop(vehicles: Vehicles, reference: Callable[[float], Reference], ste
 def make_plant(sc: Scenario, setup: str = "paper") -> Plant:
     """The plant of a scenario in one of SETUPS, reset to the scenario's initial state."""
     model, integrator = setup_of(setup)
-    plant = Plant(params=sc.params, model=model, integrator=integrator, dt=sc.dt, ground=False,
-                  wind=sc.wind, pulses=sc.pulses)
+    plant = Plant(
+        params=sc.params, model=model, integrator=integrator, dt=sc.dt, ground=False, wind=sc.wind, pulses=sc.pulses
+    )
     plant.reset(**sc.initial)
     return plant
 
@@ -144,10 +180,10 @@ class Single:
             rows.append(pack(*plant.y, *ref.pos))
             ests.append(estimates())
 
-        def command(t: float, ref: Reference):
+        def command(t: float, ref: Reference) -> Command:
             return update(Measurement(t, *sensors()), ref, dt)
 
-        def actuate(cmd) -> None:
+        def actuate(cmd: Command) -> None:
             thrusts.append(cmd.thrust)
             step(cmd.thrust, cmd.torque)
 
@@ -158,16 +194,17 @@ class Single:
         table = np.frombuffer(b"".join(self.rows)).reshape(len(self.rows), -1).T
         y, refs = table[:-3], table[-3:]
         d = derive(bp.BatchParams([self.plant.params]), self.plant.model, y)
-        d["force_est"] = [e.get("cable_force", np.nan) for e in self.estimates]
-        d["length_est"] = [e.get("cable_length", np.nan) for e in self.estimates]
+        d["force_est"] = np.array([e.get("cable_force", np.nan) for e in self.estimates], dtype=np.float64)
+        d["length_est"] = np.array([e.get("cable_length", np.nan) for e in self.estimates], dtype=np.float64)
         d["t"] = np.arange(y.shape[1]) * sc.dt
         d.update(zip(("x_ref", "y_ref", "z_ref"), refs))
-        d["thrust"] = [*self.thrusts, np.nan]
+        d["thrust"] = np.array([*self.thrusts, np.nan], dtype=np.float64)
         return Trace(sc, name, np.column_stack([np.asarray(d[c], dtype=float) for c in COLUMNS]))
 
 
-def run(sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, float] | None = None,
-        setup: str = "paper") -> Trace:
+def run(
+    sc: Scenario, controller: str | Controller = "nftsmc", gains: dict[str, float] | None = None, setup: str = "paper"
+) -> Trace:
     """Fly scenario sc with a controller (a name or an instance) on a plant setup; record every step."""
     ctrl = make_controller(controller, sc.params.vehicle_model, gains) if isinstance(controller, str) else controller
     ctrl.reset()
@@ -180,8 +217,15 @@ class Batch:
     """N plants (one BatchPlant) and the batched form of their N controllers of one law in the closed
     loop; derives BATCH_COLUMNS every CHUNK_STEPS rows, so only those columns are kept."""
 
-    def __init__(self, plant: bp.BatchPlant, ctrl, setup: str, dt: float, steps: int,
-                 tick: Callable[[int], None] | None = None) -> None:
+    def __init__(
+        self,
+        plant: bp.BatchPlant,
+        ctrl: BatchLaw,
+        setup: str,
+        dt: float,
+        steps: int,
+        tick: Callable[[int], None] | None = None,
+    ) -> None:
         self.plant, self.ctrl, self.steps, self.tick = plant, ctrl, steps, tick
         n, rows = plant.n, steps + 1
         self.columns = {c: np.empty((rows, n)) for c in BATCH_COLUMNS}
@@ -194,15 +238,24 @@ class Batch:
         if setup == "paper":
             step = plant.step_wrench
         else:
+
             def step(thrust: np.ndarray, torque: np.ndarray) -> None:
                 plant.step_rotors(bp.rotors_from_wrench(p, thrust, torque))
 
-        def command(t: float, ref: Reference):
+        def command(t: float, ref: Reference) -> tuple[np.ndarray, np.ndarray]:
             euler = plant.euler
-            return update(plant.pos, plant.vel, euler, bp.euler_rates_from_body_rates(euler, plant.body_rates),
-                          plant.swing, has_load, ref, dt)
+            return update(
+                plant.pos,
+                plant.vel,
+                euler,
+                bp.euler_rates_from_body_rates(euler, plant.body_rates),
+                plant.swing,
+                has_load,
+                ref,
+                dt,
+            )
 
-        def actuate(cmd) -> None:
+        def actuate(cmd: tuple[np.ndarray, np.ndarray]) -> None:
             step(*cmd)
 
         self.command, self.actuate = command, actuate
@@ -224,22 +277,29 @@ class Batch:
         d = derive(self.plant.p, self.plant.model, self._y[:, :k])
         d["force_est"], d["length_est"] = self._est[:k, 0], self._est[:k, 1]
         for name, column in self.columns.items():
-            column[end - k:end] = d[name]
+            column[end - k : end] = d[name]
         self._k = 0
         if self.tick is not None:
             self.tick(k * self.plant.n if end <= self.steps else (k - 1) * self.plant.n)
 
     def trace(self, sc: Scenario, name: str) -> BatchTrace:
         """The BatchTrace of the recorded rows."""
-        cols = dict(self.columns)
+        cols: dict[str, np.ndarray] = dict(self.columns)
         cols["t"] = np.arange(self.steps + 1) * sc.dt
-        cols.update((c, self.refs[:, i:i + 1]) for i, c in enumerate(("x_ref", "y_ref", "z_ref")))
+        cols.update((c, self.refs[:, i : i + 1]) for i, c in enumerate(("x_ref", "y_ref", "z_ref")))
         return BatchTrace(sc, name, cols, self.plant.p.has_load)
 
 
-def run_batch(sc: Scenario, params: Sequence[PlantParams], initial: dict, winds: Sequence[Wind | None],
-              controllers: Sequence[str], gains: dict[str, float] | None = None, setup: str = "paper",
-              tick: Callable[[int], None] | None = None) -> BatchTrace:
+def run_batch(
+    sc: Scenario,
+    params: Sequence[PlantParams],
+    initial: dict,
+    winds: Sequence[Wind | None],
+    controllers: Sequence[str],
+    gains: dict[str, float] | None = None,
+    setup: str = "paper",
+    tick: Callable[[int], None] | None = None,
+) -> BatchTrace:
     """Fly N vehicles on sc's task (reference, duration, step, pulses) together, vehicle v with
     params[v], winds[v] and controllers[v] (one law for all); initial: BatchPlant.reset arguments,
     one value for all or one per vehicle (last axis N). tick(vehicle_steps) reports progress."""
@@ -264,6 +324,18 @@ def derive(p: bp.BatchParams, model: str, y: np.ndarray) -> dict[str, np.ndarray
     length, n, ldot = bp.cable_geometry(y)
     swing = np.where(p.has_load, bp.swing_of(n), 0.0)
     ke = bp.kinetic_energy(p, y, rates)
-    return {"x": y[0], "y": y[1], "z": y[2], "phi": euler[0], "theta": euler[1], "psi": euler[2],
-            "alpha": swing[0], "beta": swing[1], "cable_length": length, "tension": bp.cable_tension(p, length, ldot),
-            "ke_quad": ke[0], "ke_load": ke[1], "ke_total": ke[2]}
+    return {
+        "x": y[0],
+        "y": y[1],
+        "z": y[2],
+        "phi": euler[0],
+        "theta": euler[1],
+        "psi": euler[2],
+        "alpha": swing[0],
+        "beta": swing[1],
+        "cable_length": length,
+        "tension": bp.cable_tension(p, length, ldot),
+        "ke_quad": ke[0],
+        "ke_load": ke[1],
+        "ke_total": ke[2],
+    }

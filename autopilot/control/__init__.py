@@ -3,16 +3,17 @@
 `make_controller(name, model, gains)` builds a law by name; `gain_defaults(name)` lists its
 tunable gains keyed by MAVLink parameter name, the keys `gains` accepts.
 """
+
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
-from common.airframe import VehicleModel
-from common.param_def import ParamDef
 from autopilot.control.base import Command, Controller, Measurement, Reference
 from autopilot.control.energy import energy_params, make_energy
 from autopilot.control.pid_lqr import make_pid_lqr, pid_lqr_params
 from autopilot.control.sliding_mode import lsmc_params, make_lsmc, make_nftsmc, nftsmc_params
+from common.airframe import VehicleModel
+from common.param_def import ParamDef
 
 #: name -> (factory, gain declarations); the declarations live next to each law
 _LAWS: dict[str, tuple[Callable, Callable[[], tuple[ParamDef, ...]]]] = {
@@ -49,5 +50,14 @@ def gain_params(name: str) -> tuple[ParamDef, ...]:
     return _law(name)[1]()
 
 
-__all__ = ["CONTROLLER_NAMES", "DEFAULT_CONTROLLER", "Command", "Controller", "Measurement",
-           "Reference", "gain_defaults", "gain_params", "make_controller"]
+__all__ = [
+    "CONTROLLER_NAMES",
+    "DEFAULT_CONTROLLER",
+    "Command",
+    "Controller",
+    "Measurement",
+    "Reference",
+    "gain_defaults",
+    "gain_params",
+    "make_controller",
+]

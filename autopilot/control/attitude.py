@@ -2,6 +2,7 @@
 
 Dual form (`common.numeric`): the same functions run on floats and on arrays over vehicles.
 """
+
 from __future__ import annotations
 
 import math
@@ -34,7 +35,7 @@ def tilt_from_direction(vx: float, vy: float, psi: float, sin_max_tilt: float) -
 def torque_limits(airframe: Airframe, frac_rp: float, frac_yaw: float) -> tuple[float, float]:
     """Roll/pitch and yaw torque limits (N m): fractions of what the four rotors can give about
     each axis from half thrust (differential c_T w_max^2 / 2 per rotor), quad X of arm d."""
-    f_half = 0.5 * airframe.c_T * airframe.w_max ** 2
+    f_half = 0.5 * airframe.c_T * airframe.w_max**2
     arm = airframe.d * math.sqrt(0.5)
     return frac_rp * 4.0 * arm * f_half, frac_yaw * 4.0 * (airframe.c_M / airframe.c_T) * f_half
 

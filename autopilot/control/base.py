@@ -3,6 +3,7 @@
 Internal frame: world x east, y north, z up (the paper's frame); body x forward, y left,
 z up (FLU). Attitude is Z-Y-X Euler (psi yaw, theta pitch, phi roll), R = Rz Ry Rx.
 """
+
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
@@ -12,6 +13,7 @@ from math import cos, sin
 from mypy_extensions import mypyc_attr
 
 from common.sensors import Measurement, Vec3
+
 
 @dataclass(slots=True)
 class Reference:
@@ -66,9 +68,26 @@ class FormulatedLaw(Controller):
     kernel: str = ""  #: dotted name of the kernel module
     has_estimates: bool = True  #: False: estimates() is {} (the batch gives NaN)
 
-    def step(self, x: float, y: float, z: float, vx: float, vy: float, vz: float, phi: float, theta: float,
-             psi: float, dphi: float, dtheta: float, dpsi: float, a: float, b: float, has_swing: bool,
-             ref: Reference, dt: float) -> tuple[float, float, float, float]:
+    def step(
+        self,
+        x: float,
+        y: float,
+        z: float,
+        vx: float,
+        vy: float,
+        vz: float,
+        phi: float,
+        theta: float,
+        psi: float,
+        dphi: float,
+        dtheta: float,
+        dpsi: float,
+        a: float,
+        b: float,
+        has_swing: bool,
+        ref: Reference,
+        dt: float,
+    ) -> tuple[float, float, float, float]:
         """The kernel's `step` on this controller's constants and state."""
         raise NotImplementedError
 
@@ -82,6 +101,23 @@ class FormulatedLaw(Controller):
         rq = wq * sph + wr * cph  # frames.euler_rates_from_body_rates, written out
         swing = meas.swing
         a, b, has_swing = (0.0, 0.0, False) if swing is None else (swing[0], swing[1], True)
-        thrust, tx, ty, tz = self.step(x, y, z, vx, vy, vz, phi, theta, psi, wp + rq * sin(theta) / cth,
-                                       wq * cph - wr * sph, rq / cth, a, b, has_swing, ref, dt)
+        thrust, tx, ty, tz = self.step(
+            x,
+            y,
+            z,
+            vx,
+            vy,
+            vz,
+            phi,
+            theta,
+            psi,
+            wp + rq * sin(theta) / cth,
+            wq * cph - wr * sph,
+            rq / cth,
+            a,
+            b,
+            has_swing,
+            ref,
+            dt,
+        )
         return Command(thrust, (tx, ty, tz))

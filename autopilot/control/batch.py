@@ -6,15 +6,17 @@ stacked field by field into arrays of shape (N,), so vehicle i gets, operation f
 operation, the command controller i would give. A new law written as a kernel runs in
 campaigns unchanged. Arrays have the vehicle on the last axis; world ENU, body FLU, SI units.
 """
+
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
-from common.numeric import array_form
 from autopilot.control.base import Controller, FormulatedLaw, Reference
+from common.numeric import array_form
 
 
 def stack_constants(items: Sequence[Any]) -> Any:
@@ -41,14 +43,17 @@ class BatchLaw:
 
     def __init__(self, controllers: Sequence[FormulatedLaw]) -> None:
         kernels = {c.kernel for c in controllers}
-        if len(kernels) != 1 or len({c.name for c in controllers}) != 1 or not all(isinstance(c, FormulatedLaw) for c in controllers):
+        one_law = len(kernels) == 1 and len({c.name for c in controllers}) == 1
+        if not one_law or not all(isinstance(c, FormulatedLaw) for c in controllers):
             raise ValueError(f"a batch needs controllers of one law; got {sorted({c.name for c in controllers})}")
         self.name = controllers[0].name
         self.n = len(controllers)
         self.has_estimates = controllers[0].has_estimates
         self._kernel = array_form(kernels.pop())
+        # each law sets `constants` with its own type; the compiled base class does not declare it
+        constants = [getattr(c, "constants") for c in controllers]  # noqa: B009 (not an attribute of the base)
         try:
-            self.constants = stack_constants([getattr(c, "constants") for c in controllers])
+            self.constants = stack_constants(constants)
         except ValueError as exc:
             raise ValueError(f"a batch needs controllers of one law: {exc}") from None
         self.reset()
@@ -66,8 +71,17 @@ class BatchLaw:
         """value as an array (N,): a kernel's result is a scalar where it does not depend on the vehicle."""
         return value if np.shape(value) == (self.n,) else np.full(self.n, value, dtype=float)
 
-    def update(self, pos: np.ndarray, vel: np.ndarray, euler: np.ndarray, euler_rates: np.ndarray,
-               swing: np.ndarray, has_swing: np.ndarray, ref: Reference, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    def update(
+        self,
+        pos: np.ndarray,
+        vel: np.ndarray,
+        euler: np.ndarray,
+        euler_rates: np.ndarray,
+        swing: np.ndarray,
+        has_swing: np.ndarray,
+        ref: Reference,
+        dt: float,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """One step of every controller: thrusts (N,) in N and torques (3, N) in N m.
 
         pos, vel, euler (3, N) world ENU / rad; euler_rates (3, N) rad/s, the Euler angle
@@ -79,8 +93,27 @@ class BatchLaw:
         phi, theta, psi = euler
         dphi, dtheta, dpsi = euler_rates
         a, b = swing
-        thrust, tx, ty, tz = self._kernel.step(self.constants, self.state, x, y, z, vx, vy, vz, phi, theta, psi,
-                                               dphi, dtheta, dpsi, a, b, np.asarray(has_swing, dtype=bool), ref, dt)
+        thrust, tx, ty, tz = self._kernel.step(
+            self.constants,
+            self.state,
+            x,
+            y,
+            z,
+            vx,
+            vy,
+            vz,
+            phi,
+            theta,
+            psi,
+            dphi,
+            dtheta,
+            dpsi,
+            a,
+            b,
+            np.asarray(has_swing, dtype=bool),
+            ref,
+            dt,
+        )
         full = self._full
         return full(thrust), np.array([full(tx), full(ty), full(tz)])
 
@@ -93,6 +126,8 @@ def batch_controller(controllers: Sequence[Controller]) -> BatchLaw:
     """The batched form of N controllers of one law; ValueError when the law has none or they differ."""
     kinds = {type(c) for c in controllers}
     if not controllers or len(kinds) != 1 or not all(isinstance(c, FormulatedLaw) for c in controllers):
-        raise ValueError(f"no batched form for {sorted(k.__name__ for k in kinds)}; batched: laws written as "
-                         "one kernel (nftsmc, lsmc, pid-lqr, energy)")
+        raise ValueError(
+            f"no batched form for {sorted(k.__name__ for k in kinds)}; batched: laws written as "
+            "one kernel (nftsmc, lsmc, pid-lqr, energy)"
+        )
     return BatchLaw(controllers)  # type: ignore[arg-type]

@@ -10,19 +10,20 @@ Vertical: sigma = e_z_dot + lz e_z, thrust (m_hat (g + z_ddot_d + lz e_z_dot) + 
 / (cos phi cos theta), mass adaptation m_hat_dot = gamma sigma (g + z_ddot_d + lz e_z_dot).
 Attitude: the LQR loop. Swing rates from the RateObserver, like every law here.
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from common.airframe import VehicleModel
-from common.numeric import clamp, cos, maximum, select, sin
-from common.param_def import ParamDef, real_param
 from autopilot.control.attitude import tilt_from_direction
 from autopilot.control.base import FormulatedLaw, Reference
 from autopilot.control.gains import defaults_of, merged
 from autopilot.control.lqr_attitude import LqrConstants, lqr_constants, lqr_params, lqr_torque
 from autopilot.control.observer import ObserverGains, ObserverState, observe, observer_gains
+from common.airframe import VehicleModel
+from common.numeric import clamp, cos, maximum, select, sin
+from common.param_def import ParamDef, real_param
 
 DUAL_FORM = True
 _DEFAULTS: dict[str, dict[str, float]] = {}  #: each law's default table, built on first use
@@ -77,10 +78,22 @@ class EnergyConstants:
 def energy_constants(model: VehicleModel, g: dict[str, float]) -> EnergyConstants:
     """The constants of the energy law for a vehicle model and a full gain table."""
     a = model.airframe
-    return EnergyConstants(a.M, model.payload.L0, model.payload.k, a.g, a.max_thrust, g["ENG_KP"], g["ENG_KD"],
-                           g["ENG_LAMBDA"], g["ENG_Z_LAM"], g["ENG_Z_K"], g["ENG_GAMMA"],
-                           math.sin(g["ENG_TILT_MAX"]), observer_gains(g["ENG_OBS_W0"]),
-                           lqr_constants(a, g, g["ENG_TQ_RP"], g["ENG_TQ_YAW"]))
+    return EnergyConstants(
+        a.M,
+        model.payload.L0,
+        model.payload.k,
+        a.g,
+        a.max_thrust,
+        g["ENG_KP"],
+        g["ENG_KD"],
+        g["ENG_LAMBDA"],
+        g["ENG_Z_LAM"],
+        g["ENG_Z_K"],
+        g["ENG_GAMMA"],
+        math.sin(g["ENG_TILT_MAX"]),
+        observer_gains(g["ENG_OBS_W0"]),
+        lqr_constants(a, g, g["ENG_TQ_RP"], g["ENG_TQ_YAW"]),
+    )
 
 
 class EnergyState:
@@ -105,9 +118,27 @@ def estimates(c: EnergyConstants, s: EnergyState) -> tuple[float, float]:
     return force, c.L0 + force / c.kc
 
 
-def step(c: EnergyConstants, st: EnergyState, x: float, y: float, z: float, vx: float, vy: float, vz: float,
-         phi: float, theta: float, psi: float, dphi: float, dtheta: float, dpsi: float, a: float, b: float,
-         has_swing: bool, ref: Reference, dt: float) -> tuple[float, float, float, float]:
+def step(
+    c: EnergyConstants,
+    st: EnergyState,
+    x: float,
+    y: float,
+    z: float,
+    vx: float,
+    vy: float,
+    vz: float,
+    phi: float,
+    theta: float,
+    psi: float,
+    dphi: float,
+    dtheta: float,
+    dpsi: float,
+    a: float,
+    b: float,
+    has_swing: bool,
+    ref: Reference,
+    dt: float,
+) -> tuple[float, float, float, float]:
     """One step: thrust (N) and body torques (N m)."""
     m_hat, grav = st.m_hat, c.grav
     ez, ezd = ref.pos[2] - z, ref.vel[2] - vz
@@ -152,12 +183,48 @@ class EnergyController(FormulatedLaw):
         force, length = estimates(self.constants, self.state)
         return {"cable_force": force, "cable_length": length}
 
-    def step(self, x: float, y: float, z: float, vx: float, vy: float, vz: float, phi: float, theta: float,
-             psi: float, dphi: float, dtheta: float, dpsi: float, a: float, b: float, has_swing: bool,
-             ref: Reference, dt: float) -> tuple[float, float, float, float]:
+    def step(
+        self,
+        x: float,
+        y: float,
+        z: float,
+        vx: float,
+        vy: float,
+        vz: float,
+        phi: float,
+        theta: float,
+        psi: float,
+        dphi: float,
+        dtheta: float,
+        dpsi: float,
+        a: float,
+        b: float,
+        has_swing: bool,
+        ref: Reference,
+        dt: float,
+    ) -> tuple[float, float, float, float]:
         """The kernel's step on this controller's constants and state."""
-        return step(self.constants, self.state, x, y, z, vx, vy, vz, phi, theta, psi, dphi, dtheta, dpsi, a, b,
-                    has_swing, ref, dt)
+        return step(
+            self.constants,
+            self.state,
+            x,
+            y,
+            z,
+            vx,
+            vy,
+            vz,
+            phi,
+            theta,
+            psi,
+            dphi,
+            dtheta,
+            dpsi,
+            a,
+            b,
+            has_swing,
+            ref,
+            dt,
+        )
 
 
 def make_energy(model: VehicleModel, gains: dict[str, float] | None = None) -> EnergyController:

@@ -1,9 +1,10 @@
 """Gain tables keyed by MAVLink parameter name (uppercase, at most 16 characters), and the
 declarations (unit, range, meaning) of the sliding-mode channel gains."""
+
 from __future__ import annotations
 
-from common.param_def import ParamDef, real_param
 from autopilot.control.sliding import ChannelGains
+from common.param_def import ParamDef, real_param
 
 #: suffix of each ChannelGains field for the terminal (nft) and linear channel laws
 NFT_FIELDS = {"C1": "c1", "C2": "c2", "K": "k", "EPS": "eps", "MU1": "mu1", "MU2": "mu2", "DELTA": "delta"}

@@ -5,6 +5,7 @@ Near hover each axis is a double integrator `I angle_ddot = torque`; per axis th
 and the gain K = R^-1 B^T P comes from the continuous algebraic Riccati equation solved for
 the vehicle's own inertia, never typed in.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -13,9 +14,9 @@ from math import pi
 import numpy as np
 from scipy.linalg import solve_continuous_are
 
+from autopilot.control.attitude import clip_torque, torque_limits
 from common.airframe import Airframe
 from common.param_def import ParamDef, real_param
-from autopilot.control.attitude import clip_torque, torque_limits
 
 DUAL_FORM = True
 
@@ -69,19 +70,36 @@ def lqr_constants(airframe: Airframe, gains: dict[str, float], frac_rp: float, f
     """The LQR attitude loop of an airframe: gains the LQR_* weights of lqr_defaults(); torque
     limits as fractions of the rotors' authority."""
     rp_max, yaw_max = torque_limits(airframe, frac_rp, frac_yaw)
-    q, qy, r = (gains["LQR_Q_ANG"], gains["LQR_Q_RATE"]), (gains["LQR_YAW_Q_ANG"], gains["LQR_YAW_Q_RATE"]), gains["LQR_R"]
+    q, qy, r = (
+        (gains["LQR_Q_ANG"], gains["LQR_Q_RATE"]),
+        (gains["LQR_YAW_Q_ANG"], gains["LQR_YAW_Q_RATE"]),
+        gains["LQR_R"],
+    )
     k1, k2 = lqr_axis_gain(airframe.Ixx, q[0], q[1], r)
     k3, k4 = lqr_axis_gain(airframe.Iyy, q[0], q[1], r)
     k5, k6 = lqr_axis_gain(airframe.Izz, qy[0], qy[1], r)
     return LqrConstants(k1, k2, k3, k4, k5, k6, airframe.Ixx, airframe.Iyy, airframe.Izz, rp_max, yaw_max)
 
 
-def lqr_torque(c: LqrConstants, phi: float, theta: float, psi: float, dphi: float, dtheta: float, dpsi: float,
-               phi_d: float, theta_d: float, psi_d: float) -> tuple[float, float, float]:
+def lqr_torque(
+    c: LqrConstants,
+    phi: float,
+    theta: float,
+    psi: float,
+    dphi: float,
+    dtheta: float,
+    dpsi: float,
+    phi_d: float,
+    theta_d: float,
+    psi_d: float,
+) -> tuple[float, float, float]:
     """LQR torques (N m, body FLU) for the attitude error (rad; Euler rates rad/s) plus cancellation
     of the Euler cross-coupling, clipped."""
     ixx, iyy, izz = c.ixx, c.iyy, c.izz
-    return clip_torque(c.k1 * (phi_d - phi) - c.k2 * dphi - dtheta * dpsi * (iyy - izz),
-                       c.k3 * (theta_d - theta) - c.k4 * dtheta - dphi * dpsi * (izz - ixx),
-                       c.k5 * ((psi_d - psi + pi) % (2.0 * pi) - pi) - c.k6 * dpsi - dphi * dtheta * (ixx - iyy),
-                       c.rp_max, c.yaw_max)
+    return clip_torque(
+        c.k1 * (phi_d - phi) - c.k2 * dphi - dtheta * dpsi * (iyy - izz),
+        c.k3 * (theta_d - theta) - c.k4 * dtheta - dphi * dpsi * (izz - ixx),
+        c.k5 * ((psi_d - psi + pi) % (2.0 * pi) - pi) - c.k6 * dpsi - dphi * dtheta * (ixx - iyy),
+        c.rp_max,
+        c.yaw_max,
+    )

@@ -13,6 +13,7 @@ at most, while sensor noise above 40 rad/s is rejected at 40 dB/decade. `acc` af
 is v_hat_dot = w0^2 (y - x_hat), the second derivative through the same filter (used on the
 smooth swing reference, not on measurements); `x` is the filtered value.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

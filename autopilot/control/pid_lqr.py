@@ -6,18 +6,19 @@ the tracking error only (no acceleration feed-forward of the reference), as a PI
 term: the load swings freely and is damped only through the cable damper and the motion.
 Dual form (`common.numeric`): `step` runs on floats and on arrays over vehicles.
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from common.airframe import VehicleModel
-from common.numeric import clamp, cos, maximum, zeros_like
-from common.param_def import ParamDef, real_param
 from autopilot.control.attitude import tilt_from_direction
 from autopilot.control.base import FormulatedLaw, Reference
 from autopilot.control.gains import defaults_of, merged
 from autopilot.control.lqr_attitude import LqrConstants, lqr_constants, lqr_params, lqr_torque
+from common.airframe import VehicleModel
+from common.numeric import clamp, cos, maximum, zeros_like
+from common.param_def import ParamDef, real_param
 
 DUAL_FORM = True
 _DEFAULTS: dict[str, dict[str, float]] = {}  #: each law's default table, built on first use
@@ -27,11 +28,11 @@ def pid_lqr_params() -> tuple[ParamDef, ...]:
     """PID-LQR gains: position PID by pole placement (s + w)^3, attitude LQR weights, limits."""
     wxy, wz = 0.8, 1.5  # rad/s: triple closed-loop pole of the lumped mass at -w
     return (
-        real_param("PID_XY_P", 3.0 * wxy ** 2, 0.0, 100.0, "1/s^2", "horizontal PID proportional gain"),
-        real_param("PID_XY_I", wxy ** 3, 0.0, 100.0, "1/s^3", "horizontal PID integral gain"),
+        real_param("PID_XY_P", 3.0 * wxy**2, 0.0, 100.0, "1/s^2", "horizontal PID proportional gain"),
+        real_param("PID_XY_I", wxy**3, 0.0, 100.0, "1/s^3", "horizontal PID integral gain"),
         real_param("PID_XY_D", 3.0 * wxy, 0.0, 100.0, "1/s", "horizontal PID derivative gain"),
-        real_param("PID_Z_P", 3.0 * wz ** 2, 0.0, 100.0, "1/s^2", "altitude PID proportional gain"),
-        real_param("PID_Z_I", wz ** 3, 0.0, 100.0, "1/s^3", "altitude PID integral gain"),
+        real_param("PID_Z_P", 3.0 * wz**2, 0.0, 100.0, "1/s^2", "altitude PID proportional gain"),
+        real_param("PID_Z_I", wz**3, 0.0, 100.0, "1/s^3", "altitude PID integral gain"),
         real_param("PID_Z_D", 3.0 * wz, 0.0, 100.0, "1/s", "altitude PID derivative gain"),
         real_param("PID_I_MAX", 0.1, 0.0, 10.0, "m s", "limit of each error integral (anti-windup)"),
         real_param("PID_TILT_MAX", 0.6, 0.01, 1.5, "rad", "limit on the commanded tilt, < pi/2"),
@@ -70,9 +71,20 @@ class PidLqrConstants:
 def pid_lqr_constants(model: VehicleModel, g: dict[str, float]) -> PidLqrConstants:
     """The constants of the PID-LQR law for a vehicle model and a full gain table."""
     a = model.airframe
-    return PidLqrConstants(a.M + model.payload.m, a.g, a.max_thrust, g["PID_XY_P"], g["PID_XY_I"], g["PID_XY_D"],
-                           g["PID_Z_P"], g["PID_Z_I"], g["PID_Z_D"], g["PID_I_MAX"], math.sin(g["PID_TILT_MAX"]),
-                           lqr_constants(a, g, g["PID_TQ_RP"], g["PID_TQ_YAW"]))
+    return PidLqrConstants(
+        a.M + model.payload.m,
+        a.g,
+        a.max_thrust,
+        g["PID_XY_P"],
+        g["PID_XY_I"],
+        g["PID_XY_D"],
+        g["PID_Z_P"],
+        g["PID_Z_I"],
+        g["PID_Z_D"],
+        g["PID_I_MAX"],
+        math.sin(g["PID_TILT_MAX"]),
+        lqr_constants(a, g, g["PID_TQ_RP"], g["PID_TQ_YAW"]),
+    )
 
 
 class PidLqrState:
@@ -96,9 +108,27 @@ def estimates(c: PidLqrConstants, s: PidLqrState) -> tuple[float, float]:
     return math.nan + zeros_like(c.mass), math.nan + zeros_like(c.mass)
 
 
-def step(c: PidLqrConstants, st: PidLqrState, x: float, y: float, z: float, vx: float, vy: float, vz: float,
-         phi: float, theta: float, psi: float, dphi: float, dtheta: float, dpsi: float, a: float, b: float,
-         has_swing: bool, ref: Reference, dt: float) -> tuple[float, float, float, float]:
+def step(
+    c: PidLqrConstants,
+    st: PidLqrState,
+    x: float,
+    y: float,
+    z: float,
+    vx: float,
+    vy: float,
+    vz: float,
+    phi: float,
+    theta: float,
+    psi: float,
+    dphi: float,
+    dtheta: float,
+    dpsi: float,
+    a: float,
+    b: float,
+    has_swing: bool,
+    ref: Reference,
+    dt: float,
+) -> tuple[float, float, float, float]:
     """PID wanted acceleration -> thrust (N) and tilt; LQR torques (N m, body FLU) for the tilt (swing unused)."""
     ex, ey, ez = ref.pos[0] - x, ref.pos[1] - y, ref.pos[2] - z
     im = c.i_max
@@ -132,12 +162,48 @@ class PidLqrController(FormulatedLaw):
         """Zero the error integrals."""
         self.state = PidLqrState(self.constants)
 
-    def step(self, x: float, y: float, z: float, vx: float, vy: float, vz: float, phi: float, theta: float,
-             psi: float, dphi: float, dtheta: float, dpsi: float, a: float, b: float, has_swing: bool,
-             ref: Reference, dt: float) -> tuple[float, float, float, float]:
+    def step(
+        self,
+        x: float,
+        y: float,
+        z: float,
+        vx: float,
+        vy: float,
+        vz: float,
+        phi: float,
+        theta: float,
+        psi: float,
+        dphi: float,
+        dtheta: float,
+        dpsi: float,
+        a: float,
+        b: float,
+        has_swing: bool,
+        ref: Reference,
+        dt: float,
+    ) -> tuple[float, float, float, float]:
         """The kernel's step on this controller's constants and state."""
-        return step(self.constants, self.state, x, y, z, vx, vy, vz, phi, theta, psi, dphi, dtheta, dpsi, a, b,
-                    has_swing, ref, dt)
+        return step(
+            self.constants,
+            self.state,
+            x,
+            y,
+            z,
+            vx,
+            vy,
+            vz,
+            phi,
+            theta,
+            psi,
+            dphi,
+            dtheta,
+            dpsi,
+            a,
+            b,
+            has_swing,
+            ref,
+            dt,
+        )
 
 
 def make_pid_lqr(model: VehicleModel, gains: dict[str, float] | None = None) -> PidLqrController:

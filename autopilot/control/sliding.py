@@ -5,6 +5,7 @@ A channel law returns the wanted acceleration term `w` (so that `xi_ddot = xi_dd
 the sliding variable `s`, and `ds/de_dot` (the factor the adaptive laws need).
 `surface` is written once for floats and arrays (`common.numeric`).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -18,7 +19,7 @@ DUAL_FORM = True
 def sig(x: float, a: float) -> float:
     """Sign-preserving power |x|^a sgn(x); safe for negative x and fractional a."""
     if x >= 0.0:
-        return x ** a
+        return x**a
     return -((-x) ** a)
 
 
@@ -62,8 +63,7 @@ class Channel:
 
 def channel(g: ChannelGains, terminal: bool) -> Channel:
     """The constants of one channel's law (terminal or linear surface)."""
-    return Channel(terminal, g.c1, g.c2, g.k, g.eps, g.delta, g.c1 * g.mu1, g.c2 * g.mu2,
-                   g.mu1 - 1.0, g.mu2 - 1.0)
+    return Channel(terminal, g.c1, g.c2, g.k, g.eps, g.delta, g.c1 * g.mu1, g.c2 * g.mu2, g.mu1 - 1.0, g.mu2 - 1.0)
 
 
 def surface(c: Channel, e: float, e_dot: float) -> tuple[float, float, float]:

@@ -1,34 +1,40 @@
 """The paper's controller (NFTSMC) and the conventional linear sliding-mode baseline (LSMC).
 
-Both share one structure (paper section 3, signs as re-derived in MODEL.md section 4):
-attitude loop; altitude loop with the adaptive vertical cable-force estimate T_z_hat and
-the switching adaptation gain; horizontal loop compensating the estimated horizontal cable
-force; anti-swing loop whose virtual inputs are coupled into the horizontal command
-(v = u_xy + NFT_SW_CPL * u_swing); desired roll and pitch from v. They differ only in the
-sliding surface of every channel: terminal `s = e + c1 sig(e)^mu1 + c2 sig(e_dot)^mu2`
+Both share one structure (paper section 3, signs as re-derived in docs/model.md section 9 and
+docs/controllers.md): attitude loop; altitude loop with the adaptive vertical cable-force
+estimate T_z_hat and the switching adaptation gain; horizontal loop compensating the estimated
+horizontal cable force; anti-swing loop whose virtual inputs are coupled into the horizontal
+command (v = u_xy + NFT_SW_CPL * u_swing); desired roll and pitch from v. They differ only in
+the sliding surface of every channel: terminal `s = e + c1 sig(e)^mu1 + c2 sig(e_dot)^mu2`
 (NFTSMC) or linear `s = e_dot + lambda e` (LSMC). The load mass is never used; swing rates
 come from the measured swing angles through `RateObserver`.
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
+from autopilot.control.attitude import clip_torque, tilt_from_direction, torque_limits
+from autopilot.control.base import FormulatedLaw, Reference
+from autopilot.control.gains import LINEAR_FIELDS, NFT_FIELDS, channel_gains, channel_params, defaults_of, merged
+from autopilot.control.observer import ObserverGains, ObserverState, observe, observer_gains
+from autopilot.control.sliding import Channel, channel, surface
 from common.airframe import VehicleModel
 from common.numeric import atan2, clamp, cos, hypot, maximum, select, sin, zeros_like
 from common.param_def import ParamDef, real_param
-from autopilot.control.attitude import clip_torque, tilt_from_direction, torque_limits
-from autopilot.control.base import FormulatedLaw, Reference
-from autopilot.control.gains import (LINEAR_FIELDS, NFT_FIELDS, channel_gains, channel_params, defaults_of,
-                                     merged)
-from autopilot.control.observer import ObserverGains, ObserverState, observe, observer_gains
-from autopilot.control.sliding import Channel, channel, surface
 
 DUAL_FORM = True
 _DEFAULTS: dict[str, dict[str, float]] = {}  #: each law's default table, built on first use
 CHANNELS = ("XY", "Z", "ATT", "YAW", "SWA", "SWB")
-_CHANNEL_WHAT = {"XY": ("horizontal position", "m"), "Z": ("altitude", "m"), "ATT": ("roll/pitch", "rad"),
-                 "YAW": ("yaw", "rad"), "SWA": ("swing alpha", "rad"), "SWB": ("swing beta", "rad")}
+_CHANNEL_WHAT = {
+    "XY": ("horizontal position", "m"),
+    "Z": ("altitude", "m"),
+    "ATT": ("roll/pitch", "rad"),
+    "YAW": ("yaw", "rad"),
+    "SWA": ("swing alpha", "rad"),
+    "SWB": ("swing beta", "rad"),
+}
 
 
 def _common_params(prefix: str, ad_floor: float, tilt_max: float) -> tuple[ParamDef, ...]:
@@ -37,16 +43,28 @@ def _common_params(prefix: str, ad_floor: float, tilt_max: float) -> tuple[Param
         real_param(f"{prefix}_ETA1", 8.0, 0.0, 1000.0, "", "cable-force adaptation gain while |v_z| > V0"),
         real_param(f"{prefix}_ETA2", 50.0, 0.0, 1000.0, "", "cable-force adaptation gain while |v_z| <= V0"),
         real_param(f"{prefix}_V0", 0.5, 0.0, 10.0, "m/s", "vertical speed switching the adaptation gain"),
-        real_param(f"{prefix}_AD_FLOOR", ad_floor, 0.0, 10.0, "",
-                   "lower bound on the adaptation factor ds/de_dot (0: the paper's law)"),
+        real_param(
+            f"{prefix}_AD_FLOOR",
+            ad_floor,
+            0.0,
+            10.0,
+            "",
+            "lower bound on the adaptation factor ds/de_dot (0: the paper's law)",
+        ),
         real_param(f"{prefix}_TILT_MAX", tilt_max, 0.01, 1.5, "rad", "limit on the commanded tilt, < pi/2"),
         real_param(f"{prefix}_TQ_RP", 0.4, 0.01, 1.0, "", "roll/pitch torque limit, fraction of the rotors' authority"),
         real_param(f"{prefix}_TQ_YAW", 0.3, 0.01, 1.0, "", "yaw torque limit, fraction of the rotors' authority"),
         real_param(f"{prefix}_OBS_W0", 40.0, 0.1, 500.0, "rad/s", "swing-rate observer bandwidth (w0 dt < 1)"),
         real_param(f"{prefix}_SW_W0", 10.0, 0.1, 500.0, "rad/s", "bandwidth of the swing reference's rate observer"),
         real_param(f"{prefix}_SW_CPL", 1.0, -2.0, 2.0, "", "anti-swing coupling v = u_xy + CPL u_swing (+1 damps)"),
-        real_param(f"{prefix}_SW_FF", 1.0, 0.0, 1.0, "",
-                   "swing reference: 0 alpha_d = beta_d = 0, 1 the steady swing of the reference acceleration"),
+        real_param(
+            f"{prefix}_SW_FF",
+            1.0,
+            0.0,
+            1.0,
+            "",
+            "swing reference: 0 alpha_d = beta_d = 0, 1 the steady swing of the reference acceleration",
+        ),
     )
 
 
@@ -65,8 +83,21 @@ def nftsmc_params() -> tuple[ParamDef, ...]:
     out: list[ParamDef] = []
     for ch, (c1, c2, k, eps, delta) in rows.items():
         what, unit = _CHANNEL_WHAT[ch]
-        out.extend(channel_params(f"NFT_{ch}", NFT_FIELDS, f"NFTSMC {what}", unit, c1=c1, c2=c2, k=k, eps=eps,
-                                  mu1=mu1, mu2=mu2, delta=delta))
+        out.extend(
+            channel_params(
+                f"NFT_{ch}",
+                NFT_FIELDS,
+                f"NFTSMC {what}",
+                unit,
+                c1=c1,
+                c2=c2,
+                k=k,
+                eps=eps,
+                mu1=mu1,
+                mu2=mu2,
+                delta=delta,
+            )
+        )
     return (*out, *_common_params("NFT", 0.3, 0.25))
 
 
@@ -83,8 +114,9 @@ def lsmc_params() -> tuple[ParamDef, ...]:
     out: list[ParamDef] = []
     for ch, (lam, k, eps, delta) in rows.items():
         what, unit = _CHANNEL_WHAT[ch]
-        out.extend(channel_params(f"LSM_{ch}", LINEAR_FIELDS, f"LSMC {what}", f"{unit}/s", c1=lam, k=k, eps=eps,
-                                  delta=delta))
+        out.extend(
+            channel_params(f"LSM_{ch}", LINEAR_FIELDS, f"LSMC {what}", f"{unit}/s", c1=lam, k=k, eps=eps, delta=delta)
+        )
     return (*out, *_common_params("LSM", 0.0, 0.6))
 
 
@@ -149,11 +181,32 @@ def sliding_constants(model: VehicleModel, gains: dict[str, float], prefix: str,
     a = model.airframe
     tq_rp, tq_yaw = torque_limits(a, gains[f"{prefix}_TQ_RP"], gains[f"{prefix}_TQ_YAW"])
     return SlidingConstants(
-        a.M, model.payload.L0, model.payload.k, a.g, a.Ixx, a.Iyy, a.Izz, a.max_thrust,
-        chans[0], chans[1], chans[2], chans[3], chans[4], chans[5],
-        gains[f"{prefix}_ETA1"], gains[f"{prefix}_ETA2"], gains[f"{prefix}_V0"], gains[f"{prefix}_AD_FLOOR"],
-        gains[f"{prefix}_SW_FF"], math.sin(gains[f"{prefix}_TILT_MAX"]), gains[f"{prefix}_SW_CPL"], tq_rp, tq_yaw,
-        observer_gains(gains[f"{prefix}_OBS_W0"]), observer_gains(gains[f"{prefix}_SW_W0"]))
+        a.M,
+        model.payload.L0,
+        model.payload.k,
+        a.g,
+        a.Ixx,
+        a.Iyy,
+        a.Izz,
+        a.max_thrust,
+        chans[0],
+        chans[1],
+        chans[2],
+        chans[3],
+        chans[4],
+        chans[5],
+        gains[f"{prefix}_ETA1"],
+        gains[f"{prefix}_ETA2"],
+        gains[f"{prefix}_V0"],
+        gains[f"{prefix}_AD_FLOOR"],
+        gains[f"{prefix}_SW_FF"],
+        math.sin(gains[f"{prefix}_TILT_MAX"]),
+        gains[f"{prefix}_SW_CPL"],
+        tq_rp,
+        tq_yaw,
+        observer_gains(gains[f"{prefix}_OBS_W0"]),
+        observer_gains(gains[f"{prefix}_SW_W0"]),
+    )
 
 
 class SlidingState:
@@ -183,9 +236,27 @@ def estimates(c: SlidingConstants, s: SlidingState) -> tuple[float, float]:
     return s.T_hat, s.L_hat
 
 
-def step(c: SlidingConstants, st: SlidingState, x: float, y: float, z: float, vx: float, vy: float, vz: float,
-         phi: float, theta: float, psi: float, dphi: float, dtheta: float, dpsi: float, a: float, b: float,
-         has_swing: bool, ref: Reference, dt: float) -> tuple[float, float, float, float]:
+def step(
+    c: SlidingConstants,
+    st: SlidingState,
+    x: float,
+    y: float,
+    z: float,
+    vx: float,
+    vy: float,
+    vz: float,
+    phi: float,
+    theta: float,
+    psi: float,
+    dphi: float,
+    dtheta: float,
+    dpsi: float,
+    a: float,
+    b: float,
+    has_swing: bool,
+    ref: Reference,
+    dt: float,
+) -> tuple[float, float, float, float]:
     """One control step: thrust (N) along body z and torques (N m) about body FLU axes."""
     M = c.M
     (xd, yd, zd), (vxd, vyd, vzd), (axd, ayd, azd) = ref.pos, ref.vel, ref.acc
@@ -237,9 +308,13 @@ def step(c: SlidingConstants, st: SlidingState, x: float, y: float, z: float, vx
     w_phi = surface(c.ch_att, phi_d - phi, -dphi)[0]
     w_theta = surface(c.ch_att, theta_d - theta, -dtheta)[0]
     w_psi = surface(c.ch_yaw, (ref.yaw - psi + math.pi) % (2.0 * math.pi) - math.pi, -dpsi)[0]
-    tau_x, tau_y, tau_z = clip_torque(ixx * w_phi - dtheta * dpsi * (iyy - izz),
-                                      iyy * w_theta - dphi * dpsi * (izz - ixx),
-                                      izz * w_psi - dphi * dtheta * (ixx - iyy), c.tq_rp, c.tq_yaw)
+    tau_x, tau_y, tau_z = clip_torque(
+        ixx * w_phi - dtheta * dpsi * (iyy - izz),
+        iyy * w_theta - dphi * dpsi * (izz - ixx),
+        izz * w_psi - dphi * dtheta * (ixx - iyy),
+        c.tq_rp,
+        c.tq_yaw,
+    )
     return uz, tau_x, tau_y, tau_z
 
 
@@ -263,12 +338,48 @@ class SlidingModeController(FormulatedLaw):
         force, length = estimates(self.constants, self.state)
         return {"cable_force": force, "cable_length": length}
 
-    def step(self, x: float, y: float, z: float, vx: float, vy: float, vz: float, phi: float, theta: float,
-             psi: float, dphi: float, dtheta: float, dpsi: float, a: float, b: float, has_swing: bool,
-             ref: Reference, dt: float) -> tuple[float, float, float, float]:
+    def step(
+        self,
+        x: float,
+        y: float,
+        z: float,
+        vx: float,
+        vy: float,
+        vz: float,
+        phi: float,
+        theta: float,
+        psi: float,
+        dphi: float,
+        dtheta: float,
+        dpsi: float,
+        a: float,
+        b: float,
+        has_swing: bool,
+        ref: Reference,
+        dt: float,
+    ) -> tuple[float, float, float, float]:
         """The kernel's step on this controller's constants and state."""
-        return step(self.constants, self.state, x, y, z, vx, vy, vz, phi, theta, psi, dphi, dtheta, dpsi, a, b,
-                    has_swing, ref, dt)
+        return step(
+            self.constants,
+            self.state,
+            x,
+            y,
+            z,
+            vx,
+            vy,
+            vz,
+            phi,
+            theta,
+            psi,
+            dphi,
+            dtheta,
+            dpsi,
+            a,
+            b,
+            has_swing,
+            ref,
+            dt,
+        )
 
 
 def make_nftsmc(model: VehicleModel, gains: dict[str, float] | None = None) -> SlidingModeController:

@@ -1,4 +1,5 @@
 """`qspse case N`: fly one of the paper's scenarios in-process and print its figures."""
+
 from __future__ import annotations
 
 import argparse
@@ -7,7 +8,8 @@ import json
 from autopilot.control import CONTROLLER_NAMES, DEFAULT_CONTROLLER
 from qspse.metrics import ENERGY_THRESHOLD_J, extras, summary
 from qspse.scenarios import SCENARIOS, scenario
-from qspse.simulate import SETUPS, run as simulate
+from qspse.simulate import SETUPS
+from qspse.simulate import run as simulate
 
 HELP = "run one paper scenario in-process (1, 2, 2p, 3, noload) and print its metrics"
 
@@ -25,12 +27,24 @@ def parse_gain(text: str) -> tuple[str, float]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments: case, --controller, --gain NAME=VALUE (repeatable), --json."""
-    parser.add_argument("case", choices=list(SCENARIOS), help="scenario: 1 hover, 2 anti-swing, 2p with pulse, 3 spiral, noload")
+    parser.add_argument(
+        "case", choices=list(SCENARIOS), help="scenario: 1 hover, 2 anti-swing, 2p with pulse, 3 spiral, noload"
+    )
     parser.add_argument("--controller", choices=CONTROLLER_NAMES, default=DEFAULT_CONTROLLER)
-    parser.add_argument("--gain", type=parse_gain, action="append", default=[], metavar="NAME=VALUE",
-                        help="override one gain (names: autopilot.control.gain_defaults)")
-    parser.add_argument("--plant", choices=list(SETUPS), default="paper",
-                        help="paper: Euler model, forward Euler, torques applied (default); rigid: rigid body, motor lag, rotor speeds")
+    parser.add_argument(
+        "--gain",
+        type=parse_gain,
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override one gain (names: autopilot.control.gain_defaults)",
+    )
+    parser.add_argument(
+        "--plant",
+        choices=list(SETUPS),
+        default="paper",
+        help="paper: Euler model, forward Euler, torques applied (default); rigid: rigid body, motor lag, rotor speeds",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -56,9 +70,14 @@ def run(args: argparse.Namespace) -> int:
     t_est = tr.scenario.estimate_time
     for key, unit in (("cable_force_N", "N"), ("cable_length_m", "m")):
         v = s[key]
-        print(f"{key.split('_')[1]} at {t_est:g} s ({unit}):".ljust(22) + f"estimated {_fmt(v['estimated'])}, actual {_fmt(v['actual'])}")
-    print(f"adjusting time (s, kinetic energy < {ENERGY_THRESHOLD_J:g} J): "
-          + ", ".join(f"{k} {_fmt(v)}" for k, v in s["adjusting_time_s"].items()))
+        print(
+            f"{key.split('_')[1]} at {t_est:g} s ({unit}):".ljust(22)
+            + f"estimated {_fmt(v['estimated'])}, actual {_fmt(v['actual'])}"
+        )
+    print(
+        f"adjusting time (s, kinetic energy < {ENERGY_THRESHOLD_J:g} J): "
+        + ", ".join(f"{k} {_fmt(v)}" for k, v in s["adjusting_time_s"].items())
+    )
     print("phase lag (s):        " + ", ".join(f"{k} {_fmt(v)}" for k, v in s["phase_lag_s"].items()))
     print(f"hold error after 10 s (m): {_fmt(x['hold_error_m'])}; 90 % rise time (s): {_fmt(x['rise_time_s'])}")
     return 0

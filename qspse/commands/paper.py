@@ -1,4 +1,5 @@
 """`qspse paper`: every scenario with every controller, the paper's Tables 4 to 13 beside ours."""
+
 from __future__ import annotations
 
 import argparse
@@ -8,10 +9,13 @@ import time
 from multiprocessing import Pool
 from pathlib import Path
 
+import numpy as np
+
 from qspse.metrics import extras, summary
 from qspse.report import REPORT_CONTROLLERS, write_report
 from qspse.scenarios import scenario
-from qspse.simulate import Trace, run as simulate
+from qspse.simulate import Trace
+from qspse.simulate import run as simulate
 
 HELP = "run every paper case with every controller; write tables (Markdown, CSV), figures and index.html"
 CASES = ("1", "2", "2p", "3", "noload")
@@ -20,12 +24,14 @@ FIGURE_CASES = ("1", "2", "2p", "3")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments: --out DIR, --jobs N."""
-    parser.add_argument("--out", type=Path, default=Path("paper-results"), help="output folder (default ./paper-results)")
+    parser.add_argument(
+        "--out", type=Path, default=Path("paper-results"), help="output folder (default ./paper-results)"
+    )
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: CPU count)")
 
 
-def _one(job: tuple[str, str]) -> tuple[str, str, object, float]:
-    """Worker: run one (case, controller); returns the recorded array and the wall time."""
+def _one(job: tuple[str, str]) -> tuple[str, str, np.ndarray, float]:
+    """Worker: run one (case, controller); returns the recorded array and the wall time (s)."""
     case, ctrl = job
     t0 = time.perf_counter()
     tr = simulate(scenario(case), ctrl)

@@ -10,6 +10,7 @@ own `PlantParams` and wind; pulses are shared. State is an array of shape (22 or
 layout of `dynamics.py` (rows 0-2 position, 3-5 velocity, 6-8 load position, 9-11 load
 velocity, then the model's attitude rows, then four rotor speeds); world ENU, SI units.
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -200,8 +201,19 @@ class BatchPlant:
 
         length = p.static_length if cable_length is None else rows(cable_length, 1)[0]
         rotors = np.broadcast_to(p.hover_speed, (4, n)) if rotor_speeds is None else rows(rotor_speeds, 4)
-        state = _dyn.initial_state(p, self._euler_model, rows(pos, 3), rows(vel, 3), rows(euler, 3), rows(rates, 3),
-                                   rows(swing, 2), rows(swing_rates, 2), length, rows(cable_rate, 1)[0], rotors)
+        state = _dyn.initial_state(
+            p,
+            self._euler_model,
+            rows(pos, 3),
+            rows(vel, 3),
+            rows(euler, 3),
+            rows(rates, 3),
+            rows(swing, 2),
+            rows(swing_rates, 2),
+            length,
+            rows(cable_rate, 1)[0],
+            rotors,
+        )
         self.y = np.array([np.broadcast_to(row, (n,)) for row in state])
         self.t, self._geo = t, None
 
@@ -230,8 +242,27 @@ class BatchPlant:
                 extra = extra + f
         ex = np.zeros((3, self.n)) + extra
         return np.array(
-            _dyn.state_derivative(p, self._euler_model, y, thrust, torque[0], torque[1], torque[2], T, n[0], n[1],
-                                  n[2], w[0], w[1], w[2], ex[0], ex[1], ex[2], cmd is not None, cmd)
+            _dyn.state_derivative(
+                p,
+                self._euler_model,
+                y,
+                thrust,
+                torque[0],
+                torque[1],
+                torque[2],
+                T,
+                n[0],
+                n[1],
+                n[2],
+                w[0],
+                w[1],
+                w[2],
+                ex[0],
+                ex[1],
+                ex[2],
+                cmd is not None,
+                cmd,
+            )
         )
 
     def derivative(self) -> Array:
@@ -268,8 +299,9 @@ class BatchPlant:
             length, n, ldot = geo
             T = _int.implicit_tension(self.p, h, length, n[0], n[1], n[2], ldot, k)
             cmd = self._cmd
-            y = np.array(_int.semi_implicit_update(self.p, self._euler_model, y, k, h, T, n[0], n[1], n[2],
-                                                   cmd is not None, cmd))
+            y = np.array(
+                _int.semi_implicit_update(self.p, self._euler_model, y, k, h, T, n[0], n[1], n[2], cmd is not None, cmd)
+            )
         if not self._euler_model:
             y[12:16] = _int.unit_quaternion(y[12], y[13], y[14], y[15])
         self.y, self.t, self._geo = y, self.t + self.dt, None

@@ -1,4 +1,5 @@
 """Disturbances: wind with gusts (acting through the drag terms) and scripted pulses on the load."""
+
 from __future__ import annotations
 
 import random
@@ -20,8 +21,9 @@ def gust_axis(mean: float, scale: float, ph0: float, ph1: float, ph2: float, t: 
     return mean + scale * (sin(tau * _F0 * t + ph0) + sin(tau * _F1 * t + ph1) + sin(tau * _F2 * t + ph2))
 
 
-def swing_pulse_force(alpha_acc: float, beta_acc: float, alpha: float, beta: float, length: float,
-                      m: float) -> tuple[float, float, float]:
+def swing_pulse_force(
+    alpha_acc: float, beta_acc: float, alpha: float, beta: float, length: float, m: float
+) -> tuple[float, float, float]:
     """Force -m L (cos b alpha_acc e_alpha + beta_acc e_beta) on a load (N, world ENU) that adds
     alpha_acc, beta_acc (rad/s^2) to the swing accelerations at swing (alpha, beta) rad, cable L m."""
     ca, sa, cb, sb = cos(alpha), sin(alpha), cos(beta), sin(beta)
@@ -47,9 +49,11 @@ class Wind:
         if self.gust == 0.0:
             return self.mean
         scale, ph = self.gust / GUST_SCALE, self._phases
-        return (gust_axis(self.mean[0], scale, ph[0][0], ph[0][1], ph[0][2], t),
-                gust_axis(self.mean[1], scale, ph[1][0], ph[1][1], ph[1][2], t),
-                gust_axis(self.mean[2], scale, ph[2][0], ph[2][1], ph[2][2], t))
+        return (
+            gust_axis(self.mean[0], scale, ph[0][0], ph[0][1], ph[0][2], t),
+            gust_axis(self.mean[1], scale, ph[1][0], ph[1][1], ph[1][2], t),
+            gust_axis(self.mean[2], scale, ph[2][0], ph[2][1], ph[2][2], t),
+        )
 
 
 @dataclass(frozen=True, slots=True)

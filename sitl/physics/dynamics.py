@@ -11,6 +11,7 @@ Dual form (`common.numeric`): `cable_geometry`, `cable_tension`, `accelerations`
 `state_derivative` and the rest run on a state of floats (a list, `Dynamics`) and, through
 `common.numeric.array_form`, on a state of rows over vehicles (`sitl.physics.batch`).
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -69,16 +70,36 @@ def quaternion_z_axis(qw: float, qx: float, qy: float, qz: float) -> tuple[float
     return 2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy)
 
 
-def quaternion_rate(qw: float, qx: float, qy: float, qz: float, wp: float, wq: float,
-                    wr: float) -> tuple[float, float, float, float]:
+def quaternion_rate(
+    qw: float, qx: float, qy: float, qz: float, wp: float, wq: float, wr: float
+) -> tuple[float, float, float, float]:
     """Twice the time derivative of a quaternion (w, x, y, z) turning at body FLU rates (p, q, r), 1/s."""
-    return (-qx * wp - qy * wq - qz * wr, qw * wp + qy * wr - qz * wq,
-            qw * wq - qx * wr + qz * wp, qw * wr + qx * wq - qy * wp)
+    return (
+        -qx * wp - qy * wq - qz * wr,
+        qw * wp + qy * wr - qz * wq,
+        qw * wq - qx * wr + qz * wp,
+        qw * wr + qx * wq - qy * wp,
+    )
 
 
-def accelerations(p: PlantParams, y: list[float], u1: float, a0: float, a1: float, a2: float, T: float, nx: float,
-                  ny: float, nz: float, wx: float, wy: float, wz: float, ex: float, ey: float,
-                  ez: float) -> tuple[float, float, float, float, float, float]:
+def accelerations(
+    p: PlantParams,
+    y: list[float],
+    u1: float,
+    a0: float,
+    a1: float,
+    a2: float,
+    T: float,
+    nx: float,
+    ny: float,
+    nz: float,
+    wx: float,
+    wy: float,
+    wz: float,
+    ex: float,
+    ey: float,
+    ez: float,
+) -> tuple[float, float, float, float, float, float]:
     """Accelerations (m/s^2, world ENU) of the quadrotor and the load: thrust u1 (N) along the body z
     axis (a0, a1, a2), cable tension T (N) along n (load to quadrotor), drag in the wind
     (wx, wy, wz) m/s, gravity, and an extra force (ex, ey, ez) N on the load. Without a load,
@@ -94,13 +115,29 @@ def accelerations(p: PlantParams, y: list[float], u1: float, a0: float, a1: floa
     fy = T * ny - (k2 * abs(ly) + k1) * ly + drag(ly, k0, 0.0, 0.0) + ey
     fz = T * nz - (k2 * abs(lz) + k1) * lz + drag(lz, k0, 0.0, 0.0) + ez
     m, has_load = p.m, p.has_load
-    return (ax, ay, az, select(has_load, safe_div(fx, m), ax), select(has_load, safe_div(fy, m), ay),
-            select(has_load, safe_div(fz, m) - p.g, az))
+    return (
+        ax,
+        ay,
+        az,
+        select(has_load, safe_div(fx, m), ax),
+        select(has_load, safe_div(fy, m), ay),
+        select(has_load, safe_div(fz, m) - p.g, az),
+    )
 
 
-def initial_state(p: PlantParams, euler_model: bool, pos: Vec3, vel: Vec3, euler: Vec3, rates: Vec3,
-                  swing: tuple[float, float], swing_rates: tuple[float, float], length: float, cable_rate: float,
-                  rotors: Sequence[float]) -> list[float]:
+def initial_state(
+    p: PlantParams,
+    euler_model: bool,
+    pos: Vec3,
+    vel: Vec3,
+    euler: Vec3,
+    rates: Vec3,
+    swing: tuple[float, float],
+    swing_rates: tuple[float, float],
+    length: float,
+    cable_rate: float,
+    rotors: Sequence[float],
+) -> list[float]:
     """The state (layout of this module) of a quadrotor at pos (m), vel (m/s), Z-Y-X Euler angles (rad)
     and body FLU rates (rad/s), its load on a cable of length (m) and rate (m/s) at swing angles
     (alpha, beta) rad with rates rad/s, and rotor speeds rad/s."""
@@ -123,9 +160,27 @@ def initial_state(p: PlantParams, euler_model: bool, pos: Vec3, vel: Vec3, euler
     return y
 
 
-def state_derivative(p: PlantParams, euler_model: bool, y: list[float], u1: float, tx: float, ty: float, tz: float,
-                     T: float, nx: float, ny: float, nz: float, wx: float, wy: float, wz: float, ex: float,
-                     ey: float, ez: float, lag: bool, cmd: tuple[float, ...]) -> list[float]:
+def state_derivative(
+    p: PlantParams,
+    euler_model: bool,
+    y: list[float],
+    u1: float,
+    tx: float,
+    ty: float,
+    tz: float,
+    T: float,
+    nx: float,
+    ny: float,
+    nz: float,
+    wx: float,
+    wy: float,
+    wz: float,
+    ex: float,
+    ey: float,
+    ez: float,
+    lag: bool,
+    cmd: tuple[float, ...],
+) -> list[float]:
     """Full state derivative in the layout of this module: thrust u1 (N), body torques (N m), tension T
     (N) along n, wind (m/s), extra load force (N); lag: rotors follow cmd (rad/s) with tau_motor."""
     r = ATT + (6 if euler_model else 7)
@@ -138,21 +193,29 @@ def state_derivative(p: PlantParams, euler_model: bool, y: list[float], u1: floa
     out = [y[3], y[4], y[5], ax, ay, az, y[9], y[10], y[11], alx, aly, alz]
     if euler_model:  # paper Eq. 15
         dphi, dtheta, dpsi = y[15], y[16], y[17]
-        out += [dphi, dtheta, dpsi,
-                (tx + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx,
-                (ty + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy,
-                (tz + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz]
+        out += [
+            dphi,
+            dtheta,
+            dpsi,
+            (tx + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx,
+            (ty + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy,
+            (tz + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz,
+        ]
     else:  # rigid body, quaternion, rotor gyroscopic torque
         wp, wq, wr = y[16], y[17], y[18]
         d0, d1, d2, d3 = quaternion_rate(y[12], y[13], y[14], y[15], wp, wq, wr)
-        out += [0.5 * d0, 0.5 * d1, 0.5 * d2, 0.5 * d3,
-                (tx + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx,
-                (ty + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy,
-                (tz + (p.Ixx - p.Iyy) * wp * wq) / p.Izz]
+        out += [
+            0.5 * d0,
+            0.5 * d1,
+            0.5 * d2,
+            0.5 * d3,
+            (tx + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx,
+            (ty + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy,
+            (tz + (p.Ixx - p.Iyy) * wp * wq) / p.Izz,
+        ]
     if lag:
         tau = p.tau_motor
-        out += [(cmd[0] - y[r]) / tau, (cmd[1] - y[r + 1]) / tau, (cmd[2] - y[r + 2]) / tau,
-                (cmd[3] - y[r + 3]) / tau]
+        out += [(cmd[0] - y[r]) / tau, (cmd[1] - y[r + 1]) / tau, (cmd[2] - y[r + 2]) / tau, (cmd[3] - y[r + 3]) / tau]
     else:
         zero = zeros_like(y[0])
         out += [zero, zero, zero, zero]
@@ -210,8 +273,27 @@ class Dynamics:
                 if extra is not None:
                     ex, ey, ez = ex + extra[0], ey + extra[1], ez + extra[2]
         cmd = self.rotor_cmd
-        return state_derivative(p, self.euler_model, y, u1, tx, ty, tz, T, nx, ny, nz, wx, wy, wz, ex, ey, ez,
-                                cmd is not None, _ZERO4 if cmd is None else cmd)
+        return state_derivative(
+            p,
+            self.euler_model,
+            y,
+            u1,
+            tx,
+            ty,
+            tz,
+            T,
+            nx,
+            ny,
+            nz,
+            wx,
+            wy,
+            wz,
+            ex,
+            ey,
+            ez,
+            cmd is not None,
+            _ZERO4 if cmd is None else cmd,
+        )
 
 
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)

@@ -9,11 +9,12 @@
   `implicit_tension` and `semi_implicit_update` are dual form (`common.numeric`): the batched
   plant runs the same source over vehicles.
 """
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from math import ceil
 from math import sqrt as fsqrt
-from collections.abc import Callable
 
 from common.numeric import add_scaled, exp, maximum, safe_div, select, sqrt
 from sitl.physics.dynamics import Dynamics, cable_geometry, quaternion_rate
@@ -55,8 +56,9 @@ def rk4_substeps(dyn: Dynamics, h: float) -> int:
     return max(1, ceil(h * stiffest / 2.5))
 
 
-def implicit_tension(p: PlantParams, h: float, length: float, nx: float, ny: float, nz: float, ldot: float,
-                     k: list[float]) -> float:
+def implicit_tension(
+    p: PlantParams, h: float, length: float, nx: float, ny: float, nz: float, ldot: float, k: list[float]
+) -> float:
     """Cable tension (N) over a step of h (s) solved implicitly along the cable: length L (m), unit
     vector n, L_dot (m/s), k the state derivative of every force but the cable's."""
     arel = nx * (k[3] - k[9]) + ny * (k[4] - k[10]) + nz * (k[5] - k[11])  # along n, m/s^2
@@ -72,8 +74,19 @@ def unit_quaternion(qw: float, qx: float, qy: float, qz: float) -> tuple[float, 
     return qw * s, qx * s, qy * s, qz * s
 
 
-def semi_implicit_update(p: PlantParams, euler_model: bool, y: list[float], k: list[float], h: float, T: float,
-                         nx: float, ny: float, nz: float, lag: bool, cmd: tuple[float, ...]) -> list[float]:
+def semi_implicit_update(
+    p: PlantParams,
+    euler_model: bool,
+    y: list[float],
+    k: list[float],
+    h: float,
+    T: float,
+    nx: float,
+    ny: float,
+    nz: float,
+    lag: bool,
+    cmd: tuple[float, ...],
+) -> list[float]:
     """The state after a symplectic-Euler step of h (s): k the derivative without the cable force,
     T (N) the implicit tension along n; velocities first, positions from the new velocities."""
     out = list(y)
@@ -119,8 +132,9 @@ def semi_implicit_step(dyn: Dynamics, t: float, y: list[float], h: float) -> lis
     if dyn.has_load and length > 0.0:
         T = implicit_tension(p, h, length, nx, ny, nz, ldot, k)
     cmd = dyn.rotor_cmd
-    return semi_implicit_update(p, dyn.euler_model, y, k, h, T, nx, ny, nz, cmd is not None,
-                                _NO_CMD if cmd is None else cmd)
+    return semi_implicit_update(
+        p, dyn.euler_model, y, k, h, T, nx, ny, nz, cmd is not None, _NO_CMD if cmd is None else cmd
+    )
 
 
 _NO_CMD = (0.0, 0.0, 0.0, 0.0)

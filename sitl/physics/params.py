@@ -1,5 +1,6 @@
 """Physical parameters of the simulated world: the airframe, the true load and cable, and
 what only the simulator knows (cable damping, drag, friction, motor lag)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -52,7 +53,7 @@ class PlantParams:
     @property
     def max_thrust(self) -> float:
         """Collective thrust with every rotor at w_max, 4 c_T w_max^2, N."""
-        return 4.0 * self.c_T * self.w_max ** 2
+        return 4.0 * self.c_T * self.w_max**2
 
     @property
     def hover_speed(self) -> float:
@@ -62,8 +63,19 @@ class PlantParams:
     @property
     def airframe(self) -> Airframe:
         """The airframe part (what the flight controller may know)."""
-        return Airframe(M=self.M, Ixx=self.Ixx, Iyy=self.Iyy, Izz=self.Izz, J_rp=self.J_rp, c_T=self.c_T,
-                        c_M=self.c_M, d=self.d, w_max=self.w_max, gear_height=self.gear_height, g=self.g)
+        return Airframe(
+            M=self.M,
+            Ixx=self.Ixx,
+            Iyy=self.Iyy,
+            Izz=self.Izz,
+            J_rp=self.J_rp,
+            c_T=self.c_T,
+            c_M=self.c_M,
+            d=self.d,
+            w_max=self.w_max,
+            gear_height=self.gear_height,
+            g=self.g,
+        )
 
     @property
     def payload(self) -> Payload:

@@ -1,4 +1,5 @@
 """The plant: quadrotor, elastic cable and load, stepped at a fixed rate; outputs computed from the state."""
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -66,15 +67,20 @@ class Plant:
         p = self.params
         length = p.static_length if cable_length is None else cable_length
         rotors = [p.hover_speed] * 4 if rotor_speeds is None else list(rotor_speeds)
-        self.y = initial_state(p, not self._rigid, pos, vel, euler, rates, swing, swing_rates, length, cable_rate,
-                               rotors)
+        self.y = initial_state(
+            p, not self._rigid, pos, vel, euler, rates, swing, swing_rates, length, cable_rate, rotors
+        )
         self.t = t
 
     def reset_on_ground(self, pos_xy: tuple[float, float] = (0.0, 0.0), yaw: float = 0.0) -> None:
         """Landed: level on the ground, rotors stopped, the load resting below with the cable slack."""
         p = self.params
-        self.reset(pos=(pos_xy[0], pos_xy[1], p.gear_height), euler=(0.0, 0.0, yaw),
-                   cable_length=p.gear_height, rotor_speeds=(0.0, 0.0, 0.0, 0.0))
+        self.reset(
+            pos=(pos_xy[0], pos_xy[1], p.gear_height),
+            euler=(0.0, 0.0, yaw),
+            cable_length=p.gear_height,
+            rotor_speeds=(0.0, 0.0, 0.0, 0.0),
+        )
 
     # --- stepping -----------------------------------------------------------------------
 
@@ -91,8 +97,12 @@ class Plant:
         """Advance dt seconds with four rotor speed commands (rad/s, clamped to [0, w_max])."""
         w_max = self.params.w_max
         w1, w2, w3, w4 = speeds
-        cmd = (0.0 if w1 < 0.0 else w_max if w1 > w_max else w1, 0.0 if w2 < 0.0 else w_max if w2 > w_max else w2,
-               0.0 if w3 < 0.0 else w_max if w3 > w_max else w3, 0.0 if w4 < 0.0 else w_max if w4 > w_max else w4)
+        cmd = (
+            0.0 if w1 < 0.0 else w_max if w1 > w_max else w1,
+            0.0 if w2 < 0.0 else w_max if w2 > w_max else w2,
+            0.0 if w3 < 0.0 else w_max if w3 > w_max else w3,
+            0.0 if w4 < 0.0 else w_max if w4 > w_max else w4,
+        )
         dyn = self._dyn
         if self._rigid:
             dyn.rotor_cmd = cmd

@@ -1,18 +1,16 @@
 """Process fixtures: the real `python -m sitl` and `python -m autopilot`, and a raw pymavlink client."""
+
 from __future__ import annotations
 
-import os
 import socket
 import subprocess
 import sys
 import time
 
 import pytest
+from pymavlink.dialects.v20 import common as M
 
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import common as M  # noqa: E402
-
-from qspse.stack import free_instance  # noqa: E402
+from qspse.stack import child_env, free_instance
 
 
 class Client:
@@ -39,7 +37,7 @@ class Client:
         while True:
             try:
                 data, _ = self.sock.recvfrom(65535)
-            except socket.timeout:
+            except TimeoutError:
                 data = None
             if data:
                 for m in self.mav.parse_buffer(data) or []:
@@ -70,8 +68,11 @@ class Client:
         for confirmation in range(5):
             self.last.pop("COMMAND_ACK", None)
             self.send(M.MAVLink_command_long_message(self.sysid, 1, command, confirmation, *p))
-            ok = self.wait(lambda: "COMMAND_ACK" in self.last and self.last["COMMAND_ACK"].command == command,
-                           timeout=1.0, every=every)
+            ok = self.wait(
+                lambda: "COMMAND_ACK" in self.last and self.last["COMMAND_ACK"].command == command,
+                timeout=1.0,
+                every=every,
+            )
             if ok:
                 return self.last["COMMAND_ACK"].result
         raise TimeoutError(f"no ACK for command {command}")
@@ -101,19 +102,37 @@ def stack(tmp_path):
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(("127.0.0.1", 0))
     port = sock.getsockname()[1]
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    env = child_env()
     logs = [open(tmp_path / n, "w") for n in ("sim.log", "ap.log")]
     procs = [
-        subprocess.Popen([sys.executable, "-m", "sitl", "--instance", str(i), "--speed", "max"],
-                         stderr=logs[0], stdout=logs[0], env=env),
-        subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", str(i), "--gcs-remote", f"127.0.0.1:{port}",
-                          "--tlog", str(tmp_path / "ap.tlog")],
-                         stderr=logs[1], stdout=logs[1], env=env),
+        subprocess.Popen(
+            [sys.executable, "-m", "sitl", "--instance", str(i), "--speed", "max"],
+            stderr=logs[0],
+            stdout=logs[0],
+            env=env,
+        ),
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "autopilot",
+                "--instance",
+                str(i),
+                "--gcs-remote",
+                f"127.0.0.1:{port}",
+                "--tlog",
+                str(tmp_path / "ap.tlog"),
+            ],
+            stderr=logs[1],
+            stdout=logs[1],
+            env=env,
+        ),
     ]
     client = Client(i, sock)
     try:
-        assert client.wait(lambda: "LOCAL_POSITION_NED" in client.last and "HEARTBEAT" in client.last, 20.0), \
-            (tmp_path / "ap.log").read_text()
+        assert client.wait(lambda: "LOCAL_POSITION_NED" in client.last and "HEARTBEAT" in client.last, 20.0), (
+            tmp_path / "ap.log"
+        ).read_text()
         yield client
     finally:
         for p in procs:

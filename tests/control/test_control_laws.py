@@ -1,4 +1,5 @@
 """Unit tests of the pure control building blocks: powers, channel laws, observer, LQR, tilt."""
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """make_controller / gain_defaults: names, parameter keys, overrides, what each law may know."""
+
 from __future__ import annotations
 
 import math
@@ -8,8 +9,14 @@ import pytest
 from autopilot.control import CONTROLLER_NAMES, Measurement, Reference, gain_defaults, make_controller
 from sitl.physics import PlantParams
 
-MEAS = Measurement(t=0.0, pos=(0.1, -0.2, 1.8), vel=(0.3, 0.1, -0.2), euler=(0.05, -0.03, 0.2),
-                   rates=(0.1, -0.2, 0.05), swing=(0.1, -0.05))
+MEAS = Measurement(
+    t=0.0,
+    pos=(0.1, -0.2, 1.8),
+    vel=(0.3, 0.1, -0.2),
+    euler=(0.05, -0.03, 0.2),
+    rates=(0.1, -0.2, 0.05),
+    swing=(0.1, -0.05),
+)
 REF = Reference(pos=(0.0, 0.0, 2.0))
 
 

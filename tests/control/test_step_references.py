@@ -6,6 +6,7 @@ away (the tilt was computed for the reference yaw, so a yaw error beyond 90 deg 
 the position loop). PID-LQR and energy, with the roll/pitch LQR weights on yaw, were still up
 to 1.1 rad off a 3 rad yaw step after 12 s. A flight controller must stay up and settle on any step.
 """
+
 from __future__ import annotations
 
 import math
@@ -14,8 +15,8 @@ import pytest
 
 from autopilot.control import Measurement, Reference, make_controller
 from common import allocation
-from sitl.physics import Plant, PlantParams
 from common.frames import wrap_pi
+from sitl.physics import Plant, PlantParams
 
 PARAMS = PlantParams()
 START = (0.0, 0.0, 2.0)
@@ -41,8 +42,10 @@ def _fly(law: str, model: str, yaw_ref: float, target: tuple[float, float, float
     ref, dt = Reference(target, yaw=yaw_ref), 0.001
     worst_yaw = worst_pos = 0.0
     lowest = START[2]
-    for i in range(int(FLIGHT_S / dt)):
-        cmd = ctrl.update(Measurement(plant.t, plant.pos, plant.vel, plant.euler, plant.body_rates, plant.swing), ref, dt)
+    for _ in range(int(FLIGHT_S / dt)):
+        cmd = ctrl.update(
+            Measurement(plant.t, plant.pos, plant.vel, plant.euler, plant.body_rates, plant.swing), ref, dt
+        )
         if rigid:
             plant.step_rotors(allocation.rotors_from_wrench(PARAMS.airframe, cmd.thrust, cmd.torque))
         else:

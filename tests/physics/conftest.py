@@ -1,4 +1,5 @@
 """Shared helpers for the physics tests."""
+
 from __future__ import annotations
 
 from sitl.physics import Plant, PlantParams

@@ -1,4 +1,5 @@
 """Attitude models agree near hover; allocation inverts; NED/FRD conversions round-trip and point the right way."""
+
 from __future__ import annotations
 
 import math
@@ -7,8 +8,8 @@ import random
 import pytest
 
 from common import frames
-from sitl.physics import Plant, PlantParams
 from common.allocation import rotors_from_wrench, wrench_from_rotors
+from sitl.physics import Plant, PlantParams
 from tests.physics.conftest import hover_thrust
 
 

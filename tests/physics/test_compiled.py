@@ -1,4 +1,5 @@
 """The mypyc build: the compiled modules fly exactly as their source, and stale ones are kept out."""
+
 from __future__ import annotations
 
 import importlib
@@ -15,9 +16,10 @@ import numpy as np
 import pytest
 
 import sitl.physics.plant
+from common.build import STALE_AFTER_S, compiled, compiled_modules, extension_of, unusable_extensions
 from qspse.scenarios import scenario
 from qspse.simulate import run
-from common.build import STALE_AFTER_S, compiled, compiled_modules, extension_of, unusable_extensions
+from qspse.stack import child_env
 
 needs_build = pytest.mark.skipif(not compiled(), reason="running the source (QSPSE_PURE=1, or edited since the build)")
 
@@ -52,8 +54,9 @@ def test_missing_and_stale_extensions_are_found(tmp_path):
 @needs_build
 def test_the_compiled_build_flies_every_law_exactly_as_the_source():
     assert sitl.physics.plant.__file__.endswith(tuple(EXTENSION_SUFFIXES))
-    env = dict(os.environ, QSPSE_PURE="1")
-    out = subprocess.run([sys.executable, "-c", FLY], env=env, capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-c", FLY], env=child_env(QSPSE_PURE="1"), capture_output=True, text=True, check=True
+    ).stdout
     for line in out.splitlines():
         law, was_compiled, plant_file, law_file, last = json.loads(line)
         assert not was_compiled and plant_file.endswith("plant.py") and law_file.endswith("sliding_mode.py")
@@ -69,8 +72,12 @@ def test_every_listed_module_runs_compiled():
 
 def test_the_autopilot_says_at_start_which_build_it_runs(tmp_path):
     want = "(compiled)" if compiled() else "(Python source)"
-    proc = subprocess.Popen([sys.executable, "-m", "autopilot", "--instance", "191"], stderr=subprocess.PIPE,
-                            text=True, env=dict(os.environ, QSPSE_DATA_DIR=str(tmp_path)))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "autopilot", "--instance", "191"],
+        stderr=subprocess.PIPE,
+        text=True,
+        env=child_env(QSPSE_DATA_DIR=str(tmp_path)),
+    )
     try:
         line = next(line for line in proc.stderr if "controller" in line)
     finally:
@@ -80,8 +87,10 @@ def test_the_autopilot_says_at_start_which_build_it_runs(tmp_path):
 
 
 @needs_build
-@pytest.mark.parametrize("change, said", [("edit", "common/frames.py changed after it was compiled"),
-                                          ("remove", "common/frames.py was not compiled")])
+@pytest.mark.parametrize(
+    "change, said",
+    [("edit", "common/frames.py changed after it was compiled"), ("remove", "common/frames.py was not compiled")],
+)
 def test_a_stale_or_missing_extension_sends_every_module_to_its_source_with_a_warning(tmp_path, change, said):
     """A copy of the compiled packages, one source edited after its build (or its extension gone)."""
     root = Path(sitl.__file__).parent.parent
@@ -97,8 +106,14 @@ def test_a_stale_or_missing_extension_sends_every_module_to_its_source_with_a_wa
     else:
         ext.unlink()
     code = "import sitl.physics.plant as p, autopilot.app as a; print(p.__file__, a.__file__)"
-    run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True,
-                         env=dict(os.environ, PYTHONPATH=str(tmp_path)))
+    run = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=True,
+        env=child_env(PYTHONPATH=str(tmp_path)),
+    )
     plant_file, app_file = run.stdout.split()
     assert plant_file == str(tmp_path / "sitl" / "physics" / "plant.py")
     assert app_file == str(tmp_path / "autopilot" / "app.py")

@@ -1,4 +1,5 @@
 """Energy conservation and dissipation; pendulum and cable-bounce periods."""
+
 from __future__ import annotations
 
 import math
@@ -12,8 +13,14 @@ from tests.physics.conftest import MODELS, hover_thrust, run
 def _free_system(p: PlantParams) -> Plant:
     """A swinging, stretching, tumbling system in free fall (no thrust, no ground)."""
     plant = Plant(p, model="rigid", integrator="rk4", ground=False)
-    plant.reset(pos=(0.0, 0.0, 50.0), rates=(0.3, -0.2, 0.5), swing=(0.5, -0.3), swing_rates=(1.5, 0.8),
-                cable_length=p.L0 + 0.15, cable_rate=0.2)
+    plant.reset(
+        pos=(0.0, 0.0, 50.0),
+        rates=(0.3, -0.2, 0.5),
+        swing=(0.5, -0.3),
+        swing_rates=(1.5, 0.8),
+        cable_length=p.L0 + 0.15,
+        cable_rate=0.2,
+    )
     return plant
 
 

@@ -1,10 +1,11 @@
-"""The Cartesian plant agrees with the generalized (alpha, beta, L) equations of MODEL.md section 3.
+"""The Cartesian plant agrees with the generalized (alpha, beta, L) equations of docs/model.md section 5.
 
-MODEL.md writes the load-force terms as `+ n.F_d'/m`, `+ e_alpha.F_d'/(m L cos b)` and
+An earlier transcription wrote the load-force terms as `+ n.F_d'/m`, `+ e_alpha.F_d'/(m L cos b)` and
 `+ e_beta.F_d'/(m L)` with F_d' the force on the load. Newton's law gives the opposite sign:
 d = p - p_l, so a force on the load enters d_ddot as -F/m. The terms below carry the sign that
-follows from d = L n; the thrust, tension, Coriolis and centripetal terms are MODEL.md's as written.
+follows from d = L n, as docs/model.md section 5 writes them ("The load-force sign").
 """
+
 from __future__ import annotations
 
 import random
@@ -30,9 +31,15 @@ def test_cartesian_accelerations_match_generalized_equations_on_random_taut_stat
         ldot = rng.uniform(-0.5 * p.k * (length - p.L0) / p.c, 2.0)  # keeps the tension positive
         da, db = rng.uniform(-3, 3), rng.uniform(-3, 3)
         euler = (rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-3, 3))
-        plant.reset(pos=(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(0, 9)),
-                    vel=(rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-3, 3)),
-                    euler=euler, swing=(a, b), swing_rates=(da, db), cable_length=length, cable_rate=ldot)
+        plant.reset(
+            pos=(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(0, 9)),
+            vel=(rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-3, 3)),
+            euler=euler,
+            swing=(a, b),
+            swing_rates=(da, db),
+            cable_length=length,
+            cable_rate=ldot,
+        )
         u1 = rng.uniform(5.0, 40.0)
         dyn.rotor_cmd, dyn.thrust, dyn.torque = None, u1, (0.0, 0.0, 0.0)
         k = dyn.deriv(0.0, plant.y)

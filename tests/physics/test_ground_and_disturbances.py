@@ -1,4 +1,5 @@
 """Ground contact (stand, take off lifting the load, land setting it down) and disturbances."""
+
 from __future__ import annotations
 
 import math

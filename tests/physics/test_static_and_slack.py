@@ -1,4 +1,5 @@
 """Static hang, slack cable and light-load stability."""
+
 from __future__ import annotations
 
 import math

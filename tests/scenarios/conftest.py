@@ -1,7 +1,8 @@
 """Closed-loop runs shared by the scenario tests: every (case, controller) flown once per session."""
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import pytest
 
@@ -9,7 +10,7 @@ from qspse.scenarios import scenario
 from qspse.simulate import Trace, run
 
 
-@lru_cache(maxsize=None)
+@cache
 def flown(case: str, controller: str, setup: str = "paper") -> Trace:
     """The recorded run of one paper scenario with one controller (default gains) on a plant setup."""
     return run(scenario(case), controller, setup=setup)

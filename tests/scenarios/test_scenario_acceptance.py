@@ -1,4 +1,5 @@
 """Acceptance: the paper's scenarios flown in-process, outcomes asserted with tolerances."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,5 @@
 """`qspse case` and `qspse paper` as real processes."""
+
 from __future__ import annotations
 
 import csv
@@ -8,8 +9,16 @@ import sys
 
 from qspse.report import PAPER_TABLES
 
-KEYS = {"case", "controller", "overshoot_m", "max_swing_deg", "cable_force_N", "cable_length_m",
-        "adjusting_time_s", "phase_lag_s"}
+KEYS = {
+    "case",
+    "controller",
+    "overshoot_m",
+    "max_swing_deg",
+    "cable_force_N",
+    "cable_length_m",
+    "adjusting_time_s",
+    "phase_lag_s",
+}
 
 
 def qspse(*args: str) -> subprocess.CompletedProcess:
@@ -48,7 +57,9 @@ def test_paper_writes_every_row_of_tables_4_to_13(tmp_path):
             assert f"| {row.label} ({row.unit}) |" in md
             mine = [r for r in records if r["table"] == str(t.number) and r["row"] == row.label]
             columns = {r["column"] for r in mine}
-            assert columns == ({"pid-lqr", "energy", "nftsmc", "lsmc"} if t.kind == "compare" else {"estimated", "actual"})
+            assert columns == (
+                {"pid-lqr", "energy", "nftsmc", "lsmc"} if t.kind == "compare" else {"estimated", "actual"}
+            )
             assert all(r["ours"] not in ("",) or r["column"] == "lsmc" for r in mine if r["paper"])
     assert "Closing note" in md
     html = (tmp_path / "index.html").read_text()

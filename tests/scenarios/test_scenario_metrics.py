@@ -1,4 +1,5 @@
 """Metrics on synthetic traces with known answers, and the scenario definitions."""
+
 from __future__ import annotations
 
 import math
@@ -31,7 +32,7 @@ def synthetic(key: str, **cols) -> Trace:
 
 
 def test_overshoot_is_the_excursion_beyond_a_moved_to_target():
-    tr = synthetic("1", x=lambda t: 2.0 + 0.1 * np.exp(-(t - 3.0) ** 2) * (t > 1.0) - 2.0 * np.exp(-3 * t))
+    tr = synthetic("1", x=lambda t: 2.0 + 0.1 * np.exp(-((t - 3.0) ** 2)) * (t > 1.0) - 2.0 * np.exp(-3 * t))
     assert overshoot(tr, "x") == pytest.approx(0.1, abs=2e-3)
 
 

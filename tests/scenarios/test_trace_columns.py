@@ -1,4 +1,5 @@
 """simulate.run derives its columns after the run; they equal the plant's and controller's own outputs step by step."""
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -7,9 +8,9 @@ import numpy as np
 import pytest
 
 from autopilot.control import Measurement, make_controller
+from common.allocation import rotors_from_wrench
 from qspse.scenarios import scenario
 from qspse.simulate import COLUMNS, make_plant, run
-from common.allocation import rotors_from_wrench
 
 
 def stepwise(key: str, controller: str, setup: str, seconds: float) -> np.ndarray:
@@ -22,8 +23,18 @@ def stepwise(key: str, controller: str, setup: str, seconds: float) -> np.ndarra
         t = i * sc.dt
         ref = sc.reference(t)
         est = ctrl.estimates()
-        row = (t, *plant.pos, *ref.pos, *plant.euler, *(plant.swing or (0.0, 0.0)), plant.cable_length,
-               plant.tension, est.get("cable_force", np.nan), est.get("cable_length", np.nan), *plant.kinetic_energy)
+        row = (
+            t,
+            *plant.pos,
+            *ref.pos,
+            *plant.euler,
+            *(plant.swing or (0.0, 0.0)),
+            plant.cable_length,
+            plant.tension,
+            est.get("cable_force", np.nan),
+            est.get("cable_length", np.nan),
+            *plant.kinetic_energy,
+        )
         if i == steps:
             rows.append((*row, np.nan))
             break
@@ -36,8 +47,10 @@ def stepwise(key: str, controller: str, setup: str, seconds: float) -> np.ndarra
     return np.array(rows)
 
 
-@pytest.mark.parametrize("key, controller, setup", [("1", "nftsmc", "paper"), ("3", "lsmc", "rigid"),
-                                                    ("noload", "pid-lqr", "paper"), ("2p", "energy", "rigid")])
+@pytest.mark.parametrize(
+    "key, controller, setup",
+    [("1", "nftsmc", "paper"), ("3", "lsmc", "rigid"), ("noload", "pid-lqr", "paper"), ("2p", "energy", "rigid")],
+)
 def test_run_columns_equal_the_plant_outputs_read_each_step(key, controller, setup):
     want = stepwise(key, controller, setup, 1.5)
     got = run(replace(scenario(key), duration=1.5), controller, setup=setup).data
