@@ -202,7 +202,6 @@ class BatchPlant:
         length = p.static_length if cable_length is None else rows(cable_length, 1)[0]
         rotors = np.broadcast_to(p.hover_speed, (4, n)) if rotor_speeds is None else rows(rotor_speeds, 4)
         state = _dyn.initial_state(
-            p,
             self._euler_model,
             rows(pos, 3),
             rows(vel, 3),

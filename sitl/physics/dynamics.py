@@ -126,7 +126,6 @@ def accelerations(
 
 
 def initial_state(
-    p: PlantParams,
     euler_model: bool,
     pos: Vec3,
     vel: Vec3,

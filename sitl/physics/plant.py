@@ -67,9 +67,7 @@ class Plant:
         p = self.params
         length = p.static_length if cable_length is None else cable_length
         rotors = [p.hover_speed] * 4 if rotor_speeds is None else list(rotor_speeds)
-        self.y = initial_state(
-            p, not self._rigid, pos, vel, euler, rates, swing, swing_rates, length, cable_rate, rotors
-        )
+        self.y = initial_state(not self._rigid, pos, vel, euler, rates, swing, swing_rates, length, cable_rate, rotors)
         self.t = t
 
     def reset_on_ground(self, pos_xy: tuple[float, float] = (0.0, 0.0), yaw: float = 0.0) -> None:
