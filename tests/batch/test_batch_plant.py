@@ -160,8 +160,11 @@ def world(draw) -> tuple:
 
 @st.composite
 def initial_state(draw, p: PlantParams) -> dict:
-    """Plant.reset arguments: pose, rates, swing, a taut or slack cable."""
-    v = lambda n, a: tuple(_f(draw, -a, a) for _ in range(n))  # noqa: E731
+    """Plant.reset arguments: pose, rates, swing, a taut or slack cable, rotor speeds."""
+
+    def v(n: int, a: float) -> tuple[float, ...]:
+        return tuple(_f(draw, -a, a) for _ in range(n))
+
     return dict(
         pos=v(3, 3.0),
         vel=v(3, 2.0),
@@ -171,6 +174,7 @@ def initial_state(draw, p: PlantParams) -> dict:
         swing_rates=v(2, 2.0),
         cable_length=p.L0 * _f(draw, 0.8, 1.6),
         cable_rate=_f(draw, -1.0, 1.0),
+        rotor_speeds=tuple(_f(draw, 0.0, p.w_max) for _ in range(4)),
     )
 
 
