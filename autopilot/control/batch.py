@@ -125,9 +125,10 @@ BatchSlidingMode = BatchPidLqr = BatchEnergy = BatchController = BatchLaw
 def batch_controller(controllers: Sequence[Controller]) -> BatchLaw:
     """The batched form of N controllers of one law; ValueError when the law has none or they differ."""
     kinds = {type(c) for c in controllers}
-    if not controllers or len(kinds) != 1 or not all(isinstance(c, FormulatedLaw) for c in controllers):
+    laws = [c for c in controllers if isinstance(c, FormulatedLaw)]
+    if not controllers or len(kinds) != 1 or len(laws) != len(controllers):
         raise ValueError(
             f"no batched form for {sorted(k.__name__ for k in kinds)}; batched: laws written as "
             "one kernel (nftsmc, lsmc, pid-lqr, energy)"
         )
-    return BatchLaw(controllers)  # type: ignore[arg-type]
+    return BatchLaw(laws)
