@@ -32,16 +32,16 @@ def wrench_from_rotors(p: Airframe, w: Sequence[float]) -> tuple[float, Vec3]:
     c_T = p.c_T
     f1, f2, f3, f4 = c_T * w1 * w1, c_T * w2 * w2, c_T * w3 * w3, c_T * w4 * w4
     a = p.d * _SQRT_HALF
-    km = p.c_M / p.c_T
+    km = p.c_M / c_T
     return f1 + f2 + f3 + f4, (a * (-f1 + f2 + f3 - f4), a * (-f1 + f2 - f3 + f4), km * (-f1 - f2 + f3 + f4))
 
 
 def rotors_from_wrench(p: Airframe, thrust: float, torque: Vec3) -> Speeds:
     """Rotor speeds (rad/s, PX4 quad-X order, clamped to [0, w_max]) that give a thrust (N) along
     body z and body FLU torques (N m)."""
-    a = p.d * _SQRT_HALF
-    b, c, e = torque[0] / a, torque[1] / a, torque[2] * p.c_T / p.c_M
-    k, w_max = 0.25 / p.c_T, p.w_max
+    a, c_T = p.d * _SQRT_HALF, p.c_T  # each field read once (an Airframe's are Python attributes)
+    b, c, e = torque[0] / a, torque[1] / a, torque[2] * c_T / p.c_M
+    k, w_max = 0.25 / c_T, p.w_max
     f1, f2, f3, f4 = thrust - b - c - e, thrust + b + c - e, thrust + b - c + e, thrust - b + c + e
     # a rotor asked for a negative force stops: sqrt(max(f k, 0)), then at most w_max
     return (
