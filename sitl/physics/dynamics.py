@@ -11,15 +11,14 @@ Dual form (`common.numeric`): `cable_geometry`, `cable_tension`, `accelerations`
 `state_derivative` and the rest run on a state of floats (a list, `Dynamics`) and, through
 `common.numeric.array_form`, on a state of rows over vehicles (`sitl.physics.batch`).
 """
+
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
-from common import frames
 from common.allocation import wrench_from_rotors
-from common.numeric import asin, atan2, clamp, maximum, safe_div, select, sqrt, zeros_like
-from common.numeric import cos as ncos
-from common.numeric import sin as nsin
+from common.frames import euler_rates_from_body_rates, quaternion_from_euler, thrust_direction
+from common.numeric import asin, atan2, clamp, cos, maximum, safe_div, select, sin, sqrt, zeros_like
 from sitl.physics.disturbances import Pulse, Wind
 from sitl.physics.params import PlantParams
 
@@ -66,27 +65,41 @@ def kinetic_energy(p: PlantParams, y: list[float], wp: float, wq: float, wr: flo
     return quad, load, quad + load
 
 
-def euler_z_axis(phi: float, theta: float, psi: float) -> tuple[float, float, float]:
-    """Body z axis in world ENU of Z-Y-X Euler angles (rad)."""
-    cph, sph, cth, sth, cps, sps = ncos(phi), nsin(phi), ncos(theta), nsin(theta), ncos(psi), nsin(psi)
-    return cph * sth * cps + sph * sps, cph * sth * sps - sph * cps, cph * cth
-
-
 def quaternion_z_axis(qw: float, qx: float, qy: float, qz: float) -> tuple[float, float, float]:
     """Body z axis in world ENU of a unit quaternion (w, x, y, z), body to world."""
     return 2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy)
 
 
-def quaternion_rate(qw: float, qx: float, qy: float, qz: float, wp: float, wq: float,
-                    wr: float) -> tuple[float, float, float, float]:
+def quaternion_rate(
+    qw: float, qx: float, qy: float, qz: float, wp: float, wq: float, wr: float
+) -> tuple[float, float, float, float]:
     """Twice the time derivative of a quaternion (w, x, y, z) turning at body FLU rates (p, q, r), 1/s."""
-    return (-qx * wp - qy * wq - qz * wr, qw * wp + qy * wr - qz * wq,
-            qw * wq - qx * wr + qz * wp, qw * wr + qx * wq - qy * wp)
+    return (
+        -qx * wp - qy * wq - qz * wr,
+        qw * wp + qy * wr - qz * wq,
+        qw * wq - qx * wr + qz * wp,
+        qw * wr + qx * wq - qy * wp,
+    )
 
 
-def accelerations(p: PlantParams, y: list[float], u1: float, a0: float, a1: float, a2: float, T: float, nx: float,
-                  ny: float, nz: float, wx: float, wy: float, wz: float, ex: float, ey: float,
-                  ez: float) -> tuple[float, float, float, float, float, float]:
+def accelerations(
+    p: PlantParams,
+    y: list[float],
+    u1: float,
+    a0: float,
+    a1: float,
+    a2: float,
+    T: float,
+    nx: float,
+    ny: float,
+    nz: float,
+    wx: float,
+    wy: float,
+    wz: float,
+    ex: float,
+    ey: float,
+    ez: float,
+) -> tuple[float, float, float, float, float, float]:
     """Accelerations (m/s^2, world ENU) of the quadrotor and the load: thrust u1 (N) along the body z
     axis (a0, a1, a2), cable tension T (N) along n (load to quadrotor), drag in the wind
     (wx, wy, wz) m/s, gravity, and an extra force (ex, ey, ez) N on the load. Without a load,
@@ -102,18 +115,76 @@ def accelerations(p: PlantParams, y: list[float], u1: float, a0: float, a1: floa
     fy = T * ny - (k2 * abs(ly) + k1) * ly + drag(ly, k0, 0.0, 0.0) + ey
     fz = T * nz - (k2 * abs(lz) + k1) * lz + drag(lz, k0, 0.0, 0.0) + ez
     m, has_load = p.m, p.has_load
-    return (ax, ay, az, select(has_load, safe_div(fx, m), ax), select(has_load, safe_div(fy, m), ay),
-            select(has_load, safe_div(fz, m) - p.g, az))
+    return (
+        ax,
+        ay,
+        az,
+        select(has_load, safe_div(fx, m), ax),
+        select(has_load, safe_div(fy, m), ay),
+        select(has_load, safe_div(fz, m) - p.g, az),
+    )
 
 
-def state_derivative(p: PlantParams, euler_model: bool, y: list[float], u1: float, tx: float, ty: float, tz: float,
-                     T: float, nx: float, ny: float, nz: float, wx: float, wy: float, wz: float, ex: float,
-                     ey: float, ez: float, lag: bool, cmd: tuple[float, ...]) -> list[float]:
+def initial_state(
+    euler_model: bool,
+    pos: Vec3,
+    vel: Vec3,
+    euler: Vec3,
+    rates: Vec3,
+    swing: tuple[float, float],
+    swing_rates: tuple[float, float],
+    length: float,
+    cable_rate: float,
+    rotors: Sequence[float],
+) -> list[float]:
+    """The state (layout of this module) of a quadrotor at pos (m), vel (m/s), Z-Y-X Euler angles (rad)
+    and body FLU rates (rad/s), its load on a cable of length (m) and rate (m/s) at swing angles
+    (alpha, beta) rad with rates rad/s, and rotor speeds rad/s."""
+    a, b = swing
+    da, db = swing_rates
+    ca, sa, cb, sb = cos(a), sin(a), cos(b), sin(b)
+    n = (sa * cb, sb, ca * cb)
+    n_a = (ca * cb, 0.0, -sa * cb)  # dn/dalpha
+    n_b = (-sa * sb, cb, -ca * sb)  # dn/dbeta
+    y = [pos[0], pos[1], pos[2], vel[0], vel[1], vel[2]]
+    y += [pos[0] - length * n[0], pos[1] - length * n[1], pos[2] - length * n[2]]
+    y += [vel[i] - cable_rate * n[i] - length * (da * n_a[i] + db * n_b[i]) for i in range(3)]
+    if euler_model:
+        dphi, dtheta, dpsi = euler_rates_from_body_rates(euler, rates)
+        y += [euler[0], euler[1], euler[2], dphi, dtheta, dpsi]
+    else:
+        qw, qx, qy, qz = quaternion_from_euler(euler[0], euler[1], euler[2])
+        y += [qw, qx, qy, qz, rates[0], rates[1], rates[2]]
+    y += [rotors[0], rotors[1], rotors[2], rotors[3]]
+    return y
+
+
+def state_derivative(
+    p: PlantParams,
+    euler_model: bool,
+    y: list[float],
+    u1: float,
+    tx: float,
+    ty: float,
+    tz: float,
+    T: float,
+    nx: float,
+    ny: float,
+    nz: float,
+    wx: float,
+    wy: float,
+    wz: float,
+    ex: float,
+    ey: float,
+    ez: float,
+    lag: bool,
+    cmd: tuple[float, ...],
+) -> list[float]:
     """Full state derivative in the layout of this module: thrust u1 (N), body torques (N m), tension T
     (N) along n, wind (m/s), extra load force (N); lag: rotors follow cmd (rad/s) with tau_motor."""
     r = ATT + (6 if euler_model else 7)
     if euler_model:
-        a0, a1, a2 = euler_z_axis(y[12], y[13], y[14])
+        a0, a1, a2 = thrust_direction(y[12], y[13], y[14])
     else:
         a0, a1, a2 = quaternion_z_axis(y[12], y[13], y[14], y[15])
     ax, ay, az, alx, aly, alz = accelerations(p, y, u1, a0, a1, a2, T, nx, ny, nz, wx, wy, wz, ex, ey, ez)
@@ -121,21 +192,29 @@ def state_derivative(p: PlantParams, euler_model: bool, y: list[float], u1: floa
     out = [y[3], y[4], y[5], ax, ay, az, y[9], y[10], y[11], alx, aly, alz]
     if euler_model:  # paper Eq. 15
         dphi, dtheta, dpsi = y[15], y[16], y[17]
-        out += [dphi, dtheta, dpsi,
-                (tx + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx,
-                (ty + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy,
-                (tz + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz]
+        out += [
+            dphi,
+            dtheta,
+            dpsi,
+            (tx + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx,
+            (ty + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy,
+            (tz + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz,
+        ]
     else:  # rigid body, quaternion, rotor gyroscopic torque
         wp, wq, wr = y[16], y[17], y[18]
         d0, d1, d2, d3 = quaternion_rate(y[12], y[13], y[14], y[15], wp, wq, wr)
-        out += [0.5 * d0, 0.5 * d1, 0.5 * d2, 0.5 * d3,
-                (tx + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx,
-                (ty + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy,
-                (tz + (p.Ixx - p.Iyy) * wp * wq) / p.Izz]
+        out += [
+            0.5 * d0,
+            0.5 * d1,
+            0.5 * d2,
+            0.5 * d3,
+            (tx + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx,
+            (ty + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy,
+            (tz + (p.Ixx - p.Iyy) * wp * wq) / p.Izz,
+        ]
     if lag:
         tau = p.tau_motor
-        out += [(cmd[0] - y[r]) / tau, (cmd[1] - y[r + 1]) / tau, (cmd[2] - y[r + 2]) / tau,
-                (cmd[3] - y[r + 3]) / tau]
+        out += [(cmd[0] - y[r]) / tau, (cmd[1] - y[r + 1]) / tau, (cmd[2] - y[r + 2]) / tau, (cmd[3] - y[r + 3]) / tau]
     else:
         zero = zeros_like(y[0])
         out += [zero, zero, zero, zero]
@@ -164,7 +243,7 @@ class Dynamics:
     def thrust_direction(self, y: list[float]) -> Vec3:
         """Body z axis in world ENU for state y."""
         if self.model == "euler":
-            return frames.thrust_direction(y[12], y[13], y[14])
+            return thrust_direction(y[12], y[13], y[14])
         return quaternion_z_axis(y[12], y[13], y[14], y[15])
 
     @staticmethod
@@ -193,8 +272,27 @@ class Dynamics:
                 if extra is not None:
                     ex, ey, ez = ex + extra[0], ey + extra[1], ez + extra[2]
         cmd = self.rotor_cmd
-        return state_derivative(p, self.euler_model, y, u1, tx, ty, tz, T, nx, ny, nz, wx, wy, wz, ex, ey, ez,
-                                cmd is not None, _ZERO4 if cmd is None else cmd)
+        return state_derivative(
+            p,
+            self.euler_model,
+            y,
+            u1,
+            tx,
+            ty,
+            tz,
+            T,
+            nx,
+            ny,
+            nz,
+            wx,
+            wy,
+            wz,
+            ex,
+            ey,
+            ez,
+            cmd is not None,
+            _ZERO4 if cmd is None else cmd,
+        )
 
 
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)
