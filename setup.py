@@ -4,6 +4,7 @@ QSPSE_PURE=1 at install time skips the compilation; the package then runs as pla
 Each package lists its compiled modules in `<package>/_compiled.py`, gathered by
 common/build.py's `compiled_modules()` (one place, also read at run time).
 """
+
 import os
 import runpy
 

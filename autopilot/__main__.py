@@ -3,10 +3,12 @@
 Simulator: to 127.0.0.1:(4560 + i) from an ephemeral port. Ground station: local port
 18570 + i, to 14550. API / offboard: local port 14580 + i, to 14540 + i. Each link locks onto
 the first address that talks to it (re-targeted after --partner-timeout s of its silence), also
-streams to other ground stations that talk to it, and answers each asker. The simulator link hears the simulator's address only. System id 1 + i,
-component 1. With a signing key (--key, or one provisioned by SETUP_SIGNING into
-<data dir>/signing/instance-<i>.key) the GCS and API links sign and drop unsigned commands.
+streams to other ground stations that talk to it, and answers each asker. The simulator link
+hears the simulator's address only. System id 1 + i, component 1. With a signing key (--key,
+or one provisioned by SETUP_SIGNING into <data dir>/signing/instance-<i>.key) the GCS and API
+links sign and drop unsigned commands.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -23,17 +25,17 @@ from pathlib import Path
 
 from autopilot.app import COMPONENT, Autopilot, AutopilotConfig
 from autopilot.control import CONTROLLER_NAMES
+from autopilot.param_binding import controller_value
+from autopilot.tlog_file import RotatingFile
+from common.airframe import Airframe, Payload, VehicleModel
+from common.build import build_name
+from common.cpu import pin_to_cpu
 from common.link.channel import MavChannel
 from common.link.signing import SigningSetup, load_key
 from common.link.sim_link import SIM_LINK_MESSAGES
 from common.link.tlog import TlogWriter
 from common.link.transport import PARTNER_TIMEOUT_S, UdpTransport
-from autopilot.param_binding import controller_value
-from autopilot.tlog_file import RotatingFile
-from common.build import build_name
-from common.cpu import pin_to_cpu
 from common.ports import API_LOCAL_BASE, API_REMOTE_BASE, GCS_LOCAL_BASE, GCS_REMOTE, SIM_BASE
-from common.airframe import Airframe, Payload, VehicleModel
 
 TICK_S = 0.02  #: wall seconds between Autopilot.tick calls (heartbeats when idle, parameter/mission streams)
 TLOG_FLUSH_S = 0.02  #: wall seconds between tlog flushes: a killed autopilot loses at most this much of its log
@@ -50,45 +52,105 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     d, af, pl = AutopilotConfig(), Airframe(), Payload()
     p.add_argument("--instance", "-i", type=int, default=0, help="instance i: ports + i, system id 1 + i (default 0)")
     p.add_argument("--host", default="127.0.0.1", help="address of the simulator (default 127.0.0.1)")
-    p.add_argument("--bind", default=None, metavar="ADDR",
-                   help="local address of the GCS and API links (default 127.0.0.1, or 0.0.0.0 when --gcs-remote "
-                        "or --api-remote is another machine)")
-    p.add_argument("--gcs-remote", type=_address, default=None, metavar="HOST:PORT",
-                   help=f"where the GCS stream goes until someone talks (default 127.0.0.1:{GCS_REMOTE})")
-    p.add_argument("--api-remote", type=_address, default=None, metavar="HOST:PORT",
-                   help=f"where the API stream goes until someone talks (default 127.0.0.1:{API_REMOTE_BASE} + i)")
-    p.add_argument("--partner-timeout", type=float, default=PARTNER_TIMEOUT_S, metavar="S",
-                   help="GCS and API links: another address may take the stream over once the partner has been "
-                        f"silent this many wall seconds (default {PARTNER_TIMEOUT_S:g}; inf: never, as PX4)")
-    p.add_argument("--key", default=None, metavar="FILE",
-                   help="MAVLink 2 signing key of the GCS and API links (32 bytes or 64 hex digits; default "
-                        "<data dir>/signing/instance-<i>.key when it exists, where SETUP_SIGNING saves one)")
-    p.add_argument("--sim-key", default=None, metavar="FILE",
-                   help="signing key of the simulator link (the simulator's --key; default: unsigned)")
-    p.add_argument("--controller", choices=CONTROLLER_NAMES, default=None,
-                   help="control law, sets parameter QSP_CTRL (default: the parameter's value, nftsmc)")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="set a parameter at boot (repeatable), e.g. MIS_TAKEOFF_ALT=2 or a controller gain")
-    p.add_argument("--mission-file", default=None, metavar="JSON",
-                   help="load the mission from and save uploads to this file "
-                        "(default: <data dir>/missions/instance-<i>.json)")
-    p.add_argument("--param-file", default=None, metavar="JSON",
-                   help="load parameters from and save changes to this file "
-                        "(default: <data dir>/params/instance-<i>.json)")
+    p.add_argument(
+        "--bind",
+        default=None,
+        metavar="ADDR",
+        help="local address of the GCS and API links (default 127.0.0.1, or 0.0.0.0 when --gcs-remote "
+        "or --api-remote is another machine)",
+    )
+    p.add_argument(
+        "--gcs-remote",
+        type=_address,
+        default=None,
+        metavar="HOST:PORT",
+        help=f"where the GCS stream goes until someone talks (default 127.0.0.1:{GCS_REMOTE})",
+    )
+    p.add_argument(
+        "--api-remote",
+        type=_address,
+        default=None,
+        metavar="HOST:PORT",
+        help=f"where the API stream goes until someone talks (default 127.0.0.1:{API_REMOTE_BASE} + i)",
+    )
+    p.add_argument(
+        "--partner-timeout",
+        type=float,
+        default=PARTNER_TIMEOUT_S,
+        metavar="S",
+        help="GCS and API links: another address may take the stream over once the partner has been "
+        f"silent this many wall seconds (default {PARTNER_TIMEOUT_S:g}; inf: never, as PX4)",
+    )
+    p.add_argument(
+        "--key",
+        default=None,
+        metavar="FILE",
+        help="MAVLink 2 signing key of the GCS and API links (32 bytes or 64 hex digits; default "
+        "<data dir>/signing/instance-<i>.key when it exists, where SETUP_SIGNING saves one)",
+    )
+    p.add_argument(
+        "--sim-key",
+        default=None,
+        metavar="FILE",
+        help="signing key of the simulator link (the simulator's --key; default: unsigned)",
+    )
+    p.add_argument(
+        "--controller",
+        choices=CONTROLLER_NAMES,
+        default=None,
+        help="control law, sets parameter QSP_CTRL (default: the parameter's value, nftsmc)",
+    )
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set a parameter at boot (repeatable), e.g. MIS_TAKEOFF_ALT=2 or a controller gain",
+    )
+    p.add_argument(
+        "--mission-file",
+        default=None,
+        metavar="JSON",
+        help="load the mission from and save uploads to this file (default: <data dir>/missions/instance-<i>.json)",
+    )
+    p.add_argument(
+        "--param-file",
+        default=None,
+        metavar="JSON",
+        help="load parameters from and save changes to this file (default: <data dir>/params/instance-<i>.json)",
+    )
     v = p.add_argument_group("vehicle as the user configures it (the load mass is unknown to nftsmc)")
     v.add_argument("--mass", type=float, default=af.M, help=f"quadrotor mass M, kg (default {af.M})")
     v.add_argument("--cable-l0", type=float, default=pl.L0, help=f"nominal cable length L0, m (default {pl.L0})")
     v.add_argument("--cable-k", type=float, default=pl.k, help=f"nominal cable stiffness k, N/m (default {pl.k})")
-    v.add_argument("--load-mass", type=float, default=pl.m,
-                   help=f"load mass, kg, for the laws that are given it (pid-lqr, energy; default {pl.m})")
-    p.add_argument("--idle", type=float, default=d.idle, help=f"armed idle rotor speed, fraction of w_max (default {d.idle})")
-    p.add_argument("--armed", action="store_true",
-                   help="boot armed, holding the first frame's position (for airborne scenarios such as case1)")
-    p.add_argument("--tlog", default=None, metavar="FILE",
-                   help="write every MAVLink packet of every link to FILE (default: <data dir>/logs/"
-                        "autopilot-<i>-<UTC time>.tlog; the data dir is $QSPSE_DATA_DIR or ~/.local/share/qspse)")
-    p.add_argument("--cpu", type=int, default=None, metavar="N",
-                   help="run on CPU core N only; lockstep is fastest with the simulator on the same core")
+    v.add_argument(
+        "--load-mass",
+        type=float,
+        default=pl.m,
+        help=f"load mass, kg, for the laws that are given it (pid-lqr, energy; default {pl.m})",
+    )
+    p.add_argument(
+        "--idle", type=float, default=d.idle, help=f"armed idle rotor speed, fraction of w_max (default {d.idle})"
+    )
+    p.add_argument(
+        "--armed",
+        action="store_true",
+        help="boot armed, holding the first frame's position (for airborne scenarios such as case1)",
+    )
+    p.add_argument(
+        "--tlog",
+        default=None,
+        metavar="FILE",
+        help="write every MAVLink packet of every link to FILE (default: <data dir>/logs/"
+        "autopilot-<i>-<UTC time>.tlog; the data dir is $QSPSE_DATA_DIR or ~/.local/share/qspse)",
+    )
+    p.add_argument(
+        "--cpu",
+        type=int,
+        default=None,
+        metavar="N",
+        help="run on CPU core N only; lockstep is fastest with the simulator on the same core",
+    )
     p.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
 
 
@@ -135,20 +197,27 @@ def build(args: argparse.Namespace) -> tuple[Autopilot, list[tuple[MavChannel, b
     for path in (param_file, tlog_path):
         path.parent.mkdir(parents=True, exist_ok=True)
     cfg = AutopilotConfig(
-        instance=i, model=VehicleModel(Airframe(M=args.mass), Payload(m=args.load_mass, L0=args.cable_l0, k=args.cable_k)),
-        params=_params(args.param, args.controller), param_file=str(param_file), mission_file=str(mission_file),
-        idle=args.idle, start_armed=args.armed)
+        instance=i,
+        model=VehicleModel(Airframe(M=args.mass), Payload(m=args.load_mass, L0=args.cable_l0, k=args.cable_k)),
+        params=_params(args.param, args.controller),
+        param_file=str(param_file),
+        mission_file=str(mission_file),
+        idle=args.idle,
+        start_armed=args.armed,
+    )
     tlog_file = RotatingFile(tlog_path, buffering=TLOG_BUFFER)  # capped by QSP_TLOG_MAX_MB, set below
     tlog = TlogWriter(tlog_file, flush_each=False)  # type: ignore[arg-type]  # a file as far as it writes; run() flushes
-    logging.getLogger("autopilot").info("tlog %s, parameters saved to %s, the mission to %s", tlog_path, param_file,
-                                        mission_file)
+    logging.getLogger("autopilot").info(
+        "tlog %s, parameters saved to %s, the mission to %s", tlog_path, param_file, mission_file
+    )
     sysid = cfg.sysid
     sim_local = link_bind((args.host, 0))
     sim_address = (socket.gethostbyname(args.host), SIM_BASE + i)  # only the simulator is heard on its link
     unlimited = math.inf  # the simulator link: one partner, no stream budget (every frame answered)
     sim_transport = UdpTransport((sim_local, 0), sim_address, unlimited, unlimited, unlimited, fixed_peer=True)
-    sim = MavChannel("sim", sim_transport, sysid, COMPONENT, tlog,
-                     robust=False, fast=SIM_LINK_MESSAGES)  # our own simulator: whole datagrams, parsed fast
+    sim = MavChannel(
+        "sim", sim_transport, sysid, COMPONENT, tlog, robust=False, fast=SIM_LINK_MESSAGES
+    )  # our own simulator: whole datagrams, parsed fast
     gcs_remote = args.gcs_remote or ("127.0.0.1", GCS_REMOTE)
     api_remote = args.api_remote or ("127.0.0.1", API_REMOTE_BASE + i)
     bind = args.bind or link_bind(gcs_remote, api_remote)
@@ -225,24 +294,33 @@ def run(ap: Autopilot, channels: list[tuple[MavChannel, bool]]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Parse options, open the links and serve until SIGINT/SIGTERM."""
-    parser = argparse.ArgumentParser(prog="python -m autopilot", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m autopilot", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     add_arguments(parser)
     args = parser.parse_args(argv)
-    logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
-                        format=f"autopilot[{args.instance}] %(levelname)s %(message)s")
+    logging.basicConfig(
+        level=args.log_level.upper(), stream=sys.stderr, format=f"autopilot[{args.instance}] %(levelname)s %(message)s"
+    )
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     if args.cpu is not None:
         pin_to_cpu(args.cpu)
     try:
         ap, channels = build(args)
     except OSError as e:
-        raise SystemExit(f"python -m autopilot: cannot open the links ({e}); "
-                         f"is another autopilot running as instance {args.instance}?") from None
+        raise SystemExit(
+            f"python -m autopilot: cannot open the links ({e}); "
+            f"is another autopilot running as instance {args.instance}?"
+        ) from None
     logging.getLogger("autopilot").info(
         "system %d: simulator 127.0.0.1:%d, GCS %d, API %d, controller %s (%s)",
-        ap.cfg.sysid, SIM_BASE + args.instance, GCS_LOCAL_BASE + args.instance,
-        API_LOCAL_BASE + args.instance, ap.controller.name, build_name())
+        ap.cfg.sysid,
+        SIM_BASE + args.instance,
+        GCS_LOCAL_BASE + args.instance,
+        API_LOCAL_BASE + args.instance,
+        ap.controller.name,
+        build_name(),
+    )
     try:
         run(ap, channels)
     except KeyboardInterrupt:

@@ -4,6 +4,7 @@ HIL_ACTUATOR_CONTROLS, plus the ground-station links (commands, offboard, teleme
 No sockets or clocks of its own: the process shell hands in datagrams with the wall time, and
 the autopilot's clock is the simulated time of the frames.
 """
+
 from __future__ import annotations
 
 import logging
@@ -12,29 +13,29 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from autopilot import home as home_params
+from autopilot import telemetry_messages as tm
 from autopilot.commander import PARAMS as COMMANDER_PARAMS
 from autopilot.commander import Commander, CommanderConfig, Motors, Result, Severity, VehicleState
 from autopilot.commander.failsafe import GEOFENCE_PARAMS, FailsafeAction, fence_from_params
 from autopilot.commander.prearm import SIM_TIMEOUT_S
 from autopilot.commands import Clocks, CommandHandler, command_ack
-from autopilot.ftp import FtpHandler
 from autopilot.control import Controller, Measurement, Reference, gain_defaults, make_controller
-from common.link.channel import MavChannel, mavlink
+from autopilot.ftp import FtpHandler
 from autopilot.mission import MissionExecutor, MissionServer
-from common.link.statustext import statustext
 from autopilot.mission.store import load_mission, save_mission
-from autopilot.offboard import setpoint_from_local_ned
 from autopilot.navigator import mission as mission_params
 from autopilot.navigator.mission import MissionConfig
+from autopilot.offboard import setpoint_from_local_ned
 from autopilot.param_binding import controller_gains, controller_name, register_gains
 from autopilot.param_source import names, typed_value
 from autopilot.params import ParamServer, ParamStore
-from common.modes import Mode
-from common.link.sim_link import FrameAssembler, actuator_packet
 from autopilot.telemetry import TelemetryScheduler
-from autopilot import telemetry_messages as tm
 from common import allocation
 from common.airframe import VehicleModel
+from common.link.channel import MavChannel, mavlink
+from common.link.sim_link import FrameAssembler, actuator_packet
+from common.link.statustext import statustext
+from common.modes import Mode
 
 log = logging.getLogger("autopilot")
 _COMMANDER = names(COMMANDER_PARAMS)  #: a change rebuilds the commander's configuration
@@ -56,9 +57,13 @@ MAX_ANGLE = 4.0 * math.pi  #: ... |attitude or swing angle| (rad); beyond any of
 
 def sensor_fault(meas: Measurement) -> str | None:
     """Why a simulator frame's values can't be flown on (not finite, out of range), or None."""
-    for what, values, limit in (("position", meas.pos, MAX_POSITION_M), ("velocity", meas.vel, MAX_SPEED),
-                                ("attitude", meas.euler, MAX_ANGLE), ("body rate", meas.rates, MAX_RATE),
-                                ("swing", meas.swing or (0.0, 0.0), MAX_ANGLE)):
+    for what, values, limit in (
+        ("position", meas.pos, MAX_POSITION_M),
+        ("velocity", meas.vel, MAX_SPEED),
+        ("attitude", meas.euler, MAX_ANGLE),
+        ("body rate", meas.rates, MAX_RATE),
+        ("swing", meas.swing or (0.0, 0.0), MAX_ANGLE),
+    ):
         for v in values:
             if not (math.isfinite(v) and abs(v) <= limit):
                 return f"{what} {v:g} not finite or beyond {limit:g}"
@@ -71,7 +76,7 @@ def packable(ch: MavChannel, msgs: list) -> list:
     for m in msgs:
         try:
             m.pack(ch.mav, force_mavlink1=False)
-        except Exception as e:  # noqa: BLE001 - struct.error, OverflowError, ValueError: a field out of its wire type
+        except Exception as e:
             log.warning("reply %s dropped: %s: %s", m.get_type(), type(e).__name__, e)
             continue
         out.append(m)
@@ -101,7 +106,7 @@ class OffboardHandler:
 
     msg_types: tuple[str, ...] = ("SET_POSITION_TARGET_LOCAL_NED",)
 
-    def __init__(self, ap: "Autopilot") -> None:
+    def __init__(self, ap: Autopilot) -> None:
         self.ap = ap
         self._said: dict[str, float] = {}
 
@@ -136,7 +141,7 @@ class GcsHeartbeatHandler:
 
     msg_types: tuple[str, ...] = ("HEARTBEAT",)
 
-    def __init__(self, ap: "Autopilot") -> None:
+    def __init__(self, ap: Autopilot) -> None:
         self.ap = ap
 
     def handle(self, msg, now: float) -> list:
@@ -169,8 +174,9 @@ MISSION_TYPES = tuple(MissionServer._HANDLERS)  # the message types the mission 
 class Autopilot:
     """One vehicle's flight stack over one simulator channel and any number of GCS channels."""
 
-    def __init__(self, cfg: AutopilotConfig, sim: MavChannel, gcs: list[MavChannel],
-                 controller: Controller | None = None) -> None:
+    def __init__(
+        self, cfg: AutopilotConfig, sim: MavChannel, gcs: list[MavChannel], controller: Controller | None = None
+    ) -> None:
         self.cfg = cfg
         self.sim = sim
         self.clocks = Clocks()
@@ -229,15 +235,26 @@ class Autopilot:
         offboard, heartbeat, ftp = OffboardHandler(self), GcsHeartbeatHandler(self), FtpHandler(cfg.sysid)
         for ch in gcs:
             sched = TelemetryScheduler(tm.DEFAULT_RATES)
-            ch.router.add(CommandHandler(self.commander, sched, lambda: self.origin, self.clocks, cfg.sysid,
-                                         COMPONENT, self.build, self.mission_server))
+            ch.router.add(
+                CommandHandler(
+                    self.commander,
+                    sched,
+                    lambda: self.origin,
+                    self.clocks,
+                    cfg.sysid,
+                    COMPONENT,
+                    self.build,
+                    self.mission_server,
+                )
+            )
             ch.router.add(offboard)
             ch.router.add(heartbeat)
             ch.router.add(ftp)
             ps = ParamServer(self.params, cfg.sysid, COMPONENT)
             ch.router.add(_WallClocked(ps, PARAM_TYPES, self.clocks, asker=lambda ch=ch: ch.sender))
-            ch.router.add(_WallClocked(self.mission_server, MISSION_TYPES, self.clocks,
-                                       lambda ch=ch: self._use_mission_link(ch)))
+            ch.router.add(
+                _WallClocked(self.mission_server, MISSION_TYPES, self.clocks, lambda ch=ch: self._use_mission_link(ch))
+            )
             self.param_servers.append((ch, ps))
             self.links.append((ch, sched))
         if cfg.start_armed:
@@ -250,7 +267,7 @@ class Autopilot:
         self.clocks.wall = wall
         try:
             measurements = self.assembler.measurements(self.sim.parse(data))
-        except Exception as e:  # noqa: BLE001 - a value the frame conversion can't take (inf, NaN): a sensor fault
+        except Exception as e:
             self.assembler = FrameAssembler()
             self._frame_fault(f"undecodable frame ({type(e).__name__}: {e})", wall)
             return
@@ -344,10 +361,13 @@ class Autopilot:
         try:
             law = make_controller(name, self.cfg.model, controller_gains(self.params, name))
             hover = (0.0, 0.0, 2.0)
-            c = law.update(Measurement(0.0, hover, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0)),
-                           Reference(hover), 0.001)
+            c = law.update(
+                Measurement(0.0, hover, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0)),
+                Reference(hover),
+                0.001,
+            )
             law.reset()
-        except Exception as e:  # noqa: BLE001
+        except Exception as e:
             raise ValueError(f"{type(e).__name__}: {e}") from None
         if not all(math.isfinite(v) for v in (c.thrust, *c.torque)):
             raise ValueError("its output is not finite")
@@ -365,13 +385,16 @@ class Autopilot:
             d = self.params.definition(name)
             if name in defaults and value != typed_value(d, d.default):
                 self.params.set(name, d.default)
-                self.commander.say(Severity.WARNING, f"Parameter {name} = {value:g} refused: the control law fails "
-                                                     f"with its gains ({why}); default used")
+                self.commander.say(
+                    Severity.WARNING,
+                    f"Parameter {name} = {value:g} refused: the control law fails with its gains ({why}); default used",
+                )
         try:
             return self._make_controller()
         except ValueError as e:
-            self.commander.say(Severity.CRITICAL, f"Control law {controller_name(self.params)} fails ({e}): "
-                               f"the default law flies")
+            self.commander.say(
+                Severity.CRITICAL, f"Control law {controller_name(self.params)} fails ({e}): the default law flies"
+            )
             self.params.set("QSP_CTRL", self.params.definition("QSP_CTRL").default)
             return self._make_controller()
 
@@ -385,7 +408,10 @@ class Autopilot:
             self.mission_server.home = self.commander.mission_origin = self.origin
         elif name in _MISSION:
             mc = MissionConfig.from_params(p)
-            self.mission.acceptance_radius, self.mission.altitude_acceptance = mc.acceptance_radius, mc.altitude_acceptance
+            self.mission.acceptance_radius, self.mission.altitude_acceptance = (
+                mc.acceptance_radius,
+                mc.altitude_acceptance,
+            )
         if name in _GEOFENCE:
             self.mission_server.fence = fence_from_params(p)
         elif not self._injected_controller and (name == "QSP_CTRL" or name in gain_defaults(controller_name(p))):
@@ -393,8 +419,9 @@ class Autopilot:
                 self._candidate = self._make_controller()
             except ValueError as e:  # refused: the value that worked is stored again (and answered)
                 good = self._good_law.get(name, p.definition(name).default)
-                self.commander.reject(Result.DENIED, f"Refused: {name} = {value:g}: the control law fails with it "
-                                                     f"({e}); kept {good:g}")
+                self.commander.reject(
+                    Result.DENIED, f"Refused: {name} = {value:g}: the control law fails with it ({e}); kept {good:g}"
+                )
                 p.set(name, good)
                 return
             self._controller_stale = True
@@ -541,7 +568,7 @@ class Autopilot:
         """Rotor commands (fractions of w_max) from the law, or None when its output is not finite (or it fails)."""
         try:
             c = self.controller.update(meas, ref, self._period)
-        except Exception as e:  # noqa: BLE001 - a law that raises is a law without output
+        except Exception as e:
             log.warning("control law: %s: %s", type(e).__name__, e)
             return None
         tx, ty, tz = c.torque

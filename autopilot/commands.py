@@ -1,16 +1,17 @@
 """COMMAND_LONG / COMMAND_INT handling: decode, run on the commander, answer COMMAND_ACK (one per link)."""
+
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from autopilot.commander.commander import Commander
 from autopilot.status import Result
+from autopilot.telemetry import TelemetryScheduler
 from common.geo import Home, global_to_local
 from common.link.channel import mavlink as M
 from common.modes import Mode, mode_from_px4
-from autopilot.telemetry import TelemetryScheduler
 
 FORCE_MAGIC = 21196  #: ARM_DISARM param2 that forces arming/disarming
 INT32_MAX = 2**31 - 1  #: COMMAND_INT x/y value meaning "not given"
@@ -49,8 +50,9 @@ class Cmd:
 def cmd_from_message(msg) -> Cmd:
     """Normalise a COMMAND_LONG or COMMAND_INT message."""
     if msg.get_type() == "COMMAND_LONG":
-        return Cmd(msg.command, msg.param1, msg.param2, msg.param3, msg.param4,
-                   msg.param5, msg.param6, msg.param7, None)
+        return Cmd(
+            msg.command, msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7, None
+        )
     local = msg.frame in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED)
     scale = 1e-4 if local else 1e-7
 
@@ -77,9 +79,17 @@ class CommandHandler:
 
     msg_types: tuple[str, ...] = ("COMMAND_LONG", "COMMAND_INT")
 
-    def __init__(self, commander: Commander, scheduler: TelemetryScheduler, origin: Callable[[], Home],
-                 clocks: Clocks, sysid: int, compid: int,
-                 message_builder: Callable[[int], list] | None = None, mission_server=None) -> None:
+    def __init__(
+        self,
+        commander: Commander,
+        scheduler: TelemetryScheduler,
+        origin: Callable[[], Home],
+        clocks: Clocks,
+        sysid: int,
+        compid: int,
+        message_builder: Callable[[int], list] | None = None,
+        mission_server=None,
+    ) -> None:
         """origin() -> the local frame's global origin; message_builder(msg_id) -> messages for
         REQUEST_MESSAGE ([] = can't); mission_server: an autopilot.mission.MissionServer, if wired."""
         self.cmd, self.sched, self._origin, self.clocks = commander, scheduler, origin, clocks
@@ -152,13 +162,16 @@ class CommandHandler:
 
     def _reposition(self, c: Cmd) -> tuple[Result, list]:
         if math.isnan(c.x) != math.isnan(c.y):
-            return self.cmd.reject(Result.DENIED, "Reposition denied: give both horizontal coordinates or neither")[0], []
+            return self.cmd.reject(Result.DENIED, "Reposition denied: give both horizontal coordinates or neither")[
+                0
+            ], []
         if math.isinf(c.x) or math.isinf(c.y) or math.isinf(c.z):
             return self.cmd.reject(Result.DENIED, "Reposition denied: a coordinate is infinite")[0], []
         local = c.frame in (M.MAV_FRAME_LOCAL_NED, M.MAV_FRAME_LOCAL_OFFSET_NED)
         if not local and not math.isnan(c.x) and not (-90.0 <= c.x <= 90.0 and -180.0 <= c.y <= 180.0):
-            return self.cmd.reject(Result.DENIED,
-                                   f"Reposition denied: latitude {c.x:g} / longitude {c.y:g} out of range")[0], []
+            return self.cmd.reject(
+                Result.DENIED, f"Reposition denied: latitude {c.x:g} / longitude {c.y:g} out of range"
+            )[0], []
         if local:
             east, north = c.y, c.x
         elif math.isfinite(c.x) and math.isfinite(c.y):
@@ -196,7 +209,9 @@ class CommandHandler:
     def _set_interval(self, c: Cmd) -> tuple[Result, list]:
         msg_id = whole_number(c.p1, 0, MSG_ID_MAX)
         if msg_id is None or not (math.isfinite(c.p2) and -1.0 <= c.p2 <= INT32_MAX):
-            return self.cmd.reject(Result.DENIED, f"Set interval: message {c.p1:g}, interval {c.p2:g} us invalid")[0], []
+            return self.cmd.reject(Result.DENIED, f"Set interval: message {c.p1:g}, interval {c.p2:g} us invalid")[
+                0
+            ], []
         interval = max(c.p2, MIN_INTERVAL_US) if c.p2 > 0 else c.p2
         if self.sched.set_interval(msg_id, interval, self.clocks.now):
             return Result.ACCEPTED, []

@@ -1,11 +1,12 @@
 """Offboard setpoints: SET_POSITION_TARGET_LOCAL_NED fields under type_mask -> an ENU Setpoint."""
+
 from __future__ import annotations
 
 import math
 
 from autopilot.status import Setpoint
-from common.link.channel import mavlink
 from common import frames
+from common.link.channel import mavlink
 
 IGNORE_POS = 0b111  #: POSITION_TARGET_TYPEMASK_X/Y/Z_IGNORE
 IGNORE_VEL = 0b111 << 3

@@ -5,6 +5,7 @@ Rotation happens between writes, and each write is whole records (`common.link.t
 every file starts and ends on a record boundary; a killed process leaves its file readable to its last
 whole record (the buffered writer hands whole buffers to the operating system).
 """
+
 from __future__ import annotations
 
 import os
@@ -15,8 +16,14 @@ from common.param_def import ParamDef, real_param
 
 DEFAULT_MAX_MB = 256.0  #: MB per file by default: about 15 min of a lockstep run at full speed, hours in real time
 PARAMS: tuple[ParamDef, ...] = (
-    real_param("QSP_TLOG_MAX_MB", DEFAULT_MAX_MB, 0.0, 100000.0, "MB",
-               "Telemetry log size cap: past it the log rotates (one old file kept as <name>.1); 0: no cap"),
+    real_param(
+        "QSP_TLOG_MAX_MB",
+        DEFAULT_MAX_MB,
+        0.0,
+        100000.0,
+        "MB",
+        "Telemetry log size cap: past it the log rotates (one old file kept as <name>.1); 0: no cap",
+    ),
 )
 
 
@@ -28,7 +35,7 @@ class RotatingFile:
         self.max_bytes = max_bytes
         self.rotations = 0  #: files rotated so far
         self._buffering = buffering
-        self._file: BinaryIO = open(self.path, "wb", buffering=buffering)  # noqa: SIM115 - owned, closed by close()
+        self._file: BinaryIO = open(self.path, "wb", buffering=buffering)
         self._size = 0
 
     def write(self, data: bytes) -> int:
@@ -42,7 +49,7 @@ class RotatingFile:
     def _rotate(self) -> None:
         self._file.close()
         os.replace(self.path, self.path.with_name(self.path.name + ".1"))
-        self._file = open(self.path, "wb", buffering=self._buffering)  # noqa: SIM115 - as above
+        self._file = open(self.path, "wb", buffering=self._buffering)
         self._size = 0
         self.rotations += 1
 

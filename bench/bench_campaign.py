@@ -5,6 +5,7 @@ machine hits every engine alike; prints each time and its ratio to the same roun
     python bench/bench_campaign.py                       # 400 flights of 5 s, 2 rounds
     python bench/bench_campaign.py --runs 10000 --duration 15 --rounds 1 --engines pool
 """
+
 from __future__ import annotations
 
 import argparse
@@ -68,8 +69,12 @@ def time_local_cluster(c: Campaign, jobs: dict, workers: int, tag: str, others: 
     from distributed import Client, LocalCluster
 
     t0 = time.perf_counter()
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                      env=NUMPY_ENV) as lc, Client(lc) as client:
+    with (
+        LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, env=NUMPY_ENV
+        ) as lc,
+        Client(lc) as client,
+    ):
         rows = sum(len(r) for _, r in fly_on_cluster(client, c, jobs, tag))
         cpu = _cpu_s([p.pid for p in psutil.Process().children(recursive=True) if p.pid not in others])
     assert rows == c.runs
@@ -89,8 +94,10 @@ def main() -> None:
     jobs = dict(enumerate(plan(c, args.batch)))
     engines = args.engines.split(",")
     steps = args.runs * round(args.duration / c.base().dt)
-    print(f"{args.runs} flights of {args.duration:g} s at 1 kHz in {len(jobs)} batches; {os.cpu_count()} cores; "
-          f"load average {os.getloadavg()[0]:.1f}")
+    print(
+        f"{args.runs} flights of {args.duration:g} s at 1 kHz in {len(jobs)} batches; {os.cpu_count()} cores; "
+        f"load average {os.getloadavg()[0]:.1f}"
+    )
     clusters = {}
     try:
         for name in engines:
@@ -110,9 +117,11 @@ def main() -> None:
                 wall, cpu = times[name]
                 ref = times.get("pool")
                 ratio = f"  wall {wall / ref[0]:.2f} x pool, cpu {cpu / ref[1]:.2f} x pool" if ref else ""
-                print(f"round {r}: {name:12s} wall {wall:7.1f} s, workers' cpu {cpu:7.1f} s, "
-                      f"{steps / cpu:9,.0f} vehicle-steps per cpu-s{ratio}  (load {os.getloadavg()[0]:.1f})",
-                      flush=True)
+                print(
+                    f"round {r}: {name:12s} wall {wall:7.1f} s, workers' cpu {cpu:7.1f} s, "
+                    f"{steps / cpu:9,.0f} vehicle-steps per cpu-s{ratio}  (load {os.getloadavg()[0]:.1f})",
+                    flush=True,
+                )
     finally:
         for cl in clusters.values():
             cl.stop()

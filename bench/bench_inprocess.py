@@ -78,7 +78,7 @@ def rotorpy_rate(seconds: float) -> tuple[float | None, str]:
 
 
 def batch_rate(n: int, seconds: float) -> float:
-    """Vehicle-steps/s of fly_batch (qspse.simulate.run_batch and the figures) with n vehicles of case 1 in this process."""
+    """Vehicle-steps/s of fly_batch (run_batch and the figures) with n vehicles of case 1 in this process."""
     c = Campaign(runs=n, duration=seconds)
     t0 = time.perf_counter()
     fly_batch(c.base(), draws(c))

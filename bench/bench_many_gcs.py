@@ -10,6 +10,7 @@ lists complete / lists asked, per station and in all, and the slowest list.
 One JSON line on stdout: {"stations": N, "lists_complete": C, "lists_asked": A, "failures": [...],
 "slowest_s": S, "per_station": [...]}.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,8 +32,9 @@ def station(port: int, duration: float, system: int) -> dict:
 
     from gcs.param_client import ParamClient, ParamError
 
-    conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=system, source_component=190,
-                                      dialect="common")
+    conn = mavutil.mavlink_connection(
+        f"udpout:127.0.0.1:{port}", source_system=system, source_component=190, dialect="common"
+    )
     conn.mav.heartbeat_send(6, 8, 0, 0, 4)  # MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, ..., MAV_STATE_ACTIVE
     heartbeat = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=30.0)
     if heartbeat is None:
@@ -60,26 +62,51 @@ def station(port: int, duration: float, system: int) -> dict:
 
 def run_stations(port: int, stations: int, duration: float, budget: float) -> dict:
     """Start the stations as processes at once; their figures summed (a station past budget wall s is a failure)."""
-    env = {**os.environ, "PYTHONUNBUFFERED": "1",
-           "PYTHONPATH": os.pathsep.join(filter(None, (str(ROOT), os.environ.get("PYTHONPATH"))))}
-    procs = [subprocess.Popen([sys.executable, __file__, "--station", str(port), "--duration", str(duration),
-                               "--system", str(200 + k)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                              text=True, env=env) for k in range(stations)]
+    env = {
+        **os.environ,
+        "PYTHONUNBUFFERED": "1",
+        "PYTHONPATH": os.pathsep.join(filter(None, (str(ROOT), os.environ.get("PYTHONPATH")))),
+    }
+    procs = [
+        subprocess.Popen(
+            [sys.executable, __file__, "--station", str(port), "--duration", str(duration), "--system", str(200 + k)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
+        for k in range(stations)
+    ]
     per: list[dict] = []
     end = time.monotonic() + budget
     for proc in procs:
         try:
             out, err = proc.communicate(timeout=max(end - time.monotonic(), 1.0))
-            per.append(json.loads(out.strip().splitlines()[-1]) if proc.returncode == 0 else
-                       {"complete": 0, "asked": 1, "failures": [err[-500:]], "slowest_s": 0.0, "params": 0})
+            per.append(
+                json.loads(out.strip().splitlines()[-1])
+                if proc.returncode == 0
+                else {"complete": 0, "asked": 1, "failures": [err[-500:]], "slowest_s": 0.0, "params": 0}
+            )
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.communicate()
-            per.append({"complete": 0, "asked": 1, "failures": ["station still running after the budget"],
-                        "slowest_s": 0.0, "params": 0})
-    return {"stations": stations, "lists_complete": sum(p["complete"] for p in per),
-            "lists_asked": sum(p["asked"] for p in per), "failures": [f for p in per for f in p["failures"]],
-            "slowest_s": max((p["slowest_s"] for p in per), default=0.0), "per_station": per}
+            per.append(
+                {
+                    "complete": 0,
+                    "asked": 1,
+                    "failures": ["station still running after the budget"],
+                    "slowest_s": 0.0,
+                    "params": 0,
+                }
+            )
+    return {
+        "stations": stations,
+        "lists_complete": sum(p["complete"] for p in per),
+        "lists_asked": sum(p["asked"] for p in per),
+        "failures": [f for p in per for f in p["failures"]],
+        "slowest_s": max((p["slowest_s"] for p in per), default=0.0),
+        "per_station": per,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:

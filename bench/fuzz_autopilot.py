@@ -15,6 +15,7 @@ within `HOVER_TOLERANCE_M` of where it hovered before the first packet.
 
 Run: python bench/fuzz_autopilot.py --packets 100000 [--seed S] [--out DIR]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,8 +45,24 @@ INT32_MAX = 2**31 - 1
 PORTS = ("gcs", "api", "autopilot_sim", "sim")
 
 # -------------------------------------------------------------------------------- strategies
-HOSTILE = (math.nan, math.inf, -math.inf, 1e38, -1e38, 3.4e38, -3.4e38, 1e30, -1e30, 1e9, -1e9, 70000.0,
-           2.0**31, -(2.0**31) - 1.0, 1e7, -1e7)
+HOSTILE = (
+    math.nan,
+    math.inf,
+    -math.inf,
+    1e38,
+    -1e38,
+    3.4e38,
+    -3.4e38,
+    1e30,
+    -1e30,
+    1e9,
+    -1e9,
+    70000.0,
+    2.0**31,
+    -(2.0**31) - 1.0,
+    1e7,
+    -1e7,
+)
 hostile = st.sampled_from(HOSTILE) | st.floats(width=32, allow_nan=True).filter(lambda v: not abs(v) <= 1e6)
 hostile_not_nan = hostile.filter(lambda v: not math.isnan(v))
 any_float = st.floats(width=32, allow_nan=True, allow_infinity=True)
@@ -54,17 +71,46 @@ uint8 = st.integers(0, 255)
 uint16 = st.integers(0, 65535)
 
 #: commands with nothing to refuse, or that move the vehicle when valid (their parameters are hostile below)
-KNOWN_COMMANDS = (M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_DO_SET_MODE,
-                  M.MAV_CMD_DO_REPOSITION, M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_MISSION_START,
-                  M.MAV_CMD_DO_SET_MISSION_CURRENT)
-READ_ONLY_COMMANDS = (M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAV_CMD_GET_MESSAGE_INTERVAL, M.MAV_CMD_REQUEST_MESSAGE,
-                      M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES)
+KNOWN_COMMANDS = (
+    M.MAV_CMD_COMPONENT_ARM_DISARM,
+    M.MAV_CMD_NAV_TAKEOFF,
+    M.MAV_CMD_DO_SET_MODE,
+    M.MAV_CMD_DO_REPOSITION,
+    M.MAV_CMD_DO_CHANGE_SPEED,
+    M.MAV_CMD_MISSION_START,
+    M.MAV_CMD_DO_SET_MISSION_CURRENT,
+)
+READ_ONLY_COMMANDS = (
+    M.MAV_CMD_SET_MESSAGE_INTERVAL,
+    M.MAV_CMD_GET_MESSAGE_INTERVAL,
+    M.MAV_CMD_REQUEST_MESSAGE,
+    M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES,
+)
 UNSAFE = (M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_RETURN_TO_LAUNCH, M.MAV_CMD_DO_FLIGHTTERMINATION)
-MISSION_COMMANDS = (M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LOITER_TIME,
-                    M.MAV_CMD_NAV_DELAY, M.MAV_CMD_DO_CHANGE_SPEED)
-PARAM_NAMES = ("MIS_TAKEOFF_ALT", "MPC_XY_VEL_MAX", "MPC_ACC_HOR", "GF_MAX_HOR_DIST", "GF_ACTION", "QSP_CTRL",
-               "COM_DL_LOSS_T", "NAV_DLL_ACT", "QSP_HOME_LAT", "RTL_RETURN_ALT", "COM_OBL_ACT", "NFT_XY_C1",
-               "COM_CTRL_ERR_ACT", "COM_SIM_LOSS_T", "QSP_TLOG_MAX_MB")
+MISSION_COMMANDS = (
+    M.MAV_CMD_NAV_WAYPOINT,
+    M.MAV_CMD_NAV_TAKEOFF,
+    M.MAV_CMD_NAV_LOITER_TIME,
+    M.MAV_CMD_NAV_DELAY,
+    M.MAV_CMD_DO_CHANGE_SPEED,
+)
+PARAM_NAMES = (
+    "MIS_TAKEOFF_ALT",
+    "MPC_XY_VEL_MAX",
+    "MPC_ACC_HOR",
+    "GF_MAX_HOR_DIST",
+    "GF_ACTION",
+    "QSP_CTRL",
+    "COM_DL_LOSS_T",
+    "NAV_DLL_ACT",
+    "QSP_HOME_LAT",
+    "RTL_RETURN_ALT",
+    "COM_OBL_ACT",
+    "NFT_XY_C1",
+    "COM_CTRL_ERR_ACT",
+    "COM_SIM_LOSS_T",
+    "QSP_TLOG_MAX_MB",
+)
 
 
 def _targets(sysid: int):
@@ -84,9 +130,11 @@ def _command_params(command: int):
 def _command_long(sysid: int):
     ts, tc = _targets(sysid)
     command = st.sampled_from(KNOWN_COMMANDS + READ_ONLY_COMMANDS) | uint16.filter(
-        lambda c: c not in KNOWN_COMMANDS + READ_ONLY_COMMANDS + UNSAFE)
-    return st.tuples(ts, tc, command, uint8).flatmap(lambda h: _command_params(h[2]).map(
-        lambda p: M.MAVLink_command_long_message(h[0], h[1], h[2], h[3], *p)))
+        lambda c: c not in KNOWN_COMMANDS + READ_ONLY_COMMANDS + UNSAFE
+    )
+    return st.tuples(ts, tc, command, uint8).flatmap(
+        lambda h: _command_params(h[2]).map(lambda p: M.MAVLink_command_long_message(h[0], h[1], h[2], h[3], *p))
+    )
 
 
 def _command_int(sysid: int):
@@ -98,8 +146,10 @@ def _command_int(sysid: int):
         params = _command_params(cmd)
         xy = int32_far | st.just(INT32_MAX) if cmd not in READ_ONLY_COMMANDS else st.integers(-INT32_MAX - 1, INT32_MAX)
         z = hostile_not_nan if cmd in (M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_DO_REPOSITION) else any_float
-        return st.tuples(params, xy, xy, z).map(lambda v: M.MAVLink_command_int_message(
-            ts_, tc_, frame, cmd, 0, 0, *v[0][:4], v[1], v[2], v[3]))
+        return st.tuples(params, xy, xy, z).map(
+            lambda v: M.MAVLink_command_int_message(ts_, tc_, frame, cmd, 0, 0, *v[0][:4], v[1], v[2], v[3])
+        )
+
     return st.tuples(ts, tc, command, uint8 | st.sampled_from((0, 3, 5, 6, 1))).flatmap(build)
 
 
@@ -107,10 +157,16 @@ def _param_messages(sysid: int):
     ts, tc = _targets(sysid)
     name = st.sampled_from(PARAM_NAMES) | st.text(st.characters(min_codepoint=32, max_codepoint=126), max_size=16)
     return st.one_of(
-        st.builds(lambda t, c, n, v, k: M.MAVLink_param_set_message(t, c, n.encode(), v, k), ts, tc, name,
-                  hostile, uint8),
-        st.builds(lambda t, c, n, i: M.MAVLink_param_request_read_message(t, c, n.encode(), i), ts, tc, name,
-                  st.integers(-32768, 32767)),
+        st.builds(
+            lambda t, c, n, v, k: M.MAVLink_param_set_message(t, c, n.encode(), v, k), ts, tc, name, hostile, uint8
+        ),
+        st.builds(
+            lambda t, c, n, i: M.MAVLink_param_request_read_message(t, c, n.encode(), i),
+            ts,
+            tc,
+            name,
+            st.integers(-32768, 32767),
+        ),
         st.builds(M.MAVLink_param_request_list_message, ts, tc),
     )
 
@@ -118,15 +174,37 @@ def _param_messages(sysid: int):
 def _mission_messages(sysid: int):
     ts, tc = _targets(sysid)
     kind = uint8 | st.sampled_from((0, 1, 2))
-    item_fields = (ts, tc, st.integers(0, 5) | uint16, uint8 | st.sampled_from((1, 3, 6)),
-                   st.sampled_from(MISSION_COMMANDS) | uint16.filter(lambda c: c not in (20, 21)), uint8, uint8,
-                   hostile, hostile, hostile, hostile)
+    item_fields = (
+        ts,
+        tc,
+        st.integers(0, 5) | uint16,
+        uint8 | st.sampled_from((1, 3, 6)),
+        st.sampled_from(MISSION_COMMANDS) | uint16.filter(lambda c: c not in (20, 21)),
+        uint8,
+        uint8,
+        hostile,
+        hostile,
+        hostile,
+        hostile,
+    )
     return st.one_of(
         st.builds(M.MAVLink_mission_count_message, ts, tc, uint16 | st.integers(0, 3), kind),
-        st.builds(lambda *f: M.MAVLink_mission_item_int_message(*f[:11], f[11], f[12], f[13], f[14]),
-                  *item_fields, int32_far, int32_far, hostile, kind),
-        st.builds(lambda *f: M.MAVLink_mission_item_message(*f[:11], f[11], f[12], f[13], f[14]),
-                  *item_fields, hostile, hostile, hostile, kind),
+        st.builds(
+            lambda *f: M.MAVLink_mission_item_int_message(*f[:11], f[11], f[12], f[13], f[14]),
+            *item_fields,
+            int32_far,
+            int32_far,
+            hostile,
+            kind,
+        ),
+        st.builds(
+            lambda *f: M.MAVLink_mission_item_message(*f[:11], f[11], f[12], f[13], f[14]),
+            *item_fields,
+            hostile,
+            hostile,
+            hostile,
+            kind,
+        ),
         st.builds(M.MAVLink_mission_request_int_message, ts, tc, uint16, kind),
         st.builds(M.MAVLink_mission_request_message, ts, tc, uint16, kind),
         st.builds(M.MAVLink_mission_request_list_message, ts, tc, kind),
@@ -137,25 +215,46 @@ def _mission_messages(sysid: int):
 
 def _setpoints(sysid: int):
     ts, tc = _targets(sysid)
-    return st.builds(lambda t, c, mask, frame, v: M.MAVLink_set_position_target_local_ned_message(
-        0, t, c, frame, mask, *v), ts, tc, uint16, uint8 | st.sampled_from((1, 8)), st.tuples(*(hostile,) * 11))
+    return st.builds(
+        lambda t, c, mask, frame, v: M.MAVLink_set_position_target_local_ned_message(0, t, c, frame, mask, *v),
+        ts,
+        tc,
+        uint16,
+        uint8 | st.sampled_from((1, 8)),
+        st.tuples(*(hostile,) * 11),
+    )
 
 
 def _other_messages():
     return st.one_of(
         st.builds(M.MAVLink_heartbeat_message, uint8, uint8, uint8, st.integers(0, 2**32 - 1), uint8, st.just(3)),
-        st.builds(lambda n, t, c, p: M.MAVLink_file_transfer_protocol_message(n, t, c, p), uint8, uint8, uint8,
-                  st.lists(uint8, min_size=251, max_size=251)),
-        st.builds(M.MAVLink_hil_actuator_controls_message, st.integers(0, 2**64 - 1),
-                  st.lists(hostile | st.floats(0.0, 1.0, width=32), min_size=16, max_size=16), uint8,
-                  st.integers(0, 2**64 - 1)),
+        st.builds(
+            lambda n, t, c, p: M.MAVLink_file_transfer_protocol_message(n, t, c, p),
+            uint8,
+            uint8,
+            uint8,
+            st.lists(uint8, min_size=251, max_size=251),
+        ),
+        st.builds(
+            M.MAVLink_hil_actuator_controls_message,
+            st.integers(0, 2**64 - 1),
+            st.lists(hostile | st.floats(0.0, 1.0, width=32), min_size=16, max_size=16),
+            uint8,
+            st.integers(0, 2**64 - 1),
+        ),
     )
 
 
 def messages(sysid: int):
     """Every message type the autopilot handles, with hostile fields."""
-    return st.one_of(_command_long(sysid), _command_int(sysid), _param_messages(sysid), _mission_messages(sysid),
-                     _setpoints(sysid), _other_messages())
+    return st.one_of(
+        _command_long(sysid),
+        _command_int(sysid),
+        _param_messages(sysid),
+        _mission_messages(sysid),
+        _setpoints(sysid),
+        _other_messages(),
+    )
 
 
 @dataclass(frozen=True)
@@ -172,7 +271,7 @@ _mav = M.MAVLink(None, 255, 190)
 def _pack(msg) -> bytes:
     try:
         return msg.pack(_mav)
-    except Exception:  # noqa: BLE001 - a value pymavlink itself can't pack: send its raw neighbour instead
+    except Exception:
         return b"\xfd\x00\x00\x00\x00\xff\xbe\x00\x00\x00\x00\x00"
 
 
@@ -181,15 +280,19 @@ def _corrupt(data: bytes, flips: list[tuple[int, int]], cut: int | None) -> byte
     for where, value in flips:
         if buf:
             buf[where % len(buf)] = value
-    return bytes(buf[:cut % (len(buf) + 1)] if cut is not None else buf)
+    return bytes(buf[: cut % (len(buf) + 1)] if cut is not None else buf)
 
 
 def packets(sysid: int):
     """A hostile datagram for one of PORTS: a hostile message, a corrupted one, or random bytes."""
     port = st.sampled_from(PORTS)
     clean = messages(sysid).map(_pack)
-    corrupted = st.builds(_corrupt, clean, st.lists(st.tuples(st.integers(0, 300), uint8), min_size=1, max_size=4),
-                          st.none() | st.integers(0, 300))
+    corrupted = st.builds(
+        _corrupt,
+        clean,
+        st.lists(st.tuples(st.integers(0, 300), uint8), min_size=1, max_size=4),
+        st.none() | st.integers(0, 300),
+    )
     raw = st.binary(max_size=300)
     several = st.lists(clean, min_size=2, max_size=5).map(b"".join)
     return st.builds(Packet, port, st.one_of(clean, clean, corrupted, raw, several))
@@ -226,8 +329,10 @@ class Report:
     wall_s: float = 0.0
 
     def line(self) -> str:
-        return (f"{self.packets} packets in {self.wall_s:.0f} s: {self.crashes} crashes, {self.hangs} hangs, "
-                f"hover error {self.hover_error_m:.3f} m (largest excursion {self.max_excursion_m:.3f} m)")
+        return (
+            f"{self.packets} packets in {self.wall_s:.0f} s: {self.crashes} crashes, {self.hangs} hangs, "
+            f"hover error {self.hover_error_m:.3f} m (largest excursion {self.max_excursion_m:.3f} m)"
+        )
 
 
 class HoveringTarget:
@@ -247,8 +352,9 @@ class HoveringTarget:
                         raise
                     gcs.wait_until(lambda t: False, 1.0)
             gcs.takeoff(HOVER_ALT_M)
-            assert gcs.wait_until(lambda t: abs(t.height_above_home - HOVER_ALT_M) < 0.05 and t.mode == "AUTO.LOITER",
-                                  60.0), "never reached the hover"
+            assert gcs.wait_until(
+                lambda t: abs(t.height_above_home - HOVER_ALT_M) < 0.05 and t.mode == "AUTO.LOITER", 60.0
+            ), "never reached the hover"
             t_end = gcs.telemetry.time_boot + 3.0
             gcs.wait_until(lambda t: t.time_boot >= t_end, 30.0)  # settled
         finally:
@@ -258,8 +364,12 @@ class HoveringTarget:
         p = self.stack.ports
         ap_pid = self.stack.procs["autopilot"].pid
         sim_link = next(iter(udp_ports(ap_pid) - {p.gcs, p.api}))
-        self.address = {"gcs": ("127.0.0.1", p.gcs), "api": ("127.0.0.1", p.api),
-                        "autopilot_sim": ("127.0.0.1", sim_link), "sim": ("127.0.0.1", p.sim)}
+        self.address = {
+            "gcs": ("127.0.0.1", p.gcs),
+            "api": ("127.0.0.1", p.api),
+            "autopilot_sim": ("127.0.0.1", sim_link),
+            "sim": ("127.0.0.1", p.sim),
+        }
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.setblocking(False)
@@ -304,8 +414,7 @@ class HoveringTarget:
             self.sock.sendto(ping.pack(self.mav), self.address["gcs"])
             deadline = time.monotonic() + 0.5
             while time.monotonic() < deadline:
-                if any(m.get_type() == "COMMAND_ACK" and m.command == M.MAV_CMD_REQUEST_MESSAGE
-                       for m in self._drain()):
+                if any(m.get_type() == "COMMAND_ACK" and m.command == M.MAV_CMD_REQUEST_MESSAGE for m in self._drain()):
                     return True
                 time.sleep(0.01)
         self.report.hangs += 1
@@ -330,8 +439,14 @@ def fuzz(target: HoveringTarget, count: int, seed: int = 0, check_every: int = 1
     """Send count hypothesis-drawn packets (liveness checked every check_every), then the final checks."""
     start = time.monotonic()
 
-    @settings(max_examples=count, database=None, deadline=None, phases=(Phase.generate,), derandomize=False,
-              suppress_health_check=list(HealthCheck))
+    @settings(
+        max_examples=count,
+        database=None,
+        deadline=None,
+        phases=(Phase.generate,),
+        derandomize=False,
+        suppress_health_check=list(HealthCheck),
+    )
     @given(packets(target.sysid))
     def one(packet: Packet) -> None:
         target.send(packet)
@@ -339,8 +454,11 @@ def fuzz(target: HoveringTarget, count: int, seed: int = 0, check_every: int = 1
             target.alive()
             if target.report.packets % (10 * check_every) == 0:
                 r = target.report
-                print(f"{r.packets} packets, {r.crashes} crashes, {r.hangs} hangs, {time.monotonic() - start:.0f} s",
-                      file=sys.stderr, flush=True)
+                print(
+                    f"{r.packets} packets, {r.crashes} crashes, {r.hangs} hangs, {time.monotonic() - start:.0f} s",
+                    file=sys.stderr,
+                    flush=True,
+                )
 
     import random
 
@@ -352,8 +470,9 @@ def fuzz(target: HoveringTarget, count: int, seed: int = 0, check_every: int = 1
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python bench/fuzz_autopilot.py", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python bench/fuzz_autopilot.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--packets", type=int, default=100_000)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=None, help="folder for the logs (default: a temporary one)")

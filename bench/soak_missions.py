@@ -15,8 +15,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from tests.hardening.soak import fly_missions  # noqa: E402  (the checkout's tests, after the path above)
-from tests.integration.stack import Stack  # noqa: E402
+from tests.hardening.soak import fly_missions
+from tests.integration.stack import Stack
 
 
 def main() -> None:
@@ -39,7 +39,9 @@ def main() -> None:
     for n in record.rss_mib:
         rss, fds = record.rss_mib[n], record.fds[n]
         if len(rss) > 1:
-            print(f"{n}: resident {rss[1]:.1f} -> {rss[-1]:.1f} MiB ({rss[-1] - rss[1]:+.2f}), fds {fds[1]} -> {fds[-1]}")
+            print(
+                f"{n}: resident {rss[1]:.1f} -> {rss[-1]:.1f} MiB ({rss[-1] - rss[1]:+.2f}), fds {fds[1]} -> {fds[-1]}"
+            )
 
 
 if __name__ == "__main__":

@@ -258,14 +258,24 @@ _INT32 = 2**31 - 1
 def _check_wire(item: MissionItem) -> Refusal | None:
     """Every field fits its MISSION_ITEM_INT field, so the item can be downloaded again (TypeError for a field
     that is not a number)."""
-    ints = ((item.seq, 0xFFFF), (item.frame, 0xFF), (item.command, 0xFFFF), (item.autocontinue, 0xFF),
-            (item.current, 0xFF))
+    ints = (
+        (item.seq, 0xFFFF),
+        (item.frame, 0xFF),
+        (item.command, 0xFFFF),
+        (item.autocontinue, 0xFF),
+        (item.current, 0xFF),
+    )
     if not all(0 <= v <= top and v == int(v) for v, top in ints):  # TypeError when not numbers
         return Refusal(mav.MAV_MISSION_ERROR, "an integer field is out of range")
     for k, v in enumerate((item.param1, item.param2, item.param3, item.param4, item.z)):
         if isfinite(v) and abs(v) > _FLOAT32_MAX:
-            code = (mav.MAV_MISSION_INVALID_PARAM1, mav.MAV_MISSION_INVALID_PARAM2, mav.MAV_MISSION_INVALID_PARAM3,
-                    mav.MAV_MISSION_INVALID_PARAM4, mav.MAV_MISSION_INVALID_PARAM7)[k]
+            code = (
+                mav.MAV_MISSION_INVALID_PARAM1,
+                mav.MAV_MISSION_INVALID_PARAM2,
+                mav.MAV_MISSION_INVALID_PARAM3,
+                mav.MAV_MISSION_INVALID_PARAM4,
+                mav.MAV_MISSION_INVALID_PARAM7,
+            )[k]
             return Refusal(code, f"field {k + 1} = {v!r} does not fit a float32")
     if uses_current_xy(item):
         return None
@@ -296,9 +306,13 @@ def check_item(item: MissionItem, home: Home, fence: Fence, placeholder: bool = 
     assert position is not None  # a position command
     x, y, z = position
     if isfinite(x) and hypot(x, y) > MAX_HOR_DIST_M:
-        return Refusal(mav.MAV_MISSION_INVALID_PARAM5_X, f"{hypot(x, y):.3g} m from home, beyond the {MAX_HOR_DIST_M:.0f} m limit")
+        return Refusal(
+            mav.MAV_MISSION_INVALID_PARAM5_X, f"{hypot(x, y):.3g} m from home, beyond the {MAX_HOR_DIST_M:.0f} m limit"
+        )
     if abs(z) > MAX_ALT_M:
-        return Refusal(mav.MAV_MISSION_INVALID_PARAM7, f"altitude {z:.3g} m about home, beyond the {MAX_ALT_M:.0f} m limit")
+        return Refusal(
+            mav.MAV_MISSION_INVALID_PARAM7, f"altitude {z:.3g} m about home, beyond the {MAX_ALT_M:.0f} m limit"
+        )
     if item.command != NAV_LAND and z < 0.0:
         return Refusal(mav.MAV_MISSION_INVALID_PARAM7, f"altitude {z:.1f} m is below home")
     if fence.max_hor_m > 0.0 and isfinite(x) and hypot(x, y) > fence.max_hor_m:

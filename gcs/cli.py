@@ -263,8 +263,12 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"pymavlink connection (default {DEFAULT_URL}; e.g. udpout:127.0.0.1:18570 to talk first)",
     )
     parser.add_argument("--timeout", type=float, default=10.0, help="wait this long for the vehicle's heartbeat, s")
-    parser.add_argument("--key", default=None, metavar="FILE",
-                        help="sign with this MAVLink 2 signing key (32 bytes or 64 hex digits), as a keyed vehicle needs")
+    parser.add_argument(
+        "--key",
+        default=None,
+        metavar="FILE",
+        help="sign with this MAVLink 2 signing key (32 bytes or 64 hex digits), as a keyed vehicle needs",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("status", help="print a snapshot of the vehicle's state")
     p.add_argument("--listen", type=float, default=1.5, help="listen this long first, s (default 1.5)")

@@ -8,7 +8,6 @@ simulator in fast lockstep neither trips a timeout nor stretches a trajectory.
 from __future__ import annotations
 
 import math
-import os
 import random
 import time
 from collections.abc import Callable
@@ -19,8 +18,8 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
 from common import frames
-from common.link.signing import Signer, load_key
 from common.geo import Home, local_to_global
+from common.link.signing import Signer, load_key
 from common.modes import Mode, mode_from_label
 from common.ports import GCS_COMPONENT, GCS_LISTEN_URL, GCS_SYSTEM
 from gcs.commands import CommandTimeout, PendingCommand, command_name, result_name
@@ -94,12 +93,18 @@ class Vehicle:
         self._t0 = clock()
 
     @classmethod
-    def connect(cls, url: str = DEFAULT_URL, source_system: int = GCS_SYSTEM,
-                source_component: int = GCS_COMPONENT, key: bytes | None = None) -> Vehicle:
+    def connect(
+        cls,
+        url: str = DEFAULT_URL,
+        source_system: int = GCS_SYSTEM,
+        source_component: int = GCS_COMPONENT,
+        key: bytes | None = None,
+    ) -> Vehicle:
         """Open a pymavlink connection (e.g. 'udpin:0.0.0.0:14550', 'udpout:127.0.0.1:18570') and greet;
         with a 32-byte key every message is signed and only signed ones (and HEARTBEATs) are read."""
-        conn = mavutil.mavlink_connection(url, source_system=source_system, source_component=source_component,
-                                          dialect="common", autoreconnect=True)
+        conn = mavutil.mavlink_connection(
+            url, source_system=source_system, source_component=source_component, dialect="common", autoreconnect=True
+        )
         if key is not None:
             sign(conn, key)
         vehicle = cls(conn)

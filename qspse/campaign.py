@@ -13,6 +13,7 @@ controller, flown together in batches (numpy over vehicles) on every core.
   `qspse case`); every run yields the figures of `qspse.metrics.summary`, flattened to one row
   ("overshoot_m.x", ...), and of `qspse.metrics.extras`, by the same functions as a single run.
 """
+
 from __future__ import annotations
 
 import inspect
@@ -39,8 +40,10 @@ from sitl.physics import Plant, PlantParams, Wind
 #: (names of numpy 1.x and 2.x; numpy ignores the ones it does not dispatch), which makes the
 #: batched runs bit-equal to the single-run path (pure-Python math); it costs about a third of
 #: the batched speed (libm's scalar pow instead of the vector one), and the goal still holds.
-NUMPY_ENV = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR AVX512F AVX512CD AVX512_SKX "
-                                         "AVX512_CLX AVX512_CNL AVX512_KNL AVX512_KNM"}
+NUMPY_ENV = {
+    "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR AVX512F AVX512CD AVX512_SKX "
+    "AVX512_CLX AVX512_CNL AVX512_KNL AVX512_KNM"
+}
 #: vehicles per batch at most: numpy's per-call cost is spread best around here (bench_inprocess)
 MAX_BATCH = 1000
 #: memory a batch's kept columns may take, bytes (15 s at 1 kHz: 1.44 MB per vehicle, MAX_BATCH fit)
@@ -100,7 +103,11 @@ class Axis:
 #: the numeric axes in draw order, with the Draw field each feeds
 NUMERIC_AXES = ("mass", "stiffness", "damping", "swing_deg", "wind", "gust")
 #: what the load and cable axes default to when the scenario keeps the paper's values (PlantParams)
-DEFAULT_AXES = {"mass": Axis(low=0.2, high=1.0), "stiffness": Axis(low=8.0, high=24.0), "damping": Axis(low=3.0, high=9.0)}
+DEFAULT_AXES = {
+    "mass": Axis(low=0.2, high=1.0),
+    "stiffness": Axis(low=8.0, high=24.0),
+    "damping": Axis(low=3.0, high=9.0),
+}
 _PARAM_OF = {"mass": "m", "stiffness": "k", "damping": "c"}  #: axis -> PlantParams field
 
 
@@ -146,9 +153,15 @@ class Campaign:
 
     def to_json(self) -> dict:
         """The campaign as JSON-ready data; from_json gives it back equal."""
-        out: dict = {"case": self.case, "runs": self.runs, "seed": self.seed, "duration": self.duration,
-                     "controller": self.controller.to_json(), "gains": dict(sorted(self.gains.items())),
-                     "setup": self.setup}
+        out: dict = {
+            "case": self.case,
+            "runs": self.runs,
+            "seed": self.seed,
+            "duration": self.duration,
+            "controller": self.controller.to_json(),
+            "gains": dict(sorted(self.gains.items())),
+            "setup": self.setup,
+        }
         for name in NUMERIC_AXES:
             axis = getattr(self, name)
             out[name] = None if axis is None else axis.to_json()
@@ -158,9 +171,16 @@ class Campaign:
     def from_json(cls, data: dict) -> Campaign:
         """The campaign of to_json."""
         axes = {name: None if data[name] is None else Axis.from_json(data[name]) for name in NUMERIC_AXES}
-        return cls(case=data["case"], runs=data["runs"], seed=data["seed"], duration=data["duration"],
-                   controller=Axis.from_json(data["controller"]), gains=dict(data["gains"]), setup=data["setup"],
-                   **axes)
+        return cls(
+            case=data["case"],
+            runs=data["runs"],
+            seed=data["seed"],
+            duration=data["duration"],
+            controller=Axis.from_json(data["controller"]),
+            gains=dict(data["gains"]),
+            setup=data["setup"],
+            **axes,
+        )
 
 
 @dataclass(frozen=True)
@@ -189,10 +209,18 @@ class Draw:
 
     def row(self) -> dict:
         """The draw as table columns (angles in degrees)."""
-        return {"run": self.index, "controller": self.controller, "mass_kg": self.mass,
-                "k_N_m": self.stiffness, "c_Ns_m": self.damping,
-                "alpha0_deg": math.degrees(self.swing[0]), "beta0_deg": math.degrees(self.swing[1]),
-                "wind_e_m_s": self.wind_mean[0], "wind_n_m_s": self.wind_mean[1], "gust_m_s": self.gust}
+        return {
+            "run": self.index,
+            "controller": self.controller,
+            "mass_kg": self.mass,
+            "k_N_m": self.stiffness,
+            "c_Ns_m": self.damping,
+            "alpha0_deg": math.degrees(self.swing[0]),
+            "beta0_deg": math.degrees(self.swing[1]),
+            "wind_e_m_s": self.wind_mean[0],
+            "wind_n_m_s": self.wind_mean[1],
+            "gust_m_s": self.gust,
+        }
 
 
 def draws(c: Campaign) -> list[Draw]:
@@ -205,8 +233,11 @@ def draws(c: Campaign) -> list[Draw]:
     grid_names = [name for name, ax in given.items() if not ax.is_range]
     cells = list(itertools.product(*(given[name].levels for name in grid_names)))
     rng = np.random.default_rng(c.seed)
-    drawn = {name: rng.uniform(cast(float, ax.low), cast(float, ax.high), c.runs)
-             for name, ax in given.items() if ax.is_range}
+    drawn = {
+        name: rng.uniform(cast(float, ax.low), cast(float, ax.high), c.runs)
+        for name, ax in given.items()
+        if ax.is_range
+    }
     swing_dir = rng.uniform(0.0, 2.0 * math.pi, c.runs)
     wind_dir = rng.uniform(0.0, 2.0 * math.pi, c.runs)
     own_swing = tuple(base.initial.get("swing", (0.0, 0.0)))
@@ -223,12 +254,23 @@ def draws(c: Campaign) -> list[Draw]:
         if "wind" in v:
             w = float(v["wind"])
             wind = (w * math.cos(wind_dir[i]) + 0.0, w * math.sin(wind_dir[i]) + 0.0, 0.0)
-        out.append(Draw(i, str(v["controller"]), float(v["mass"]), float(v["stiffness"]), float(v["damping"]),
-                        swing, wind, float(v.get("gust", own_wind[1]))))
+        out.append(
+            Draw(
+                i,
+                str(v["controller"]),
+                float(v["mass"]),
+                float(v["stiffness"]),
+                float(v["damping"]),
+                swing,
+                wind,
+                float(v.get("gust", own_wind[1])),
+            )
+        )
     return out
 
 
 # --- flying -----------------------------------------------------------------------------
+
 
 def _initial(scenarios: Sequence[Scenario]) -> dict:
     """Keyword arguments of BatchPlant.reset stacking each scenario's Plant.reset arguments."""
@@ -243,13 +285,26 @@ def _initial(scenarios: Sequence[Scenario]) -> dict:
     return out
 
 
-def fly_batch(base: Scenario, batch: Sequence[Draw], gains: dict | None = None,
-              tick: Callable[[int], None] | None = None, setup: str = "paper") -> list[dict]:
+def fly_batch(
+    base: Scenario,
+    batch: Sequence[Draw],
+    gains: dict | None = None,
+    tick: Callable[[int], None] | None = None,
+    setup: str = "paper",
+) -> list[dict]:
     """Fly draws of one controller together on a plant setup of qspse.simulate.SETUPS; one row
     (draw columns + flattened summary and extras) per draw. tick(vehicle_steps) reports progress."""
     scenarios = [d.scenario(base) for d in batch]
-    tr = run_batch(base, [sc.params for sc in scenarios], _initial(scenarios), [sc.wind for sc in scenarios],
-                   [d.controller for d in batch], gains, setup, tick)
+    tr = run_batch(
+        base,
+        [sc.params for sc in scenarios],
+        _initial(scenarios),
+        [sc.wind for sc in scenarios],
+        [d.controller for d in batch],
+        gains,
+        setup,
+        tick,
+    )
     return [{**d.row(), **row} for d, row in zip(batch, metrics.rows(tr))]
 
 
@@ -260,7 +315,7 @@ def fly_single(base: Scenario, d: Draw, gains: dict | None = None, setup: str = 
 
 
 def validate(c: Campaign) -> None:
-    """ValueError naming what is wrong (case, setup, runs, a law or gain, a law without a batched form), before any work."""
+    """ValueError naming what is wrong (case, setup, runs, a law or gain, a law without a batch form), up front."""
     if c.runs < 1:
         raise ValueError(f"--runs must be at least 1 (got {c.runs})")
     base = c.base()
@@ -285,7 +340,7 @@ def plan(c: Campaign, batch_size: int | None = None) -> list[list[Draw]]:
     jobs = []
     for name in sorted({d.controller for d in all_draws}):
         group = [d for d in all_draws if d.controller == name]
-        jobs += [group[i:i + size] for i in range(0, len(group), size)]
+        jobs += [group[i : i + size] for i in range(0, len(group), size)]
     return jobs
 
 
@@ -323,8 +378,9 @@ def max_batch(sc: Scenario) -> int:
     return max(1, min(MAX_BATCH, BATCH_BYTES // per_vehicle))
 
 
-def fly_local(c: Campaign, jobs: dict[int, list[Draw]], workers: int | None = None,
-              progress: Progress | None = None) -> Iterator[tuple[int, list[dict]]]:
+def fly_local(
+    c: Campaign, jobs: dict[int, list[Draw]], workers: int | None = None, progress: Progress | None = None
+) -> Iterator[tuple[int, list[dict]]]:
     """Fly the batches `jobs` (plan index -> draws) on `workers` spawned processes (default: every core),
     yielding (index, rows) as each batch finishes; progress(vehicle-steps done, in all) about 4 times a second."""
     workers = workers or os.cpu_count() or 1
@@ -360,15 +416,18 @@ def fly_local(c: Campaign, jobs: dict[int, list[Draw]], workers: int | None = No
         progress(total, total)
 
 
-def run_campaign(c: Campaign, workers: int | None = None, progress: Progress | None = None,
-                 batch_size: int | None = None) -> list[dict]:
+def run_campaign(
+    c: Campaign, workers: int | None = None, progress: Progress | None = None, batch_size: int | None = None
+) -> list[dict]:
     """Fly every draw of c on `workers` processes (default: every core), in memory; rows ordered by run."""
     validate(c)
     jobs = dict(enumerate(plan(c, batch_size)))
     return sorted((row for _, rows in fly_local(c, jobs, workers, progress) for row in rows), key=lambda r: r["run"])
 
 
-def timed_campaign(c: Campaign, workers: int | None = None, progress: Progress | None = None) -> tuple[list[dict], float]:
+def timed_campaign(
+    c: Campaign, workers: int | None = None, progress: Progress | None = None
+) -> tuple[list[dict], float]:
     """run_campaign and its wall time, s."""
     t0 = time.perf_counter()
     rows = run_campaign(c, workers, progress)
@@ -378,28 +437,50 @@ def timed_campaign(c: Campaign, workers: int | None = None, progress: Progress |
 # --- the table ----------------------------------------------------------------------------
 
 #: the figures the Markdown summary and the plots show
-KEY_FIGURES = ("overshoot_m.x", "overshoot_m.y", "overshoot_m.z", "max_swing_deg.alpha", "max_swing_deg.beta",
-               "adjusting_time_s.system", "hold_error_m", "phase_lag_s.x", "cable_force_N.estimated",
-               "cable_force_N.actual")
+KEY_FIGURES = (
+    "overshoot_m.x",
+    "overshoot_m.y",
+    "overshoot_m.z",
+    "max_swing_deg.alpha",
+    "max_swing_deg.beta",
+    "adjusting_time_s.system",
+    "hold_error_m",
+    "phase_lag_s.x",
+    "cable_force_N.estimated",
+    "cable_force_N.actual",
+)
 
 
 def markdown_summary(rows: Sequence[dict], c: Campaign, wall_s: float | None = None) -> str:
     """Markdown: the campaign's axes, then per controller the mean, median, p95 and max of each key figure."""
     lines = [f"# Campaign: case {c.case}, {len(rows)} runs, seed {c.seed}, plant {c.setup}", ""]
-    lines += ["| axis | values |", "|---|---|"] + [f"| {k} | {'the scenario' + chr(39) + 's' if v is None else v} |"
-                                                 for k, v in c.axes().items()]
+    lines += ["| axis | values |", "|---|---|"] + [
+        f"| {k} | {'the scenario' + chr(39) + 's' if v is None else v} |" for k, v in c.axes().items()
+    ]
     if wall_s is not None:
-        lines += ["", (f"Wall time {wall_s:.1f} s. Adjusting time: last time the kinetic energy exceeds "
-                       f"{metrics.ENERGY_THRESHOLD_J:g} J (empty: not settled).")]
+        lines += [
+            "",
+            (
+                f"Wall time {wall_s:.1f} s. Adjusting time: last time the kinetic energy exceeds "
+                f"{metrics.ENERGY_THRESHOLD_J:g} J (empty: not settled)."
+            ),
+        ]
     for name in sorted({r["controller"] for r in rows}):
         group = [r for r in rows if r["controller"] == name]
-        lines += ["", f"## {name} ({len(group)} runs)", "", "| figure | runs | mean | median | p95 | max |",
-                  "|---|---|---|---|---|---|"]
+        lines += [
+            "",
+            f"## {name} ({len(group)} runs)",
+            "",
+            "| figure | runs | mean | median | p95 | max |",
+            "|---|---|---|---|---|---|",
+        ]
         for key in KEY_FIGURES:
             v = np.array([r[key] for r in group if r.get(key) is not None], dtype=float)
             v = v[np.isfinite(v)]
             if v.size == 0:
                 continue
-            lines.append(f"| {key} | {v.size} | {v.mean():.4g} | {np.median(v):.4g} | "
-                         f"{np.percentile(v, 95):.4g} | {v.max():.4g} |")
+            lines.append(
+                f"| {key} | {v.size} | {v.mean():.4g} | {np.median(v):.4g} | "
+                f"{np.percentile(v, 95):.4g} | {v.max():.4g} |"
+            )
     return "\n".join(lines) + "\n"

@@ -11,6 +11,7 @@ Layout of an output folder:
   presence means the campaign is complete). The cells are the batch files' text, unchanged, so
   the table of a resumed campaign is byte-equal to an uninterrupted one's.
 """
+
 from __future__ import annotations
 
 import csv
@@ -29,8 +30,14 @@ FORMAT = 1  #: layout version written in campaign.json
 
 def specification(c: Campaign, batch_size: int, batches: int) -> dict:
     """What campaign.json holds: the campaign (seed included) and how it is cut into batches."""
-    return {"format": FORMAT, "campaign": c.to_json(), "seed": c.seed, "runs": c.runs, "batch_size": batch_size,
-            "batches": batches}
+    return {
+        "format": FORMAT,
+        "campaign": c.to_json(),
+        "seed": c.seed,
+        "runs": c.runs,
+        "batch_size": batch_size,
+        "batches": batches,
+    }
 
 
 def digest(spec: dict) -> str:
@@ -86,16 +93,20 @@ class CampaignStore:
         """ValueError naming what differs when the folder holds another campaign than spec (reads only)."""
         stored = self.stored_spec() if self.out.is_dir() else None
         if stored is None and (self.out / METRICS_FILE).exists():
-            raise ValueError(f"{self.out} holds a {METRICS_FILE} of a campaign without {SPEC_FILE} (an earlier "
-                             "version's); use another --out")
+            raise ValueError(
+                f"{self.out} holds a {METRICS_FILE} of a campaign without {SPEC_FILE} (an earlier "
+                "version's); use another --out"
+            )
         want = json.loads(json.dumps(spec))
         if stored is None or stored == want:
             return
         changed = [k for k in sorted(set(stored) | set(want)) if stored.get(k) != want.get(k) and k != "campaign"]
         a, b = stored.get("campaign", {}), want["campaign"]
         changed = list(dict.fromkeys([k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)] + changed))
-        raise ValueError(f"{self.out} holds another campaign (its {', '.join(changed)} differ); "
-                         "use another --out, or the same options to resume it")
+        raise ValueError(
+            f"{self.out} holds another campaign (its {', '.join(changed)} differ); "
+            "use another --out, or the same options to resume it"
+        )
 
     def open(self, spec: dict) -> None:
         """Create the folder for spec and save spec, or check that the folder holds spec (ValueError if not)."""

@@ -9,6 +9,7 @@ NUMPY_ENV in their environment (numpy without its AVX-512 loops, as the local po
 a worker whose numpy has those loops on refuses the task rather than give other figures.
 `LoopbackCluster` starts a scheduler and workers as processes on this machine (tests, bench).
 """
+
 from __future__ import annotations
 
 import importlib
@@ -47,8 +48,10 @@ def fly_on_worker(c: Campaign, index: int, batch: Sequence[Draw], topic: str | N
     """A Dask task: fly batch `index` of c's plan; with a topic, log [index, vehicle-steps flown so far] under it
     as the batch goes. ClusterError on a worker whose numpy uses AVX-512 loops."""
     if _numpy_has_avx512():
-        raise ClusterError(f"worker {os.uname().nodename} runs numpy with AVX-512 loops; start it with "
-                           f"NPY_DISABLE_CPU_FEATURES=\"{NUMPY_ENV['NPY_DISABLE_CPU_FEATURES']}\"")
+        raise ClusterError(
+            f"worker {os.uname().nodename} runs numpy with AVX-512 loops; start it with "
+            f'NPY_DISABLE_CPU_FEATURES="{NUMPY_ENV["NPY_DISABLE_CPU_FEATURES"]}"'
+        )
     tick = None
     if topic is not None:
         from distributed import get_worker
@@ -78,7 +81,9 @@ def connect(address: str, timeout_s: float = CONNECT_TIMEOUT_S):
         if scheme in ("tcp", "tls"):
             parse_host_port(location)
     except ValueError as exc:
-        raise ClusterError(f"--cluster {address!r} is not a scheduler address such as tcp://HOST:8786 ({exc})") from None
+        raise ClusterError(
+            f"--cluster {address!r} is not a scheduler address such as tcp://HOST:8786 ({exc})"
+        ) from None
     try:
         return Client(address, timeout=f"{timeout_s}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
@@ -86,8 +91,9 @@ def connect(address: str, timeout_s: float = CONNECT_TIMEOUT_S):
         raise ClusterError(f"cannot reach the Dask scheduler at {address}: {reason}") from None
 
 
-def fly_on_cluster(client, c: Campaign, jobs: dict[int, list[Draw]], name: str,
-                   progress: Progress | None = None) -> Iterator[tuple[int, list[dict]]]:
+def fly_on_cluster(
+    client, c: Campaign, jobs: dict[int, list[Draw]], name: str, progress: Progress | None = None
+) -> Iterator[tuple[int, list[dict]]]:
     """Fly the batches `jobs` (plan index -> draws) as tasks on client's cluster, yielding (index, rows) as
     each finishes; `name` (the campaign's digest) names the tasks; progress(vehicle-steps done, in all) about
     4 times a second, from the steps the workers report inside unfinished batches."""
@@ -100,8 +106,10 @@ def fly_on_cluster(client, c: Campaign, jobs: dict[int, list[Draw]], name: str,
     inflight: dict[int, int] = {}  # batch -> its vehicle-steps flown (the latest attempt's)
     if topic is not None:
         client.subscribe_topic(topic, lambda event: inflight.__setitem__(*event[1]))
-    futures = [client.submit(fly_on_worker, c, i, batch, topic, key=f"qspse-{name}-batch-{i:05d}", pure=False)
-               for i, batch in jobs.items()]
+    futures = [
+        client.submit(fly_on_worker, c, i, batch, topic, key=f"qspse-{name}-batch-{i:05d}", pure=False)
+        for i, batch in jobs.items()
+    ]
     finished = 0  # vehicle-steps of the finished batches
     try:
         ready = as_completed(futures, loop=client.loop)
@@ -144,14 +152,29 @@ class LoopbackCluster:
     def _spawn(self, log: str, *args: str) -> subprocess.Popen:
         """A Dask command (distributed's CLI through this interpreter) in its own process group, stderr to log."""
         with (self._dir / log).open("w") as err:
-            return subprocess.Popen([sys.executable, "-m", *args], env=self.env, cwd=self._dir,
-                                    start_new_session=True, stdout=subprocess.DEVNULL, stderr=err)
+            return subprocess.Popen(
+                [sys.executable, "-m", *args],
+                env=self.env,
+                cwd=self._dir,
+                start_new_session=True,
+                stdout=subprocess.DEVNULL,
+                stderr=err,
+            )
 
     def start(self, timeout_s: float = 60.0) -> Self:
         """Start the scheduler, then the workers; return once they have all joined."""
         file = self._dir / "scheduler.json"
-        self.scheduler = self._spawn("scheduler.log", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
-                                     "--no-dashboard", "--scheduler-file", str(file))
+        self.scheduler = self._spawn(
+            "scheduler.log",
+            "distributed.cli.dask_scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            "0",
+            "--no-dashboard",
+            "--scheduler-file",
+            str(file),
+        )
         deadline = time.monotonic() + timeout_s
         while not file.exists():
             if time.monotonic() > deadline or self.scheduler.poll() is not None:
@@ -175,8 +198,19 @@ class LoopbackCluster:
 
     def add_worker(self) -> subprocess.Popen:
         """Start one more single-threaded worker (no nanny: killing it kills the worker)."""
-        self.workers.append(self._spawn(f"worker-{len(self.workers)}.log", "distributed.cli.dask_worker", self.address, "--nthreads", "1",
-                                        "--no-nanny", "--no-dashboard", "--memory-limit", "0"))
+        self.workers.append(
+            self._spawn(
+                f"worker-{len(self.workers)}.log",
+                "distributed.cli.dask_worker",
+                self.address,
+                "--nthreads",
+                "1",
+                "--no-nanny",
+                "--no-dashboard",
+                "--memory-limit",
+                "0",
+            )
+        )
         return self.workers[-1]
 
     def kill_worker(self, i: int) -> None:

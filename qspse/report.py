@@ -442,8 +442,10 @@ def write_index(path: Path, markdown: str, figures: dict, title: str = "qspse: p
         if case:
             body.append(f"<h2>Case {html.escape(case)}</h2>")
         body += [f'<img src="{html.escape(n)}" alt="{html.escape(n)}" style="max-width:48%">' for n in names]
-    path.write_text(f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title></head>"
-                    "<body style='font-family:sans-serif'>" + "\n".join(body) + "</body></html>\n")
+    path.write_text(
+        f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title></head>"
+        "<body style='font-family:sans-serif'>" + "\n".join(body) + "</body></html>\n"
+    )
 
 
 def write_report(

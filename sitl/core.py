@@ -50,7 +50,7 @@ class SimCore:
         bad = codec.bad
         try:
             msgs = codec.parse(data)[0]
-        except Exception as e:  # noqa: BLE001 - whatever the bytes, the simulator stays up
+        except Exception as e:
             codec.drop_partial()
             self.decoded = False
             self._reject(f"datagram of {len(data)} bytes refused ({type(e).__name__})")

@@ -1,4 +1,5 @@
 """Command-line options of the simulator process, parsed into one frozen `SimOptions`."""
+
 from __future__ import annotations
 
 import argparse
@@ -98,77 +99,167 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the simulator's options to an argparse parser."""
     d = SimOptions()
     link = parser.add_argument_group("link and clock")
-    link.add_argument("--instance", "-i", type=int, default=d.instance,
-                      help="instance number: listens on UDP port 4560 + i, system id 1 + i (default 0)")
-    link.add_argument("--bind", default=d.bind, metavar="ADDR",
-                      help="local address to listen on (default 127.0.0.1; 0.0.0.0 for an autopilot elsewhere)")
-    link.add_argument("--key", type=_key_file, default=None, metavar="FILE",
-                      help="sign the link with this MAVLink 2 key (32 bytes or 64 hex digits; the autopilot's --sim-key)")
+    link.add_argument(
+        "--instance",
+        "-i",
+        type=int,
+        default=d.instance,
+        help="instance number: listens on UDP port 4560 + i, system id 1 + i (default 0)",
+    )
+    link.add_argument(
+        "--bind",
+        default=d.bind,
+        metavar="ADDR",
+        help="local address to listen on (default 127.0.0.1; 0.0.0.0 for an autopilot elsewhere)",
+    )
+    link.add_argument(
+        "--key",
+        type=_key_file,
+        default=None,
+        metavar="FILE",
+        help="sign the link with this MAVLink 2 key (32 bytes or 64 hex digits; the autopilot's --sim-key)",
+    )
     link.add_argument("--rate", type=_positive, default=d.rate, help="control rate, Hz, at most 1000 (default 1000)")
     link.add_argument("--substeps", type=int, default=d.substeps, help="physics steps per control period (default 1)")
-    link.add_argument("--cable-rate", type=_positive, default=d.cable_rate,
-                      help="rate of the CABLE_L / CABLE_T ground truth, Hz (default 50)")
-    link.add_argument("--speed", type=_speed, default=d.speed,
-                      help="speed factor over real time: 1 (default), N, or 'max'")
-    link.add_argument("--free-run", action="store_true",
-                      help="step on the wall clock with the latest commands instead of lockstep")
-    link.add_argument("--duration", type=_positive, default=None,
-                      help="exit after this much simulated time, s (default: run until stopped)")
+    link.add_argument(
+        "--cable-rate",
+        type=_positive,
+        default=d.cable_rate,
+        help="rate of the CABLE_L / CABLE_T ground truth, Hz (default 50)",
+    )
+    link.add_argument(
+        "--speed", type=_speed, default=d.speed, help="speed factor over real time: 1 (default), N, or 'max'"
+    )
+    link.add_argument(
+        "--free-run", action="store_true", help="step on the wall clock with the latest commands instead of lockstep"
+    )
+    link.add_argument(
+        "--duration",
+        type=_positive,
+        default=None,
+        help="exit after this much simulated time, s (default: run until stopped)",
+    )
     link.add_argument("--truth-log", default=None, metavar="CSV", help="write ground truth to this CSV file")
-    link.add_argument("--truth-rate", type=_positive, default=d.truth_rate, help="ground-truth log rate, Hz (default 100)")
-    link.add_argument("--cpu", type=int, default=None, metavar="N",
-                      help="run on CPU core N only; lockstep is fastest with the autopilot on the same core")
+    link.add_argument(
+        "--truth-rate", type=_positive, default=d.truth_rate, help="ground-truth log rate, Hz (default 100)"
+    )
+    link.add_argument(
+        "--cpu",
+        type=int,
+        default=None,
+        metavar="N",
+        help="run on CPU core N only; lockstep is fastest with the autopilot on the same core",
+    )
     phys = parser.add_argument_group("physics")
     phys.add_argument("--model", choices=("rigid", "euler"), default=d.model, help="attitude model (default rigid)")
-    phys.add_argument("--integrator", choices=("semi-implicit", "rk4", "euler"), default=d.integrator,
-                      help="integrator (default semi-implicit; euler reproduces the paper, unstable for light loads)")
-    phys.add_argument("--load-mass", type=_non_negative, default=d.load_mass, help="load mass, kg; 0: no load (default 0.5)")
+    phys.add_argument(
+        "--integrator",
+        choices=("semi-implicit", "rk4", "euler"),
+        default=d.integrator,
+        help="integrator (default semi-implicit; euler reproduces the paper, unstable for light loads)",
+    )
+    phys.add_argument(
+        "--load-mass", type=_non_negative, default=d.load_mass, help="load mass, kg; 0: no load (default 0.5)"
+    )
     phys.add_argument("--cable-k", type=_positive, default=d.cable_k, help="cable stiffness, N/m (default 16)")
     phys.add_argument("--cable-c", type=_non_negative, default=d.cable_c, help="cable damping, N s/m (default 6)")
-    phys.add_argument("--cable-l0", type=_positive, default=d.cable_l0, help="unstretched cable length, m (default 0.6)")
+    phys.add_argument(
+        "--cable-l0", type=_positive, default=d.cable_l0, help="unstretched cable length, m (default 0.6)"
+    )
     init = parser.add_argument_group("initial state and disturbances (world ENU: x east, y north, z up)")
-    init.add_argument("--scenario", choices=SCENARIOS, default=d.scenario,
-                      help="ground: landed, load on the ground, cable slack (default); hover: airborne at --pos "
-                           "with the load hanging still; case1, case3: the paper's start, all zero, no ground; "
-                           "case2: the paper's start with alpha = beta = 45 deg, no ground; case2p: case2 with its swing "
-                           "pulse (2 rad/s^2 on both angles at 5-6 s)")
-    init.add_argument("--pos", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
-                      help="initial quadrotor position, m (default: the scenario's)")
+    init.add_argument(
+        "--scenario",
+        choices=SCENARIOS,
+        default=d.scenario,
+        help="ground: landed, load on the ground, cable slack (default); hover: airborne at --pos "
+        "with the load hanging still; case1, case3: the paper's start, all zero, no ground; "
+        "case2: the paper's start with alpha = beta = 45 deg, no ground; case2p: case2 with its swing "
+        "pulse (2 rad/s^2 on both angles at 5-6 s)",
+    )
+    init.add_argument(
+        "--pos",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        default=None,
+        help="initial quadrotor position, m (default: the scenario's)",
+    )
     init.add_argument("--yaw", type=float, default=0.0, help="initial yaw psi, deg (ENU, 0 faces east; default 0)")
-    init.add_argument("--swing", type=float, nargs=2, metavar=("ALPHA", "BETA"), default=None,
-                      help="initial swing angles, deg (airborne scenarios; default: the scenario's)")
+    init.add_argument(
+        "--swing",
+        type=float,
+        nargs=2,
+        metavar=("ALPHA", "BETA"),
+        default=None,
+        help="initial swing angles, deg (airborne scenarios; default: the scenario's)",
+    )
     ground = init.add_mutually_exclusive_group()
     ground.add_argument("--ground", dest="ground", action="store_true", default=None, help="ground contact on")
     ground.add_argument("--no-ground", dest="ground", action="store_false", help="ground contact off")
     init.add_argument("--wind", type=float, nargs=3, metavar=("WX", "WY", "WZ"), default=d.wind, help="mean wind, m/s")
     init.add_argument("--gust", type=_non_negative, default=d.gust, help="gust amplitude, m/s (default 0)")
     init.add_argument("--seed", type=int, default=d.seed, help="random seed for the gusts (default 0)")
-    init.add_argument("--pulse", type=float, nargs=5, action="append", default=[],
-                      metavar=("START", "DUR", "FX", "FY", "FZ"), help="force pulse on the load, s and N (repeatable)")
-    init.add_argument("--swing-pulse", type=float, nargs=4, action="append", default=[],
-                      metavar=("START", "DUR", "A_ACC", "B_ACC"),
-                      help="swing-acceleration pulse, s and rad/s^2 (repeatable; --scenario case2p has the paper's)")
+    init.add_argument(
+        "--pulse",
+        type=float,
+        nargs=5,
+        action="append",
+        default=[],
+        metavar=("START", "DUR", "FX", "FY", "FZ"),
+        help="force pulse on the load, s and N (repeatable)",
+    )
+    init.add_argument(
+        "--swing-pulse",
+        type=float,
+        nargs=4,
+        action="append",
+        default=[],
+        metavar=("START", "DUR", "A_ACC", "B_ACC"),
+        help="swing-acceleration pulse, s and rad/s^2 (repeatable; --scenario case2p has the paper's)",
+    )
 
 
 def from_namespace(ns: argparse.Namespace) -> SimOptions:
     """Build SimOptions from parsed arguments (angles given in degrees become radians)."""
     return SimOptions(
-        instance=ns.instance, rate=ns.rate, substeps=max(1, ns.substeps), cable_rate=ns.cable_rate,
-        model=ns.model, integrator=ns.integrator, load_mass=ns.load_mass, cable_k=ns.cable_k,
-        cable_c=ns.cable_c, cable_l0=ns.cable_l0, scenario=ns.scenario,
-        pos=tuple(ns.pos) if ns.pos is not None else None, yaw=math.radians(ns.yaw),
+        instance=ns.instance,
+        rate=ns.rate,
+        substeps=max(1, ns.substeps),
+        cable_rate=ns.cable_rate,
+        model=ns.model,
+        integrator=ns.integrator,
+        load_mass=ns.load_mass,
+        cable_k=ns.cable_k,
+        cable_c=ns.cable_c,
+        cable_l0=ns.cable_l0,
+        scenario=ns.scenario,
+        pos=tuple(ns.pos) if ns.pos is not None else None,
+        yaw=math.radians(ns.yaw),
         swing=(math.radians(ns.swing[0]), math.radians(ns.swing[1])) if ns.swing is not None else None,
-        ground=ns.ground, wind=tuple(ns.wind), gust=ns.gust, seed=ns.seed,
-        force_pulses=tuple(tuple(p) for p in ns.pulse), swing_pulses=tuple(tuple(p) for p in ns.swing_pulse),
-        speed=ns.speed, free_run=ns.free_run, duration=ns.duration,
-        truth_log=ns.truth_log, truth_rate=ns.truth_rate, cpu=ns.cpu, bind=ns.bind, key=ns.key,
+        ground=ns.ground,
+        wind=tuple(ns.wind),
+        gust=ns.gust,
+        seed=ns.seed,
+        force_pulses=tuple(tuple(p) for p in ns.pulse),
+        swing_pulses=tuple(tuple(p) for p in ns.swing_pulse),
+        speed=ns.speed,
+        free_run=ns.free_run,
+        duration=ns.duration,
+        truth_log=ns.truth_log,
+        truth_rate=ns.truth_rate,
+        cpu=ns.cpu,
+        bind=ns.bind,
+        key=ns.key,
     )
 
 
 def parse(argv: list[str] | None = None) -> SimOptions:
     """Parse the simulator's command line."""
-    parser = argparse.ArgumentParser(prog="python -m sitl", description="Simulated quadrotor with a load on an "
-                                     "elastic cable, speaking MAVLink 2 to an autopilot over UDP (lockstep by default).")
+    parser = argparse.ArgumentParser(
+        prog="python -m sitl",
+        description="Simulated quadrotor with a load on an "
+        "elastic cable, speaking MAVLink 2 to an autopilot over UDP (lockstep by default).",
+    )
     add_arguments(parser)
     ns = parser.parse_args(argv)
     if ns.instance < 0 or ns.instance > 250:

@@ -5,6 +5,7 @@ ENU, m and rad): the in-process scenarios of `qspse.scenarios` build on it, so
 `python -m sitl --scenario case2p` and `qspse case 2p` start from the same state and meet
 the same swing pulse.
 """
+
 from __future__ import annotations
 
 import math
@@ -56,15 +57,28 @@ def build_plant(opts: SimOptions) -> Plant:
     """A plant with the run's parameters, disturbances and initial state, at t = 0."""
     wind = Wind(mean=opts.wind, gust=opts.gust, seed=opts.seed) if (any(opts.wind) or opts.gust > 0.0) else None
     start = STARTS.get(opts.scenario)
-    pulses = tuple(ForcePulse(s, d, (fx, fy, fz)) for s, d, fx, fy, fz in opts.force_pulses) + tuple(
-        SwingPulse(s, d, a, b) for s, d, a, b in opts.swing_pulses) + (start.swing_pulses if start else ())
+    pulses = (
+        tuple(ForcePulse(s, d, (fx, fy, fz)) for s, d, fx, fy, fz in opts.force_pulses)
+        + tuple(SwingPulse(s, d, a, b) for s, d, a, b in opts.swing_pulses)
+        + (start.swing_pulses if start else ())
+    )
     ground = opts.ground if opts.ground is not None else opts.scenario == "ground"
-    plant = Plant(params=plant_params(opts), model=opts.model, integrator=opts.integrator,
-                  dt=opts.period_us * 1e-6 / opts.substeps, ground=ground, wind=wind, pulses=pulses)
+    plant = Plant(
+        params=plant_params(opts),
+        model=opts.model,
+        integrator=opts.integrator,
+        dt=opts.period_us * 1e-6 / opts.substeps,
+        ground=ground,
+        wind=wind,
+        pulses=pulses,
+    )
     if start is None:  # "ground"
         x, y = (opts.pos[0], opts.pos[1]) if opts.pos is not None else (0.0, 0.0)
         plant.reset_on_ground(pos_xy=(x, y), yaw=opts.yaw)
     else:
-        plant.reset(pos=opts.pos if opts.pos is not None else start.pos, euler=(0.0, 0.0, opts.yaw),
-                    swing=opts.swing if opts.swing is not None else start.swing)
+        plant.reset(
+            pos=opts.pos if opts.pos is not None else start.pos,
+            euler=(0.0, 0.0, opts.yaw),
+            swing=opts.swing if opts.swing is not None else start.swing,
+        )
     return plant

@@ -54,8 +54,12 @@ class SimServer:
         if self.peer is not None and addr != self.peer and now - self._peer_heard < PEER_SILENT_S:
             self.strangers += 1  # the autopilot is alive: nobody else flies the vehicle
             if self.strangers <= 10 or self.strangers % 1000 == 0:
-                log.warning("datagram from %s:%d ignored: the autopilot is at %s:%d (%d so far)",
-                            *addr, *self.peer, self.strangers)
+                log.warning(
+                    "datagram from %s:%d ignored: the autopilot is at %s:%d (%d so far)",
+                    *addr,
+                    *self.peer,
+                    self.strangers,
+                )
             return False
         got = self.core.receive(data)
         if not self.core.decoded:

@@ -1,4 +1,5 @@
 """Auto-disarm on the ground: COM_DISARM_LAND s after landing, DISARM_PREFLIGHT_S after arming without a takeoff."""
+
 from __future__ import annotations
 
 from common.param_def import ParamDef, real_param

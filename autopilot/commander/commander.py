@@ -7,6 +7,7 @@ lost only when it has been silent for its timeout on *both* clocks, so fast lock
 (simulated time racing ahead) and slow lockstep (wall time racing ahead) never trip it
 spuriously. Positions are world ENU (m), yaw psi (rad).
 """
+
 from __future__ import annotations
 
 import math
@@ -44,9 +45,9 @@ from autopilot.navigator.offboard import Offboard
 from autopilot.navigator.rtl import Rtl
 from autopilot.navigator.takeoff import MIN_TAKEOFF_ALT, Takeoff
 from autopilot.param_source import ParamSource, declared_defaults
-from common.mission_items import MAX_ALT_M, MAX_HOR_DIST_M
 from autopilot.status import Landed, Result, Setpoint, Severity, VehicleState
 from common.geo import Home
+from common.mission_items import MAX_ALT_M, MAX_HOR_DIST_M
 from common.modes import Mode
 from common.param_def import ParamDef
 
@@ -304,8 +305,7 @@ class Commander:
         """NAV_TAKEOFF to z_target (m, ENU; None: home + MIS_TAKEOFF_ALT); from the ground or pending arming."""
         s, home = self.state, self.home
         home_z = home[2] if home is not None else (s.pos[2] if s is not None else 0.0)
-        z = (home_z + self.config.navigator.takeoff_alt if z_target is None or not math.isfinite(z_target)
-             else z_target)
+        z = home_z + self.config.navigator.takeoff_alt if z_target is None or not math.isfinite(z_target) else z_target
         xy = s.pos if s is not None else (math.nan, math.nan, 0.0)
         refusal = self.target_refusal((xy[0], xy[1], z))
         if refusal is not None:
@@ -327,7 +327,9 @@ class Commander:
         """DO_CHANGE_SPEED for the leg being flown: kind 0/1 horizontal, 3 descent; speed m/s (capped at the
         limit), -1 no change, -2 back to the limit. The next target sets its own speed again."""
         if kind not in (0, 1, 3):
-            return self.reject(Result.DENIED, f"Change speed: speed type {kind} not supported (0, 1 horizontal, 3 descent)")
+            return self.reject(
+                Result.DENIED, f"Change speed: speed type {kind} not supported (0, 1 horizontal, 3 descent)"
+            )
         if not (speed == -1.0 or speed == -2.0 or (math.isfinite(speed) and speed > 0)):
             return self.reject(Result.DENIED, f"Change speed: {speed} m/s is not > 0, -1 or -2")
         if speed != -1.0:
@@ -363,8 +365,11 @@ class Commander:
             yaw = None
         ctx = self.nav.ctx
         cur = ctx.gen.target if ctx.live else ctx.stop_or_pos()
-        tgt = (pos[0] if math.isfinite(pos[0]) else cur[0], pos[1] if math.isfinite(pos[1]) else cur[1],
-               pos[2] if math.isfinite(pos[2]) else cur[2])
+        tgt = (
+            pos[0] if math.isfinite(pos[0]) else cur[0],
+            pos[1] if math.isfinite(pos[1]) else cur[1],
+            pos[2] if math.isfinite(pos[2]) else cur[2],
+        )
         refusal = self.target_refusal(pos)
         if refusal is not None:
             return self.reject(Result.DENIED, f"Reposition denied: {refusal}")
@@ -381,8 +386,9 @@ class Commander:
             outside = c.fence_will_breach(s.pos, s.vel, home)  # predictive: brake before the boundary
         else:  # not judged on the ground: a breach stays as it was
             outside = fs.is_raised(Failsafe.GEOFENCE)
-        decision = fs.update(FailsafeConditions(offboard_lost, gcs_lost, outside, self._sensor_lost,
-                                                self._control_fault), c)
+        decision = fs.update(
+            FailsafeConditions(offboard_lost, gcs_lost, outside, self._sensor_lost, self._control_fault), c
+        )
         for kind, action in decision.raised:
             self.say(Severity.CRITICAL, f"Failsafe: {REASON_TEXT[kind]}, {ACTION_TEXT[action]}")
         if decision.action == FailsafeAction.TERMINATE and self.armed:
@@ -444,7 +450,8 @@ class Commander:
             origin = self.mission_origin
             assert origin is not None  # MISSION mode is entered only with both wired
             self.mission_messages.extend(
-                self.nav.mission_update(self.mission, origin, now, self.landed == Landed.ON_GROUND))
+                self.nav.mission_update(self.mission, origin, now, self.landed == Landed.ON_GROUND)
+            )
             self._sync_landed()
         if self.landed == Landed.ON_GROUND:
             return self._on_ground(now, dt)

@@ -1,5 +1,6 @@
 """Failsafes as PX4's commander failsafe framework has them: conditions in, the highest-precedence action
 out (pure). Offboard setpoint loss, GCS link loss and the geofence; each raises once until it clears."""
+
 from __future__ import annotations
 
 import math
@@ -33,17 +34,30 @@ class Failsafe(IntEnum):
     CONTROL_FAULT = 4  #: the control law's output is not finite
 
 
-ACTION_TEXT: dict[FailsafeAction, str] = {FailsafeAction.NONE: "none", FailsafeAction.WARN: "warning",
-                                          FailsafeAction.HOLD: "hold", FailsafeAction.RTL: "return",
-                                          FailsafeAction.LAND: "land", FailsafeAction.TERMINATE: "terminate"}
-REASON_TEXT: dict[Failsafe, str] = {Failsafe.OFFBOARD_LOSS: "offboard setpoints lost",
-                                    Failsafe.GCS_LOSS: "GCS link lost", Failsafe.GEOFENCE: "geofence breached",
-                                    Failsafe.SENSOR_LOSS: "simulator data lost",
-                                    Failsafe.CONTROL_FAULT: "controller output not finite"}
-_BY_LABEL: dict[str, FailsafeAction] = {"disabled": FailsafeAction.NONE, "none": FailsafeAction.NONE,
-                                        "warning": FailsafeAction.WARN, "hold": FailsafeAction.HOLD,
-                                        "return": FailsafeAction.RTL, "land": FailsafeAction.LAND,
-                                        "terminate": FailsafeAction.TERMINATE}
+ACTION_TEXT: dict[FailsafeAction, str] = {
+    FailsafeAction.NONE: "none",
+    FailsafeAction.WARN: "warning",
+    FailsafeAction.HOLD: "hold",
+    FailsafeAction.RTL: "return",
+    FailsafeAction.LAND: "land",
+    FailsafeAction.TERMINATE: "terminate",
+}
+REASON_TEXT: dict[Failsafe, str] = {
+    Failsafe.OFFBOARD_LOSS: "offboard setpoints lost",
+    Failsafe.GCS_LOSS: "GCS link lost",
+    Failsafe.GEOFENCE: "geofence breached",
+    Failsafe.SENSOR_LOSS: "simulator data lost",
+    Failsafe.CONTROL_FAULT: "controller output not finite",
+}
+_BY_LABEL: dict[str, FailsafeAction] = {
+    "disabled": FailsafeAction.NONE,
+    "none": FailsafeAction.NONE,
+    "warning": FailsafeAction.WARN,
+    "hold": FailsafeAction.HOLD,
+    "return": FailsafeAction.RTL,
+    "land": FailsafeAction.LAND,
+    "terminate": FailsafeAction.TERMINATE,
+}
 
 #: the action parameters' values (PX4's numbering), each label one of _BY_LABEL's
 OFFBOARD_LOSS_ACTIONS = {0: "land", 1: "hold", 2: "return"}
@@ -60,11 +74,21 @@ PARAMS: tuple[ParamDef, ...] = (
     enum_param("COM_OBL_ACT", 1, OFFBOARD_LOSS_ACTIONS, "Offboard loss action: 0 land, 1 hold, 2 return"),
     int_param("COM_DL_LOSS_T", 10, 5, 300, "s", "GCS link (heartbeat) loss timeout"),
     enum_param("NAV_DLL_ACT", 0, LINK_LOSS_ACTIONS, "GCS link loss action: 0 disabled, 1 hold, 2 return, 3 land"),
-    enum_param("COM_CTRL_ERR_ACT", 0, CONTROL_FAULT_ACTIONS,
-               "Non-finite controller output action: 0 land (law reset; terminate if still not finite), 1 terminate"),
-    real_param("COM_SIM_LOSS_T", 5.0, 0.05, 60.0, "s",
-               "Simulator data loss timeout: no valid frame for this long (wall or simulated time) lands in flight, "
-               "cuts the motors on the ground"),
+    enum_param(
+        "COM_CTRL_ERR_ACT",
+        0,
+        CONTROL_FAULT_ACTIONS,
+        "Non-finite controller output action: 0 land (law reset; terminate if still not finite), 1 terminate",
+    ),
+    real_param(
+        "COM_SIM_LOSS_T",
+        5.0,
+        0.05,
+        60.0,
+        "s",
+        "Simulator data loss timeout: no valid frame for this long (wall or simulated time) lands in flight, "
+        "cuts the motors on the ground",
+    ),
 ) + GEOFENCE_PARAMS
 
 
@@ -91,12 +115,15 @@ class FailsafeConfig:
         """The configuration the parameters set."""
         return FailsafeConfig(
             offboard_loss_action=_action(OFFBOARD_LOSS_ACTIONS, p["COM_OBL_ACT"]),
-            gcs_timeout=float(p["COM_DL_LOSS_T"]), gcs_loss_action=_action(LINK_LOSS_ACTIONS, p["NAV_DLL_ACT"]),
-            fence_xy=p["GF_MAX_HOR_DIST"], fence_z=p["GF_MAX_VER_DIST"],
+            gcs_timeout=float(p["COM_DL_LOSS_T"]),
+            gcs_loss_action=_action(LINK_LOSS_ACTIONS, p["NAV_DLL_ACT"]),
+            fence_xy=p["GF_MAX_HOR_DIST"],
+            fence_z=p["GF_MAX_VER_DIST"],
             fence_action=_action(GEOFENCE_ACTIONS, p["GF_ACTION"]),
             control_fault_action=_action(CONTROL_FAULT_ACTIONS, p["COM_CTRL_ERR_ACT"]),
             sensor_timeout=float(p["COM_SIM_LOSS_T"]),
-            brake_acc=0.5 * min(p["MPC_ACC_HOR"], p["MPC_ACC_UP_MAX"], p["MPC_ACC_DOWN_MAX"]))
+            brake_acc=0.5 * min(p["MPC_ACC_HOR"], p["MPC_ACC_UP_MAX"], p["MPC_ACC_DOWN_MAX"]),
+        )
 
     @property
     def fence_enabled(self) -> bool:
@@ -105,8 +132,9 @@ class FailsafeConfig:
 
     def outside_fence(self, pos: Vec3, home: Vec3) -> bool:
         """Whether pos (m, ENU) is beyond a set limit about home."""
-        return ((self.fence_xy > 0 and math.hypot(pos[0] - home[0], pos[1] - home[1]) > self.fence_xy)
-                or (self.fence_z > 0 and pos[2] - home[2] > self.fence_z))
+        return (self.fence_xy > 0 and math.hypot(pos[0] - home[0], pos[1] - home[1]) > self.fence_xy) or (
+            self.fence_z > 0 and pos[2] - home[2] > self.fence_z
+        )
 
     def stopping_point(self, pos: Vec3, vel: Vec3) -> Vec3:
         """Where the vehicle at pos (m, ENU) moving at vel (m/s) stops braking at brake_acc (pos when 0)."""
@@ -173,11 +201,13 @@ class FailsafeEvaluator:
     def update(self, c: FailsafeConditions, config: FailsafeConfig) -> FailsafeDecision:
         """The decision for this frame's conditions."""
         raised: list[tuple[Failsafe, FailsafeAction]] = []
-        for kind, holds, action in ((Failsafe.OFFBOARD_LOSS, c.offboard_lost, config.offboard_loss_action),
-                                    (Failsafe.GCS_LOSS, c.gcs_lost, config.gcs_loss_action),
-                                    (Failsafe.GEOFENCE, c.outside_fence, config.fence_action),
-                                    (Failsafe.SENSOR_LOSS, c.sensor_lost, FailsafeAction.LAND),
-                                    (Failsafe.CONTROL_FAULT, c.control_fault, config.control_fault_action)):
+        for kind, holds, action in (
+            (Failsafe.OFFBOARD_LOSS, c.offboard_lost, config.offboard_loss_action),
+            (Failsafe.GCS_LOSS, c.gcs_lost, config.gcs_loss_action),
+            (Failsafe.GEOFENCE, c.outside_fence, config.fence_action),
+            (Failsafe.SENSOR_LOSS, c.sensor_lost, FailsafeAction.LAND),
+            (Failsafe.CONTROL_FAULT, c.control_fault, config.control_fault_action),
+        ):
             active = holds and action != FailsafeAction.NONE
             if active and not self._raised[int(kind)]:
                 raised.append((kind, action))

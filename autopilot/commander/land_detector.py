@@ -1,4 +1,5 @@
 """Land detection (and the takeoff's leaving the ground): pure, on simulated time (s), world ENU (m)."""
+
 from __future__ import annotations
 
 from autopilot.control.base import Vec3

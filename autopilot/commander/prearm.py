@@ -1,4 +1,5 @@
 """Pre-arm checks: why arming would be denied now, as a named failure (pure)."""
+
 from __future__ import annotations
 
 import math

@@ -1,5 +1,6 @@
 """What every navigator mode works with: the vehicle state, home, the limits, and the trajectory generator
 as the live reference source (world ENU, m, m/s, rad)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,8 +25,12 @@ class NavigatorConfig:
     @staticmethod
     def from_params(p: ParamSource) -> NavigatorConfig:
         """The configuration the parameters set."""
-        return NavigatorConfig(takeoff_alt=p["MIS_TAKEOFF_ALT"], rtl_alt=p["RTL_RETURN_ALT"],
-                               offboard_timeout=p["COM_OF_LOSS_T"], limits=TrajectoryLimits.from_params(p))
+        return NavigatorConfig(
+            takeoff_alt=p["MIS_TAKEOFF_ALT"],
+            rtl_alt=p["RTL_RETURN_ALT"],
+            offboard_timeout=p["COM_OF_LOSS_T"],
+            limits=TrajectoryLimits.from_params(p),
+        )
 
 
 class NavContext:
@@ -68,8 +73,14 @@ class NavContext:
             self.gen.reset(s.pos, s.vel, s.euler[2])
             self.live = True
 
-    def goto(self, pos: Vec3 | None, z: float | None = None, yaw: float | None = None,
-             speed: float | None = None, speed_down: float | None = None) -> None:
+    def goto(
+        self,
+        pos: Vec3 | None,
+        z: float | None = None,
+        yaw: float | None = None,
+        speed: float | None = None,
+        speed_down: float | None = None,
+    ) -> None:
         """Fly to pos (m; None: the stopping point, at height z if given); yaw rad, speeds m/s (None: the limits)."""
         self.ensure_live()
         if pos is None:

@@ -1,4 +1,5 @@
 """Hold (POSCTL, AUTO.LOITER) and goto (DO_REPOSITION): fly to a point and stay."""
+
 from __future__ import annotations
 
 from autopilot.control.base import Reference, Vec3

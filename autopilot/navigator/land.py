@@ -1,4 +1,5 @@
 """AUTO.LAND: descend where the vehicle is at MPC_LAND_SPEED until the land detector says landed."""
+
 from __future__ import annotations
 
 from autopilot.control.base import Reference

@@ -1,5 +1,6 @@
 """AUTO.MISSION: the mission executor says what to fly each frame; this flies it through the generator
 (a takeoff first when on the ground, LAND items fly to the point then land, RTL items run the return)."""
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """The navigator: the active mode's reference each frame, and the operations the commander drives it with."""
+
 from __future__ import annotations
 
 from autopilot import trajectory

@@ -1,4 +1,5 @@
 """OFFBOARD: follow SET_POSITION_TARGET_LOCAL_NED setpoints, extrapolated between them (world ENU)."""
+
 from __future__ import annotations
 
 import math
@@ -11,9 +12,7 @@ from common.param_def import ParamDef, real_param
 
 ZERO: Vec3 = (0.0, 0.0, 0.0)
 
-PARAMS: tuple[ParamDef, ...] = (
-    real_param("COM_OF_LOSS_T", 1.0, 0.1, 60.0, "s", "Offboard setpoint loss timeout"),
-)
+PARAMS: tuple[ParamDef, ...] = (real_param("COM_OF_LOSS_T", 1.0, 0.1, 60.0, "s", "Offboard setpoint loss timeout"),)
 
 
 class SetpointInput:
@@ -53,8 +52,11 @@ class Offboard(NavigatorMode):
         acc = sp.acc or ZERO
         if sp.pos is not None:
             p = sp.pos
-            pos = (p[0] + vel[0] * age + 0.5 * acc[0] * age * age, p[1] + vel[1] * age + 0.5 * acc[1] * age * age,
-                   p[2] + vel[2] * age + 0.5 * acc[2] * age * age)
+            pos = (
+                p[0] + vel[0] * age + 0.5 * acc[0] * age * age,
+                p[1] + vel[1] * age + 0.5 * acc[1] * age * age,
+                p[2] + vel[2] * age + 0.5 * acc[2] * age * age,
+            )
         else:
             base = self.pos if self.pos is not None else s.pos
             pos = (base[0] + vel[0] * dt, base[1] + vel[1] * dt, base[2] + vel[2] * dt)

@@ -1,4 +1,5 @@
 """AUTO.RTL: climb to RTL_RETURN_ALT above home if lower, fly home at that height, land."""
+
 from __future__ import annotations
 
 from enum import IntEnum
@@ -9,9 +10,7 @@ from common.param_def import ParamDef, real_param
 
 PHASE_DONE_TOL = 0.1  #: m, the reference within this of a phase's target (and at rest) ends the phase
 
-PARAMS: tuple[ParamDef, ...] = (
-    real_param("RTL_RETURN_ALT", 5.0, 1.0, 120.0, "m", "Return altitude above home"),
-)
+PARAMS: tuple[ParamDef, ...] = (real_param("RTL_RETURN_ALT", 5.0, 1.0, 120.0, "m", "Return altitude above home"),)
 
 
 class RtlPhase(IntEnum):

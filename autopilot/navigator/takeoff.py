@@ -1,4 +1,5 @@
 """AUTO.TAKEOFF: climb to the takeoff height; done within 0.2 m of it with the reference at rest."""
+
 from __future__ import annotations
 
 from autopilot.control.base import Reference

@@ -7,6 +7,7 @@ register the controller gains (``autopilot.param_binding.register_gains(store)``
 ``server.handle(msg, now)``, call ``server.poll(now)`` every loop and send what they return;
 react to changes with ``store.subscribe(fn)``.
 """
+
 from common.param_def import ParamDef
 from common.param_encoding import INT32, REAL32, from_wire, to_wire
 

@@ -9,6 +9,7 @@ Each module declares its parameters next to the code that reads them, as a `PARA
 tlog's size cap (`autopilot.tlog_file`).
 The controllers' gains are registered after these (`autopilot.param_binding.register_gains`).
 """
+
 from __future__ import annotations
 
 from types import ModuleType
@@ -20,9 +21,16 @@ from common.param_def import ParamDef
 
 #: the declaring modules in wire order, with the group a ground station shows their parameters in
 DECLARING: tuple[tuple[ModuleType, str], ...] = (
-    (param_binding, "Controller"), (home, "Home"), (takeoff, "Mission"),
-    (trajectory, "Multicopter Position Control"), (mission, "Mission"), (rtl, "Return Mode"),
-    (auto_disarm, "Commander"), (offboard, "Commander"), (failsafe, "Commander"), (tlog_file, "Logging"),
+    (param_binding, "Controller"),
+    (home, "Home"),
+    (takeoff, "Mission"),
+    (trajectory, "Multicopter Position Control"),
+    (mission, "Mission"),
+    (rtl, "Return Mode"),
+    (auto_disarm, "Commander"),
+    (offboard, "Commander"),
+    (failsafe, "Commander"),
+    (tlog_file, "Logging"),
 )
 
 

@@ -7,6 +7,7 @@ Format (PX4's ``parameters.json``, Tools/px4params): ``{"version": 1, "uid": ...
 The item fields are those of MAVLink's component-metadata schema (``parameter.schema.json``); ``uid``
 is a CRC-32 of the parameter list, so a ground station caching by uid sees any change.
 """
+
 from __future__ import annotations
 
 import argparse

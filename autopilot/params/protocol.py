@@ -17,6 +17,7 @@ Values travel PX4-style: INT32 bytewise in the float field (``encoding``). PARAM
 decoded by the type it declares: INT types bytewise, REAL32 as a float (an integral float
 is accepted for an INT32 parameter).
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -45,8 +46,9 @@ class _ListStream:
 class ParamServer:
     """Answers the MAVLink parameter protocol from a ParamStore."""
 
-    def __init__(self, store: ParamStore, sysid: int = 1, compid: int = 1,
-                 rate: float = 200.0, burst: int = 20) -> None:
+    def __init__(
+        self, store: ParamStore, sysid: int = 1, compid: int = 1, rate: float = 200.0, burst: int = 20
+    ) -> None:
         self.store = store
         self.sysid, self.compid = sysid, compid
         self.rate, self.burst = rate, burst
@@ -56,7 +58,8 @@ class ParamServer:
         """PARAM_VALUE for the parameter's current value."""
         d = self.store.definition(name)
         return mav.MAVLink_param_value_message(
-            name.encode(), to_wire(self.store[name], d.type), d.type, len(self.store), self.store.index(name))
+            name.encode(), to_wire(self.store[name], d.type), d.type, len(self.store), self.store.index(name)
+        )
 
     def _for_us(self, msg) -> bool:
         return msg.target_system in (0, self.sysid) and msg.target_component in (0, self.compid)
@@ -110,8 +113,9 @@ class ParamServer:
     def _read(self, msg) -> list:
         if msg.param_index >= 0:
             if msg.param_index >= len(self.store):
-                return statustext(mav.MAV_SEVERITY_WARNING,
-                                  f"Parameter index {msg.param_index} unknown: there are {len(self.store)}")
+                return statustext(
+                    mav.MAV_SEVERITY_WARNING, f"Parameter index {msg.param_index} unknown: there are {len(self.store)}"
+                )
             return [self.value_msg(self.store.name_at(msg.param_index))]
         if msg.param_id not in self.store:
             return statustext(mav.MAV_SEVERITY_WARNING, f"Parameter {msg.param_id} unknown")

@@ -14,10 +14,11 @@ API: ``ParamStore(definitions=None, path=None)`` (None: every built-in declarati
   that differ from their defaults), applies valid values and returns warnings for the rest;
   an unreadable file is renamed ``<path>.corrupt`` so nothing is lost.
 """
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from autopilot.commander.failsafe import fence_from_params
 from autopilot.home import home_from_params
@@ -66,8 +67,9 @@ class ParamStore:
         is taken)."""
         return self._add(d)
 
-    def register_float(self, name: str, default: float, min: float, max: float,
-                       description: str, unit: str = "") -> str | None:
+    def register_float(
+        self, name: str, default: float, min: float, max: float, description: str, unit: str = ""
+    ) -> str | None:
         """Add a REAL32 parameter; returns a warning if its saved value is refused.
 
         ValueError if the name is taken or too long, or the default is out of range.
@@ -145,8 +147,9 @@ class ParamStore:
         """Write the non-default values to path (atomically); nothing without a path."""
         if self.path is None:
             return
-        changed = {n: self._values[n] for n in self._order
-                   if self._values[n] != _typed(self._defs[n], self._defs[n].default)}
+        changed = {
+            n: self._values[n] for n in self._order if self._values[n] != _typed(self._defs[n], self._defs[n].default)
+        }
         changed.update(self._saved)
         write_json_atomically(self.path, {"params": changed})
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from typing import Any
+
 from pymavlink.dialects.v20 import common as mavlink
 
 from common.link.fast_codec import FastCodec

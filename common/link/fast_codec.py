@@ -94,8 +94,19 @@ class MessageCodec:
         payload = self.pack(*items).rstrip(b"\0") or b"\0"  # MAVLink 2 drops trailing zeros
         signing = mav.signing
         signed = signing.sign_outgoing
-        body = _HEADER.pack(len(payload), IFLAG_SIGNED if signed else 0, 0, mav.seq, mav.srcSystem,
-                            mav.srcComponent, self.id_lo, self.id_hi) + payload
+        body = (
+            _HEADER.pack(
+                len(payload),
+                IFLAG_SIGNED if signed else 0,
+                0,
+                mav.seq,
+                mav.srcSystem,
+                mav.srcComponent,
+                self.id_lo,
+                self.id_hi,
+            )
+            + payload
+        )
         crc = mcrf4xx(self.extra, mcrf4xx(body, 0xFFFF))
         mav.seq = (mav.seq + 1) & 0xFF
         packet = b"\xfd" + body + bytes((crc & 0xFF, crc >> 8))
@@ -203,7 +214,7 @@ class FastCodec:
         if mcrf4xx(body[1:-2] + known.extra) != body[-2] | body[-1] << 8:
             self.bad += 1
             return
-        ok = (mav.check_signature(packet, packet[5], packet[6]) if signed else False)
+        ok = mav.check_signature(packet, packet[5], packet[6]) if signed else False
         if not ok:
             allow = mav.signing.allow_unsigned_callback
             if allow is None or not allow(mav, known.cls.id):

@@ -15,6 +15,7 @@ Key files (PX4 keeps its key on its storage): 32 raw bytes, optionally followed 
 little-endian timestamp (PX4's layout), or 64 hexadecimal characters. `save_key` writes the
 PX4 layout, readable by the owner only.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -94,8 +95,14 @@ def sign_packet(signing: Any, packet: bytes) -> bytes:
 class Signer:
     """Signs what one link sends and checks what it receives, on a pymavlink MAVLink object's state."""
 
-    def __init__(self, mav: mavlink.MAVLink, key: bytes, link_id: int = 0, timestamp: int = 0,
-                 allow_unsigned: Iterable[int] = UNSIGNED_ALLOWED) -> None:
+    def __init__(
+        self,
+        mav: mavlink.MAVLink,
+        key: bytes,
+        link_id: int = 0,
+        timestamp: int = 0,
+        allow_unsigned: Iterable[int] = UNSIGNED_ALLOWED,
+    ) -> None:
         """key: 32 bytes; link_id: this link's id in the signatures it makes (0..255); timestamp: one
         to start after (10 us units, e.g. saved with the key), the clock's when later."""
         if len(key) != KEY_LEN:
@@ -173,8 +180,13 @@ class SigningSetup:
 
     msg_types: tuple[str, ...] = ("SETUP_SIGNING",)
 
-    def __init__(self, apply: Callable[[bytes | None, int], None], key_path: str | os.PathLike[str] | None,
-                 disarmed: Callable[[], bool], sysid: int) -> None:
+    def __init__(
+        self,
+        apply: Callable[[bytes | None, int], None],
+        key_path: str | os.PathLike[str] | None,
+        disarmed: Callable[[], bool],
+        sysid: int,
+    ) -> None:
         """apply(key or None, initial timestamp): keys (or unkeys) the vehicle's links; key_path: where
         the key is saved (None: not saved); disarmed(): whether a key may change now."""
         self.apply, self.key_path, self.disarmed, self.sysid = apply, key_path, disarmed, sysid

@@ -13,6 +13,7 @@ A UDP link keeps its peers as PX4's mavlink module does, with two additions:
 Every destination has its own stream budget (`LinkBudget`: datagrams and bytes per wall second);
 what exceeds it is dropped and counted, never queued.
 """
+
 from __future__ import annotations
 
 import math
@@ -55,7 +56,9 @@ class Transport(Protocol):
 class LinkBudget:
     """A token bucket: datagrams and bytes per wall second, with a burst of `BUDGET_BURST_S` of each."""
 
-    def __init__(self, datagrams_per_s: float = STREAM_DATAGRAMS_PER_S, bytes_per_s: float = STREAM_BYTES_PER_S) -> None:
+    def __init__(
+        self, datagrams_per_s: float = STREAM_DATAGRAMS_PER_S, bytes_per_s: float = STREAM_BYTES_PER_S
+    ) -> None:
         self.datagrams_per_s, self.bytes_per_s = datagrams_per_s, bytes_per_s
         self._datagrams = datagrams_per_s * BUDGET_BURST_S
         self._bytes = bytes_per_s * BUDGET_BURST_S
@@ -78,9 +81,16 @@ class LinkBudget:
 class UdpTransport:
     """Non-blocking UDP socket bound to a local address; streams to its partner and recent peers."""
 
-    def __init__(self, local: Address, peer: Address | None = None, partner_timeout: float = PARTNER_TIMEOUT_S,
-                 datagrams_per_s: float = STREAM_DATAGRAMS_PER_S, bytes_per_s: float = STREAM_BYTES_PER_S,
-                 clock=time.monotonic, fixed_peer: bool = False) -> None:
+    def __init__(
+        self,
+        local: Address,
+        peer: Address | None = None,
+        partner_timeout: float = PARTNER_TIMEOUT_S,
+        datagrams_per_s: float = STREAM_DATAGRAMS_PER_S,
+        bytes_per_s: float = STREAM_BYTES_PER_S,
+        clock=time.monotonic,
+        fixed_peer: bool = False,
+    ) -> None:
         """local: address to bind (port 0: ephemeral); peer: where to stream until a partner is heard;
         partner_timeout: wall s of partner silence before another sender may replace it (inf: never);
         datagrams_per_s, bytes_per_s: the stream budget per destination (inf: none);

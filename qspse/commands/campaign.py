@@ -2,6 +2,7 @@
 controller, on every core or on a Dask cluster, streaming each batch's rows to --out (a rerun
 resumes), then write the metrics table (CSV + Markdown), plots (PNG) and index.html.
 `qspse campaign report DIR` rebuilds the report from a finished or partial run's folder."""
+
 from __future__ import annotations
 
 import argparse
@@ -28,8 +29,10 @@ from qspse.campaign import (
 )
 from qspse.campaign_store import METRICS_FILE, CampaignStore, digest, specification
 
-HELP = ("fly a campaign of runs (grids or seeded random draws) on every core or a Dask cluster, resumable; "
-        "write table and plots ('qspse campaign report DIR' rebuilds them)")
+HELP = (
+    "fly a campaign of runs (grids or seeded random draws) on every core or a Dask cluster, resumable; "
+    "write table and plots ('qspse campaign report DIR' rebuilds them)"
+)
 #: the table of a partial run (metrics.csv is written only when every batch is done)
 PARTIAL_FILE = "metrics-partial.csv"
 
@@ -45,9 +48,11 @@ _AXIS_OPTIONS = (
 
 def _one_line_error(prog: str) -> Callable[[str], NoReturn]:
     """An ArgumentParser.error that prints one line naming the problem and exits with 2."""
+
     def error(message: str) -> NoReturn:
         print(f"{prog}: {message}", file=sys.stderr)
         sys.exit(2)
+
     return error
 
 
@@ -55,37 +60,69 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `qspse campaign`, and its `report DIR` action."""
     parser.error = _one_line_error("qspse campaign")  # type: ignore[method-assign,assignment]
     d = Campaign()
-    parser.add_argument("action", nargs="*", metavar="report DIR",
-                        help="rebuild summary.md, the plots and index.html of a finished or partial run in DIR")
+    parser.add_argument(
+        "action",
+        nargs="*",
+        metavar="report DIR",
+        help="rebuild summary.md, the plots and index.html of a finished or partial run in DIR",
+    )
     parser.add_argument("--runs", type=int, default=d.runs, help=f"number of runs (default {d.runs})")
     parser.add_argument("--case", default=d.case, help="scenario: 1, 2, 2p, 3, noload (default 1)")
     parser.add_argument("--duration", type=float, default=None, help="seconds per run (default: the scenario's, 15)")
     parser.add_argument("--seed", type=int, default=d.seed, help="seed of the random draws (default 0)")
-    parser.add_argument("--controller", default=str(d.controller),
-                        help="controller name or comma list crossed as a grid (default nftsmc; nftsmc, lsmc, pid-lqr, energy)")
+    parser.add_argument(
+        "--controller",
+        default=str(d.controller),
+        help="controller name or comma list crossed as a grid (default nftsmc; nftsmc, lsmc, pid-lqr, energy)",
+    )
     for opt, name, text in _AXIS_OPTIONS:
-        default = (f"the scenario's where it sets its own, else {DEFAULT_AXES[name]}" if name in DEFAULT_AXES
-                   else "the scenario's")
-        parser.add_argument(opt, default=None,
-                            help=f"{text}: V fixed, LO:HI uniform range, A,B,C grid levels (default {default})")
-    parser.add_argument("--plant", choices=["paper", "rigid"], default="paper",
-                        help="plant setup: paper (Euler form, forward Euler, torques; default) or rigid "
-                             "(quaternion rigid body, motor lag, semi-implicit, rotor speeds through the allocation)")
-    parser.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
-                        help="controller gain override by MAVLink name, repeatable (e.g. NFT_XY_K=2)")
+        default = (
+            f"the scenario's where it sets its own, else {DEFAULT_AXES[name]}"
+            if name in DEFAULT_AXES
+            else "the scenario's"
+        )
+        parser.add_argument(
+            opt, default=None, help=f"{text}: V fixed, LO:HI uniform range, A,B,C grid levels (default {default})"
+        )
+    parser.add_argument(
+        "--plant",
+        choices=["paper", "rigid"],
+        default="paper",
+        help="plant setup: paper (Euler form, forward Euler, torques; default) or rigid "
+        "(quaternion rigid body, motor lag, semi-implicit, rotor speeds through the allocation)",
+    )
+    parser.add_argument(
+        "--gain",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="controller gain override by MAVLink name, repeatable (e.g. NFT_XY_K=2)",
+    )
     parser.add_argument("--workers", type=int, default=None, help="local processes (default: every core)")
-    parser.add_argument("--cluster", default=None, metavar="tcp://HOST:8786",
-                        help="fly the batches on the Dask scheduler at this address instead of local processes")
-    parser.add_argument("--batch", type=int, default=None, metavar="N",
-                        help="vehicles per batch (default: each controller's runs in at least 4 batches of at most "
-                             "500, fewer for long runs); part of the specification, as the seed")
-    parser.add_argument("--out", default="campaign-out",
-                        help="output folder (default ./campaign-out); rerunning with the same options resumes")
+    parser.add_argument(
+        "--cluster",
+        default=None,
+        metavar="tcp://HOST:8786",
+        help="fly the batches on the Dask scheduler at this address instead of local processes",
+    )
+    parser.add_argument(
+        "--batch",
+        type=int,
+        default=None,
+        metavar="N",
+        help="vehicles per batch (default: each controller's runs in at least 4 batches of at most "
+        "500, fewer for long runs); part of the specification, as the seed",
+    )
+    parser.add_argument(
+        "--out",
+        default="campaign-out",
+        help="output folder (default ./campaign-out); rerunning with the same options resumes",
+    )
     parser.add_argument("--no-plots", action="store_true", help="write the tables only")
 
 
 def _campaign(args: argparse.Namespace) -> Campaign:
-    """The Campaign the options describe (an axis not given stays the scenario's); ValueError with the option at fault."""
+    """The Campaign the options describe (an axis not given stays the scenario's); ValueError names the option."""
     axes = {}
     for opt, name, _ in _AXIS_OPTIONS:
         text = getattr(args, opt[2:])
@@ -112,8 +149,16 @@ def _campaign(args: argparse.Namespace) -> Campaign:
         raise ValueError(f"--batch must be at least 1 (got {args.batch})")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be at least 1 (got {args.workers})")
-    return Campaign(case=args.case, runs=args.runs, seed=args.seed, duration=args.duration,
-                    controller=Axis.parse(args.controller, str), gains=gains, setup=args.plant, **axes)
+    return Campaign(
+        case=args.case,
+        runs=args.runs,
+        seed=args.seed,
+        duration=args.duration,
+        controller=Axis.parse(args.controller, str),
+        gains=gains,
+        setup=args.plant,
+        **axes,
+    )
 
 
 class ProgressBar:
@@ -159,16 +204,23 @@ def write_plots(rows: list[dict], c: Campaign, out: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    columns = {"mass": "mass_kg", "stiffness": "k_N_m", "damping": "c_Ns_m", "swing_deg": "alpha0_deg",
-               "wind": "wind_e_m_s", "gust": "gust_m_s"}
+    columns = {
+        "mass": "mass_kg",
+        "stiffness": "k_N_m",
+        "damping": "c_Ns_m",
+        "swing_deg": "alpha0_deg",
+        "wind": "wind_e_m_s",
+        "gust": "gust_m_s",
+    }
     axes = c.axes()
     varied = [columns[n] for n in NUMERIC_AXES if (ax := axes[n]) is not None and (ax.is_range or len(ax.levels) > 1)]
     figures = [k for k in KEY_FIGURES if any(r.get(k) is not None for r in rows)]
     controllers = sorted({r["controller"] for r in rows})
     paths = []
     if varied and figures:
-        fig, axs = plt.subplots(len(figures), len(varied), figsize=(3.2 * len(varied), 2.4 * len(figures)),
-                                squeeze=False)
+        fig, axs = plt.subplots(
+            len(figures), len(varied), figsize=(3.2 * len(varied), 2.4 * len(figures)), squeeze=False
+        )
         for i, key in enumerate(figures):
             for j, col in enumerate(varied):
                 ax = axs[i][j]
@@ -199,8 +251,6 @@ def write_plots(rows: list[dict], c: Campaign, out: Path) -> list[Path]:
     return paths
 
 
-
-
 def write_report(out: Path, plots: bool = True, wall_s: float | None = None) -> list[Path]:
     """summary.md, figures.png, histograms.png and index.html of the run in `out`, from its streamed batches;
     the table too: metrics.csv when every batch is done, else metrics-partial.csv. Returns the paths written."""
@@ -218,8 +268,10 @@ def write_report(out: Path, plots: bool = True, wall_s: float | None = None) -> 
     md = markdown_summary(rows, c, wall_s)
     if not complete:
         title, rest = md.split("\n", 1)
-        md = (f"{title}\n\n**Partial run**: {len(rows)} of {c.runs} runs flown ({len(store.done())} of "
-              f"{spec['batches']} batches); rerun the same command to finish it.\n{rest}")
+        md = (
+            f"{title}\n\n**Partial run**: {len(rows)} of {c.runs} runs flown ({len(store.done())} of "
+            f"{spec['batches']} batches); rerun the same command to finish it.\n{rest}"
+        )
     (out / "summary.md").write_text(md)
     written.append(out / "summary.md")
     pictures = write_plots(rows, c, out) if plots and rows else []
@@ -294,8 +346,11 @@ def _fly(args: argparse.Namespace, c: Campaign, jobs: list[list[Draw]], store: C
     steps = round(base.duration / base.dt)
     where = f"the Dask cluster {args.cluster}" if client is not None else f"{args.workers or os.cpu_count()} processes"
     resumed = f"; resuming, {len(done)} of {len(jobs)} batches done" if done else ""
-    print(f"campaign: case {c.case}, {c.runs} runs of {base.duration:g} s, plant {c.setup}, {len(jobs)} batches "
-          f"on {where}{resumed}", file=sys.stderr)
+    print(
+        f"campaign: case {c.case}, {c.runs} runs of {base.duration:g} s, plant {c.setup}, {len(jobs)} batches "
+        f"on {where}{resumed}",
+        file=sys.stderr,
+    )
     bar = ProgressBar(c.runs, done=already)
     bar(already)
     t0 = time.perf_counter()

@@ -1,4 +1,5 @@
 """The Autopilot core without sockets: frames in, one HIL_ACTUATOR_CONTROLS out per frame."""
+
 import math
 
 from pymavlink.dialects.v20 import common as M
@@ -8,9 +9,8 @@ from autopilot.commander import FailsafeAction, Setpoint
 from autopilot.control import Command, Controller
 from common.link.channel import MavChannel
 from common.link.fast_codec import FastCodec
-from common.link.sim_link import SIM_LINK_MESSAGES
+from common.link.sim_link import SIM_LINK_MESSAGES, FrameEncoder, make_mavlink
 from sitl.physics import Plant, PlantParams
-from common.link.sim_link import FrameEncoder, make_mavlink
 
 
 class Memory:
@@ -41,8 +41,11 @@ def actuator_msgs(transport):
 
 def make(armed=False):
     sim_t, gcs_t = Memory(), Memory()
-    ap = Autopilot(AutopilotConfig(start_armed=armed), MavChannel("sim", sim_t, 1, 1, robust=False),
-                   [MavChannel("gcs", gcs_t, 1, 1)])
+    ap = Autopilot(
+        AutopilotConfig(start_armed=armed),
+        MavChannel("sim", sim_t, 1, 1, robust=False),
+        [MavChannel("gcs", gcs_t, 1, 1)],
+    )
     plant = Plant(params=PlantParams())
     plant.reset(pos=(0.0, 0.0, 2.0))
     return ap, sim_t, gcs_t, plant, FrameEncoder(FastCodec(make_mavlink(0), SIM_LINK_MESSAGES), 20000)

@@ -1,4 +1,5 @@
 """The commander state machine against an ideal vehicle that follows its reference exactly."""
+
 import math
 
 from autopilot.commander import (
@@ -137,7 +138,10 @@ def test_descent_speed_and_no_step_in_reference():
         if last is not None:
             assert math.dist(last, v.out.ref.vel) < 0.01  # velocity continuous
         last = v.out.ref.vel
-    assert min(vz) >= -cmd.config.navigator.limits.land_speed - 1e-9 and abs(vz[-1] + cmd.config.navigator.limits.land_speed) < 1e-4
+    assert (
+        min(vz) >= -cmd.config.navigator.limits.land_speed - 1e-9
+        and abs(vz[-1] + cmd.config.navigator.limits.land_speed) < 1e-4
+    )
 
 
 def test_preflight_auto_disarm():
@@ -288,9 +292,13 @@ def test_mission_from_the_ground_takeoff_waypoint_land():
     assert cmd.set_mode(Mode.MISSION, v.wall)[0] == Result.TEMPORARILY_REJECTED  # nothing uploaded
     rel = M.MAV_FRAME_GLOBAL_RELATIVE_ALT
     lat, lon, _ = local_to_global(0.0, 3.0, 0.0, DEFAULT_HOME)  # 3 m north
-    ex.load([MissionItem(0, rel, M.MAV_CMD_NAV_TAKEOFF, z=2.0, x=math.nan, y=math.nan),
-             MissionItem(1, rel, M.MAV_CMD_NAV_WAYPOINT, param4=math.nan, x=lat, y=lon, z=2.0),
-             MissionItem(2, rel, M.MAV_CMD_NAV_LAND, x=math.nan, y=math.nan)])
+    ex.load(
+        [
+            MissionItem(0, rel, M.MAV_CMD_NAV_TAKEOFF, z=2.0, x=math.nan, y=math.nan),
+            MissionItem(1, rel, M.MAV_CMD_NAV_WAYPOINT, param4=math.nan, x=lat, y=lon, z=2.0),
+            MissionItem(2, rel, M.MAV_CMD_NAV_LAND, x=math.nan, y=math.nan),
+        ]
+    )
     assert cmd.set_mode(Mode.MISSION, v.wall)[0] == Result.ACCEPTED
     cmd.arm(v.wall)
     top, north = [0.0], [0.0]

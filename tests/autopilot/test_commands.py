@@ -1,13 +1,14 @@
 """CommandHandler: every command answered with one COMMAND_ACK, PX4 semantics, bad input refused."""
+
 import math
 
 from pymavlink.dialects.v20 import common as M
 
 from autopilot.commander import Commander, Landed, VehicleState
 from autopilot.commands import Clocks, CommandHandler
+from autopilot.telemetry import TelemetryScheduler
 from common.geo import DEFAULT_HOME, local_to_global
 from common.modes import Mode
-from autopilot.telemetry import TelemetryScheduler
 
 SYS = 3
 
@@ -17,9 +18,17 @@ def setup():
     cmd.on_frame(VehicleState(1.0, (0.0, 0.0, 0.15), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)), 50.0)
     sched = TelemetryScheduler({0: 1.0, 30: 20.0})
     clocks = Clocks(now=1.0, wall=50.0)
-    h = CommandHandler(cmd, sched, lambda: DEFAULT_HOME, clocks, SYS, 1,
-                       lambda i: [M.MAVLink_autopilot_version_message(0, 0, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 1)]
-                       if i == 148 else [])
+    h = CommandHandler(
+        cmd,
+        sched,
+        lambda: DEFAULT_HOME,
+        clocks,
+        SYS,
+        1,
+        lambda i: (
+            [M.MAVLink_autopilot_version_message(0, 0, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 1)] if i == 148 else []
+        ),
+    )
     return cmd, sched, h
 
 
@@ -68,8 +77,21 @@ def test_reposition_command_int_global_frame():
     cmd.arm(50.0, force=True)
     cmd.landed = Landed.IN_AIR
     lat, lon, alt = local_to_global(10.0, -5.0, 3.0, DEFAULT_HOME)  # 10 m east, 5 m south, 3 m up
-    m = M.MAVLink_command_int_message(SYS, 1, M.MAV_FRAME_GLOBAL_INT, M.MAV_CMD_DO_REPOSITION, 0, 0,
-                                      -1.0, 1.0, 0.0, math.nan, round(lat * 1e7), round(lon * 1e7), alt)
+    m = M.MAVLink_command_int_message(
+        SYS,
+        1,
+        M.MAV_FRAME_GLOBAL_INT,
+        M.MAV_CMD_DO_REPOSITION,
+        0,
+        0,
+        -1.0,
+        1.0,
+        0.0,
+        math.nan,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        alt,
+    )
     m._header = M.MAVLink_header(m.id, srcSystem=255, srcComponent=190)
     assert ack(h.handle(m, 1.0)) == M.MAV_RESULT_ACCEPTED
     tx, ty, tz = cmd.nav.gen.target

@@ -1,4 +1,5 @@
 """The failsafe evaluator (conditions in, the highest-precedence action out) and the pre-arm checks."""
+
 import math
 
 import pytest
@@ -36,8 +37,11 @@ def test_the_highest_precedence_action_wins_and_each_raised_failsafe_is_reported
     ev, c = FailsafeEvaluator(), config(COM_OBL_ACT=1, NAV_DLL_ACT=3, GF_ACTION=2)  # hold, land, hold
     d = ev.update(FailsafeConditions(offboard_lost=True, gcs_lost=True, outside_fence=True), c)
     assert d.action == FailsafeAction.LAND
-    assert d.raised == ((Failsafe.OFFBOARD_LOSS, FailsafeAction.HOLD), (Failsafe.GCS_LOSS, FailsafeAction.LAND),
-                        (Failsafe.GEOFENCE, FailsafeAction.HOLD))
+    assert d.raised == (
+        (Failsafe.OFFBOARD_LOSS, FailsafeAction.HOLD),
+        (Failsafe.GCS_LOSS, FailsafeAction.LAND),
+        (Failsafe.GEOFENCE, FailsafeAction.HOLD),
+    )
     assert FailsafeAction.NONE < FailsafeAction.WARN < FailsafeAction.HOLD < FailsafeAction.RTL < FailsafeAction.LAND
 
 
@@ -79,15 +83,22 @@ def test_fence_limits_about_home():
 STILL = VehicleState(0.0, (0.0, 0.0, 0.15), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
 
-@pytest.mark.parametrize("state,age,offboard,failure", [
-    (None, 0.0, False, PrearmFailure.NO_FRESH_DATA),
-    (STILL, 1.0, False, PrearmFailure.NO_FRESH_DATA),
-    (VehicleState(0.0, (0.0, 0.0, math.nan), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)), 0.0, False,
-     PrearmFailure.STATE_NOT_FINITE),
-    (VehicleState(0.0, (0.0, 0.0, 0.15), (0.0, 0.0, 0.0), (0.5, 0.0, 0.0)), 0.0, False, PrearmFailure.NOT_LEVEL),
-    (VehicleState(0.0, (0.0, 0.0, 0.15), (0.0, 0.5, 0.0), (0.0, 0.0, 0.0)), 0.0, False, PrearmFailure.NOT_AT_REST),
-    (STILL, 0.0, True, PrearmFailure.OFFBOARD_WITHOUT_SETPOINTS),
-    (STILL, 0.0, False, None),
-])
+@pytest.mark.parametrize(
+    "state,age,offboard,failure",
+    [
+        (None, 0.0, False, PrearmFailure.NO_FRESH_DATA),
+        (STILL, 1.0, False, PrearmFailure.NO_FRESH_DATA),
+        (
+            VehicleState(0.0, (0.0, 0.0, math.nan), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)),
+            0.0,
+            False,
+            PrearmFailure.STATE_NOT_FINITE,
+        ),
+        (VehicleState(0.0, (0.0, 0.0, 0.15), (0.0, 0.0, 0.0), (0.5, 0.0, 0.0)), 0.0, False, PrearmFailure.NOT_LEVEL),
+        (VehicleState(0.0, (0.0, 0.0, 0.15), (0.0, 0.5, 0.0), (0.0, 0.0, 0.0)), 0.0, False, PrearmFailure.NOT_AT_REST),
+        (STILL, 0.0, True, PrearmFailure.OFFBOARD_WITHOUT_SETPOINTS),
+        (STILL, 0.0, False, None),
+    ],
+)
 def test_prearm_checks_name_the_failure(state, age, offboard, failure):
     assert prearm_failure(state, age, offboard) == failure

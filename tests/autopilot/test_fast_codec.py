@@ -1,4 +1,5 @@
 """FastCodec: the same bytes as pymavlink, the same decoded fields, everything else left to pymavlink."""
+
 import random
 
 import pytest
@@ -20,8 +21,8 @@ def _values(cls, rng):
             out.append([draw() for _ in range(n)] if n else draw())
         else:
             bits = int("".join(c for c in kind if c.isdigit()) or 8)
-            hi = 2 ** bits - 1
-            draw = (lambda: 0) if rng.random() < 0.3 else (lambda: rng.randint(0, hi))
+            hi = 2**bits - 1
+            draw = (lambda: 0) if rng.random() < 0.3 else (lambda hi=hi: rng.randint(0, hi))
             out.append([draw() for _ in range(n)] if n else draw())
     return out
 

@@ -1,4 +1,5 @@
 """MAVLink FTP on a vehicle with no files: every request gets its answer at once, as the protocol says."""
+
 import struct
 
 import pytest
@@ -13,8 +14,17 @@ def request(seq, session, opcode, data=b""):
     return (HEADER.pack(seq, session, opcode, len(data), 0, 0, 0, 0) + data).ljust(251, b"\0")
 
 
-@pytest.mark.parametrize("opcode, err", [(4, ERR_FILE_NOT_FOUND), (3, ERR_FILE_NOT_FOUND), (15, ERR_FILE_NOT_FOUND),
-                                         (6, ERR_FAIL), (7, ERR_FAIL), (42, ERR_UNKNOWN_COMMAND)])
+@pytest.mark.parametrize(
+    "opcode, err",
+    [
+        (4, ERR_FILE_NOT_FOUND),
+        (3, ERR_FILE_NOT_FOUND),
+        (15, ERR_FILE_NOT_FOUND),
+        (6, ERR_FAIL),
+        (7, ERR_FAIL),
+        (42, ERR_UNKNOWN_COMMAND),
+    ],
+)
 def test_requests_are_nakked_with_the_fitting_error(opcode, err):
     reply = ftp_reply(request(41, 7, opcode, b"@PARAM/param.pck"))
     seq, session, op, size, req_opcode, *_ = HEADER.unpack_from(reply)

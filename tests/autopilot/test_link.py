@@ -1,4 +1,5 @@
 """Link layer: channel encode/parse through a transport, routing, tlog readable by pymavlink."""
+
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as M
 
@@ -23,6 +24,7 @@ def test_udp_channel_routes_and_answers_last_sender(tmp_path):
         a.time_us = 7_000_000
         b.send([M.MAVLink_ping_message(1, 42, 0, 0)])
         import select
+
         select.select([a.transport.fileno()], [], [], 2.0)
         msgs = a.receive()
         assert [m.get_type() for m in msgs] == ["PING"] and a.transport.peer == b.transport.local

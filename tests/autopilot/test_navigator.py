@@ -1,4 +1,5 @@
 """Navigator modes on their own: enter / step -> reference / done, against an ideal vehicle."""
+
 from autopilot.navigator import (
     Goto,
     Hold,

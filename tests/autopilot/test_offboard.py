@@ -6,8 +6,15 @@ from pymavlink.dialects.v20 import common as M
 from autopilot.offboard import IGNORE_ACC, IGNORE_POS, IGNORE_VEL, IGNORE_YAW, IGNORE_YAW_RATE, setpoint_from_local_ned
 
 
-def msg(mask, frame=M.MAV_FRAME_LOCAL_NED, pos=(1.0, 2.0, -3.0), vel=(0.1, 0.2, -0.3), acc=(0.01, 0.02, -0.03),
-        yaw=0.0, yaw_rate=0.5):
+def msg(
+    mask,
+    frame=M.MAV_FRAME_LOCAL_NED,
+    pos=(1.0, 2.0, -3.0),
+    vel=(0.1, 0.2, -0.3),
+    acc=(0.01, 0.02, -0.03),
+    yaw=0.0,
+    yaw_rate=0.5,
+):
     return M.MAVLink_set_position_target_local_ned_message(0, 1, 1, frame, mask, *pos, *vel, *acc, yaw, yaw_rate)
 
 
@@ -34,10 +41,12 @@ def test_refusals_say_why():
 
 def test_body_ned_velocity_turns_with_heading():
     # vehicle facing north (psi = pi/2): body forward = north
-    sp = setpoint_from_local_ned(msg(IGNORE_POS | IGNORE_ACC | IGNORE_YAW, frame=M.MAV_FRAME_BODY_NED,
-                                     vel=(1.0, 0.0, 0.0)), yaw_now=math.pi / 2)
+    sp = setpoint_from_local_ned(
+        msg(IGNORE_POS | IGNORE_ACC | IGNORE_YAW, frame=M.MAV_FRAME_BODY_NED, vel=(1.0, 0.0, 0.0)), yaw_now=math.pi / 2
+    )
     assert sp.vel == pytest.approx((0.0, 1.0, 0.0))
     # facing east (psi = 0): body forward = east, body right = south
-    sp = setpoint_from_local_ned(msg(IGNORE_POS | IGNORE_ACC | IGNORE_YAW, frame=M.MAV_FRAME_BODY_NED,
-                                     vel=(1.0, 1.0, 0.0)), yaw_now=0.0)
+    sp = setpoint_from_local_ned(
+        msg(IGNORE_POS | IGNORE_ACC | IGNORE_YAW, frame=M.MAV_FRAME_BODY_NED, vel=(1.0, 1.0, 0.0)), yaw_now=0.0
+    )
     assert sp.vel == pytest.approx((1.0, -1.0, 0.0), abs=1e-12)

@@ -1,8 +1,7 @@
 import math
+from dataclasses import replace
 
 import pytest
-
-from dataclasses import replace
 
 from autopilot import trajectory
 from autopilot.param_source import declared_defaults
@@ -20,7 +19,9 @@ def fly(gen, seconds):
     return refs
 
 
-@pytest.mark.parametrize("target", [(10.0, 0.0, 0.0), (0.0, 0.0, 3.0), (0.0, 0.0, -2.0), (4.0, -3.0, 2.0), (0.2, 0.1, 0.0)])
+@pytest.mark.parametrize(
+    "target", [(10.0, 0.0, 0.0), (0.0, 0.0, 3.0), (0.0, 0.0, -2.0), (4.0, -3.0, 2.0), (0.2, 0.1, 0.0)]
+)
 def test_reaches_target_within_limits_without_overshoot(target):
     lim = DEFAULT_LIMITS
     gen = TrajectoryGenerator(lim)

@@ -1,6 +1,7 @@
 """Campaigns: the batched path gives the single-run path's figures (1e-9) on the same draws
 (through run_campaign, whose workers run numpy without its AVX-512 loops);
 draws are seeded and cover the grid; the runner splits work over processes without changing results."""
+
 from __future__ import annotations
 
 import math
@@ -25,26 +26,43 @@ def assert_same_figures(batch_row: dict, single_row: dict) -> None:
             assert got == pytest.approx(want, abs=TOL, rel=0), key
 
 
-@pytest.mark.parametrize("case, duration, controllers", [
-    ("1", 10.2, ("nftsmc",)),         # past 10 s, so the hold error is defined
-    ("2", 4.0, ("nftsmc",)),          # release from 45 deg: swing judged after the first zero crossing
-    ("3", 8.0, ("nftsmc",)),          # spiral, the most sensitive flight: phase lag over [5, 8] s
-    ("noload", 3.0, ("lsmc",)),
-    ("2p", 7.0, ("pid-lqr", "energy")),  # the swing pulse at 5-6 s; the baselines
-])
+@pytest.mark.parametrize(
+    "case, duration, controllers",
+    [
+        ("1", 10.2, ("nftsmc",)),  # past 10 s, so the hold error is defined
+        ("2", 4.0, ("nftsmc",)),  # release from 45 deg: swing judged after the first zero crossing
+        ("3", 8.0, ("nftsmc",)),  # spiral, the most sensitive flight: phase lag over [5, 8] s
+        ("noload", 3.0, ("lsmc",)),
+        ("2p", 7.0, ("pid-lqr", "energy")),  # the swing pulse at 5-6 s; the baselines
+    ],
+)
 def test_batch_figures_equal_single_run_path(case, duration, controllers):
-    c = Campaign(case=case, runs=2 * len(controllers), duration=duration, seed=5,
-                 controller=Axis(levels=controllers), swing_deg=Axis(low=0.0, high=20.0))
+    c = Campaign(
+        case=case,
+        runs=2 * len(controllers),
+        duration=duration,
+        seed=5,
+        controller=Axis(levels=controllers),
+        swing_deg=Axis(low=0.0, high=20.0),
+    )
     if case == "noload":
-        c = Campaign(case=case, runs=2, duration=duration, controller=Axis(levels=controllers), mass=Axis(levels=(0.0,)))
+        c = Campaign(
+            case=case, runs=2, duration=duration, controller=Axis(levels=controllers), mass=Axis(levels=(0.0,))
+        )
     base = c.base()
     for row, d in zip(run_campaign(c, workers=2), draws(c)):
         assert_same_figures(row, fly_single(base, d))
 
 
 def test_rigid_plant_setup_figures_equal_single_run_path():
-    c = Campaign(case="1", runs=2, duration=3.0, setup="rigid", controller=Axis(levels=("nftsmc", "pid-lqr")),
-                 swing_deg=Axis(levels=(10.0,)))
+    c = Campaign(
+        case="1",
+        runs=2,
+        duration=3.0,
+        setup="rigid",
+        controller=Axis(levels=("nftsmc", "pid-lqr")),
+        swing_deg=Axis(levels=(10.0,)),
+    )
     base = c.base()
     rows = run_campaign(c, workers=2)
     for row, d in zip(rows, draws(c)):
@@ -54,8 +72,14 @@ def test_rigid_plant_setup_figures_equal_single_run_path():
 
 
 def test_draws_are_seeded_within_ranges_and_cycle_the_grid():
-    c = Campaign(runs=12, seed=3, controller=Axis(levels=("nftsmc", "lsmc")), mass=Axis(levels=(0.3, 0.6, 0.9)),
-                 stiffness=Axis(low=10.0, high=12.0), swing_deg=Axis(levels=(10.0,)))
+    c = Campaign(
+        runs=12,
+        seed=3,
+        controller=Axis(levels=("nftsmc", "lsmc")),
+        mass=Axis(levels=(0.3, 0.6, 0.9)),
+        stiffness=Axis(low=10.0, high=12.0),
+        swing_deg=Axis(levels=(10.0,)),
+    )
     a, b = draws(c), draws(c)
     assert a == b
     assert draws(Campaign(runs=12, seed=4, stiffness=Axis(low=10.0, high=12.0))) != a
@@ -84,8 +108,13 @@ def test_axis_parsing():
 
 
 def test_runner_on_two_processes_equals_one_batch_and_reports_progress():
-    c = Campaign(runs=6, duration=0.5, controller=Axis(levels=("nftsmc", "lsmc")), wind=Axis(low=0.0, high=3.0),
-                 gust=Axis(levels=(0.5,)))
+    c = Campaign(
+        runs=6,
+        duration=0.5,
+        controller=Axis(levels=("nftsmc", "lsmc")),
+        wind=Axis(low=0.0, high=3.0),
+        gust=Axis(levels=(0.5,)),
+    )
     seen = []
     rows = run_campaign(c, workers=2, progress=lambda done, total: seen.append((done, total)))
     assert [r["run"] for r in rows] == list(range(6))
@@ -106,8 +135,15 @@ def test_unknown_controller_or_gain_is_refused_before_flying():
 
 
 def test_wind_pushes_the_vehicle_downwind():
-    c = Campaign(runs=2, duration=3.0, mass=Axis(levels=(0.5,)), stiffness=Axis(levels=(16.0,)),
-                 damping=Axis(levels=(6.0,)), wind=Axis(levels=(0.0, 8.0)), gust=Axis(levels=(1.0,)))
+    c = Campaign(
+        runs=2,
+        duration=3.0,
+        mass=Axis(levels=(0.5,)),
+        stiffness=Axis(levels=(16.0,)),
+        damping=Axis(levels=(6.0,)),
+        wind=Axis(levels=(0.0, 8.0)),
+        gust=Axis(levels=(1.0,)),
+    )
     calm, windy = fly_batch(c.base(), draws(c))
     assert windy["wind_e_m_s"] ** 2 + windy["wind_n_m_s"] ** 2 == pytest.approx(64.0)
     assert calm["overshoot_m.x"] != pytest.approx(windy["overshoot_m.x"], abs=1e-3)

@@ -1,4 +1,5 @@
 """`qspse campaign` as a user runs it: a real process writing the table and plots; bad options refused."""
+
 from __future__ import annotations
 
 import csv
@@ -12,13 +13,30 @@ import pytest
 
 def qspse(*args: str) -> subprocess.CompletedProcess:
     """Run the qspse command in a fresh interpreter."""
-    return subprocess.run([sys.executable, "-m", "qspse.cli", *args], capture_output=True, text=True, timeout=300, check=False)
+    return subprocess.run(
+        [sys.executable, "-m", "qspse.cli", *args], capture_output=True, text=True, timeout=300, check=False
+    )
 
 
 def test_campaign_writes_table_summary_and_plots(tmp_path):
     out = tmp_path / "c"
-    r = qspse("campaign", "--runs", "4", "--duration", "0.3", "--controller", "nftsmc,lsmc", "--mass", "0.3:0.8",
-              "--swing", "5", "--workers", "2", "--out", str(out))
+    r = qspse(
+        "campaign",
+        "--runs",
+        "4",
+        "--duration",
+        "0.3",
+        "--controller",
+        "nftsmc,lsmc",
+        "--mass",
+        "0.3:0.8",
+        "--swing",
+        "5",
+        "--workers",
+        "2",
+        "--out",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     assert "100.0%" in r.stderr  # the progress bar reached the end
     rows = list(csv.DictReader((out / "metrics.csv").open()))
@@ -32,8 +50,12 @@ def test_campaign_writes_table_summary_and_plots(tmp_path):
 
 
 def test_bad_options_are_refused_with_a_reason(tmp_path):
-    for args, reason in ((["--mass", "1.0:0.2"], "--mass"), (["--case", "9"], "unknown case"),
-                         (["--controller", "nope"], "unknown controller"), (["--gain", "NFT_XY_K"], "NAME=VALUE")):
+    for args, reason in (
+        (["--mass", "1.0:0.2"], "--mass"),
+        (["--case", "9"], "unknown case"),
+        (["--controller", "nope"], "unknown controller"),
+        (["--gain", "NFT_XY_K"], "NAME=VALUE"),
+    ):
         r = qspse("campaign", "--runs", "1", "--duration", "0.1", "--out", str(tmp_path / "x"), *args)
         assert r.returncode == 2, args
         assert reason in r.stderr
@@ -42,22 +64,62 @@ def test_bad_options_are_refused_with_a_reason(tmp_path):
 
 def test_options_not_given_leave_the_scenario_as_it_is(tmp_path):
     """No --swing: case 2 still releases its load from alpha = beta = 45 deg; no --mass: noload stays without a load."""
-    released = qspse("campaign", "--case", "2", "--runs", "2", "--duration", "0.2", "--workers", "1", "--no-plots",
-                     "--out", str(tmp_path / "c2"))
+    released = qspse(
+        "campaign",
+        "--case",
+        "2",
+        "--runs",
+        "2",
+        "--duration",
+        "0.2",
+        "--workers",
+        "1",
+        "--no-plots",
+        "--out",
+        str(tmp_path / "c2"),
+    )
     assert released.returncode == 0, released.stderr
     for row in csv.DictReader((tmp_path / "c2" / "metrics.csv").open()):
         assert float(row["alpha0_deg"]) == float(row["beta0_deg"]) == 45.0
         assert 0.2 <= float(row["mass_kg"]) <= 1.0  # the default load range still varies the load
-    unloaded = qspse("campaign", "--case", "noload", "--runs", "2", "--duration", "0.2", "--workers", "1",
-                     "--no-plots", "--out", str(tmp_path / "nl"))
+    unloaded = qspse(
+        "campaign",
+        "--case",
+        "noload",
+        "--runs",
+        "2",
+        "--duration",
+        "0.2",
+        "--workers",
+        "1",
+        "--no-plots",
+        "--out",
+        str(tmp_path / "nl"),
+    )
     assert unloaded.returncode == 0, unloaded.stderr
     for row in csv.DictReader((tmp_path / "nl" / "metrics.csv").open()):
         assert float(row["mass_kg"]) == 0.0 and row["max_swing_deg.alpha"] == ""  # no load, no swing figure
-    swung = qspse("campaign", "--case", "2", "--runs", "1", "--duration", "0.2", "--swing", "10", "--workers", "1",
-                  "--no-plots", "--out", str(tmp_path / "s"))
+    swung = qspse(
+        "campaign",
+        "--case",
+        "2",
+        "--runs",
+        "1",
+        "--duration",
+        "0.2",
+        "--swing",
+        "10",
+        "--workers",
+        "1",
+        "--no-plots",
+        "--out",
+        str(tmp_path / "s"),
+    )
     assert swung.returncode == 0, swung.stderr
     row = next(csv.DictReader((tmp_path / "s" / "metrics.csv").open()))
-    assert math.hypot(float(row["alpha0_deg"]), float(row["beta0_deg"])) == pytest.approx(10.0, abs=1e-9)  # given: it wins
+    assert math.hypot(float(row["alpha0_deg"]), float(row["beta0_deg"])) == pytest.approx(
+        10.0, abs=1e-9
+    )  # given: it wins
 
 
 class _Terminal(io.StringIO):

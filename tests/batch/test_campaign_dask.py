@@ -2,6 +2,7 @@
 processes on loopback, a fresh port each time): the same metrics.csv, byte for byte, as the local run;
 a run killed with SIGKILL resumes to the same table; a worker killed mid-run costs only its batch;
 bad input is refused in one line with exit code 2 and nothing written."""
+
 from __future__ import annotations
 
 import os
@@ -19,22 +20,43 @@ from qspse.cluster import LoopbackCluster
 pytestmark = pytest.mark.process
 
 #: a small campaign of 6 batches of 2 vehicles (two laws, a drawn load, a fixed swing)
-CAMPAIGN = ("--runs", "12", "--duration", "0.4", "--controller", "nftsmc,lsmc", "--mass", "0.3:0.8", "--swing", "5",
-            "--seed", "3", "--batch", "2", "--no-plots")
+CAMPAIGN = (
+    "--runs",
+    "12",
+    "--duration",
+    "0.4",
+    "--controller",
+    "nftsmc,lsmc",
+    "--mass",
+    "0.3:0.8",
+    "--swing",
+    "5",
+    "--seed",
+    "3",
+    "--batch",
+    "2",
+    "--no-plots",
+)
 BATCHES = 6
 TIMEOUT_S = 600
 
 
 def qspse(*args: str, timeout: float = TIMEOUT_S) -> subprocess.CompletedProcess:
     """Run the qspse command in a fresh interpreter."""
-    return subprocess.run([sys.executable, "-m", "qspse.cli", *args], capture_output=True, text=True, timeout=timeout,
-                          check=False)
+    return subprocess.run(
+        [sys.executable, "-m", "qspse.cli", *args], capture_output=True, text=True, timeout=timeout, check=False
+    )
 
 
 def start_qspse(*args: str) -> subprocess.Popen:
     """Start the qspse command in its own process group (so it can be killed with its pool)."""
-    return subprocess.Popen([sys.executable, "-m", "qspse.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "qspse.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
 
 
 def wait_for_batches(out: Path, n: int, proc: subprocess.Popen) -> None:
@@ -117,17 +139,20 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.mark.parametrize("args, reason", [
-    (["--plant", "bogus"], "--plant"),
-    (["--controller", "nope"], "unknown controller"),
-    (["--mass", "1.0:0.2"], "--mass"),
-    (["--mass", ","], "--mass"),
-    (["--runs", "0"], "--runs"),
-    (["--runs", "many"], "--runs"),
-    (["--batch", "0"], "--batch"),
-    (["--cluster", "tcp://127.0.0.1:PORT"], "cannot reach the Dask scheduler"),
-    (["--cluster", "localhost"], "not a scheduler address"),
-])
+@pytest.mark.parametrize(
+    "args, reason",
+    [
+        (["--plant", "bogus"], "--plant"),
+        (["--controller", "nope"], "unknown controller"),
+        (["--mass", "1.0:0.2"], "--mass"),
+        (["--mass", ","], "--mass"),
+        (["--runs", "0"], "--runs"),
+        (["--runs", "many"], "--runs"),
+        (["--batch", "0"], "--batch"),
+        (["--cluster", "tcp://127.0.0.1:PORT"], "cannot reach the Dask scheduler"),
+        (["--cluster", "localhost"], "not a scheduler address"),
+    ],
+)
 def test_bad_input_is_refused_in_one_line_and_writes_nothing(args, reason, tmp_path):
     args = [a.replace("PORT", str(_free_port())) for a in args]
     out = tmp_path / "x"

@@ -1,4 +1,5 @@
 """Fixtures of the hardening tests (the harness is in harness.py)."""
+
 import sys
 from pathlib import Path
 

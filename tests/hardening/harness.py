@@ -1,5 +1,6 @@
 """Hardening harness: the real autopilot against a scripted simulator (frames we write ourselves), the real
 simulator + autopilot pair, and a raw pymavlink ground station."""
+
 from __future__ import annotations
 
 import os
@@ -21,8 +22,9 @@ def _raw_client_class():
     """tests/autopilot's raw pymavlink ground station (loaded under its own name: both folders have a conftest)."""
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("autopilot_tests_conftest",
-                                                  Path(__file__).parents[1] / "autopilot" / "conftest.py")
+    spec = importlib.util.spec_from_file_location(
+        "autopilot_tests_conftest", Path(__file__).parents[1] / "autopilot" / "conftest.py"
+    )
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -124,12 +126,28 @@ class Autopilot:
 
     def start(self) -> None:
         port = self.gcs_sock.getsockname()[1]
-        self._log = open(self.log_path, "a")  # noqa: SIM115 - closed by stop()
+        self._log = open(self.log_path, "a")
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "autopilot", "--instance", str(self.i), "--gcs-remote", f"127.0.0.1:{port}",
-             "--tlog", str(self.folder / "ap.tlog"), "--param-file", str(self.folder / "params.json"),
-             "--mission-file", str(self.folder / "mission.json"), *self.args],
-            stdout=self._log, stderr=subprocess.STDOUT, env=CHILD_ENV)
+            [
+                sys.executable,
+                "-m",
+                "autopilot",
+                "--instance",
+                str(self.i),
+                "--gcs-remote",
+                f"127.0.0.1:{port}",
+                "--tlog",
+                str(self.folder / "ap.tlog"),
+                "--param-file",
+                str(self.folder / "params.json"),
+                "--mission-file",
+                str(self.folder / "mission.json"),
+                *self.args,
+            ],
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            env=CHILD_ENV,
+        )
 
     def alive(self) -> bool:
         return self.proc is not None and self.proc.poll() is None
@@ -158,5 +176,3 @@ class Autopilot:
 def said(client: Client) -> str:
     """Every STATUSTEXT the client got, joined (long texts come in 50-character chunks)."""
     return "".join(client.texts)
-
-

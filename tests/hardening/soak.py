@@ -64,8 +64,16 @@ def fly_missions(stack: Stack, folder: Path, rounds: int, wait_timeout: float = 
     obs = stack.observer()
     record = SoakRecord()
     for _ in range(rounds):
-        code, out = stack.gcs(obs, "mission", "run", str(plan), "--wait", "--wait-timeout", str(wait_timeout),
-                              timeout=wait_timeout + 120.0)
+        code, out = stack.gcs(
+            obs,
+            "mission",
+            "run",
+            str(plan),
+            "--wait",
+            "--wait-timeout",
+            str(wait_timeout),
+            timeout=wait_timeout + 120.0,
+        )
         stack.check()
         record.flown.append(code == 0 and "mission: done" in out)
         record.outputs.append(out)

@@ -1,4 +1,5 @@
 """The pure cores against hostile values: missions, parameters, control laws, second missions, the CLI's wait."""
+
 from __future__ import annotations
 
 import json
@@ -49,8 +50,11 @@ def said(transport) -> str:
 
 def autopilot(tmp_path, **cfg):
     gcs = Memory()
-    ap = Autopilot(AutopilotConfig(param_file=str(tmp_path / "params.json"), mission_file=str(tmp_path / "m.json"),
-                                   **cfg), MavChannel("sim", Memory(), 1, 1, robust=False), [MavChannel("gcs", gcs, 1, 1)])
+    ap = Autopilot(
+        AutopilotConfig(param_file=str(tmp_path / "params.json"), mission_file=str(tmp_path / "m.json"), **cfg),
+        MavChannel("sim", Memory(), 1, 1, robust=False),
+        [MavChannel("gcs", gcs, 1, 1)],
+    )
     return ap, gcs
 
 
@@ -62,7 +66,9 @@ def test_a_local_item_that_cannot_be_downloaded_again_is_refused_at_upload():
     assert check_item(far, DEFAULT_HOME, Fence()) is not None
     speed = MissionItem(0, LOCAL, M.MAV_CMD_DO_CHANGE_SPEED, param1=1.0, param2=2.0, x=1e30)  # no position, x huge
     assert check_item(speed, DEFAULT_HOME, Fence()) is not None
-    assert check_item(MissionItem(0, LOCAL, M.MAV_CMD_NAV_WAYPOINT, x=3.0, y=4.0, z=-2.0), DEFAULT_HOME, Fence()) is None
+    assert (
+        check_item(MissionItem(0, LOCAL, M.MAV_CMD_NAV_WAYPOINT, x=3.0, y=4.0, z=-2.0), DEFAULT_HOME, Fence()) is None
+    )
 
 
 def test_a_persisted_mission_with_values_off_the_wire_is_not_loaded(tmp_path):
@@ -82,8 +88,11 @@ def test_a_persisted_mission_with_values_off_the_wire_is_not_loaded(tmp_path):
 
 def test_the_autopilot_boots_over_a_bad_mission_file_and_a_bad_parameter_file(tmp_path):
     (tmp_path / "m.json").write_text(json.dumps({"items": [{"seq": 0, "frame": 1, "command": 16, "x": 1e30}]}))
-    (tmp_path / "params.json").write_text(json.dumps({"params": {
-        "MIS_TAKEOFF_ALT": "high", "COM_DL_LOSS_T": 1e9, "GF_ACTION": 4, "MPC_XY_VEL_MAX": None}}))
+    (tmp_path / "params.json").write_text(
+        json.dumps(
+            {"params": {"MIS_TAKEOFF_ALT": "high", "COM_DL_LOSS_T": 1e9, "GF_ACTION": 4, "MPC_XY_VEL_MAX": None}}
+        )
+    )
     ap, gcs = autopilot(tmp_path)
     text = said(gcs)
     assert ap.mission_server.mission == () and "no mission loaded" in text
@@ -123,9 +132,11 @@ def test_a_second_mission_after_one_flown_to_the_end_takes_off(tmp_path):
     cmd.mission, cmd.mission_origin = ex, DEFAULT_HOME
     v = IdealVehicle(cmd)
     lat, lon, _ = local_to_global(0.0, 2.0, 0.0, DEFAULT_HOME)
-    mission = [MissionItem(0, REL, M.MAV_CMD_NAV_TAKEOFF, z=2.0, x=math.nan, y=math.nan),
-               MissionItem(1, REL, M.MAV_CMD_NAV_WAYPOINT, param4=math.nan, x=lat, y=lon, z=2.0),
-               MissionItem(2, REL, M.MAV_CMD_NAV_LAND, x=math.nan, y=math.nan)]
+    mission = [
+        MissionItem(0, REL, M.MAV_CMD_NAV_TAKEOFF, z=2.0, x=math.nan, y=math.nan),
+        MissionItem(1, REL, M.MAV_CMD_NAV_WAYPOINT, param4=math.nan, x=lat, y=lon, z=2.0),
+        MissionItem(2, REL, M.MAV_CMD_NAV_LAND, x=math.nan, y=math.nan),
+    ]
     for flight in range(3):  # uploaded again, or the same one started again with MISSION_START semantics
         if flight < 2:
             ex.load(mission)
@@ -181,7 +192,7 @@ def test_bad_frames_are_refused_then_after_the_timeout_the_vehicle_lands_on_the_
     for k in range(1, 200):
         ap.on_sim_datagram(enc.encode(k * 1000, plant), k * 0.001)
     good = plant.sensors
-    plant.sensors = lambda: (((math.nan, 0.0, 2.0),) + good()[1:])  # a position that is not a number
+    plant.sensors = lambda: ((math.nan, 0.0, 2.0),) + good()[1:]  # a position that is not a number
     timeout = ap.commander.config.failsafe.sensor_timeout
     burst = 300  # shorter than the timeout: refused, nothing else happens
     for j in range(k + 1, k + 1 + burst):
@@ -190,7 +201,7 @@ def test_bad_frames_are_refused_then_after_the_timeout_the_vehicle_lands_on_the_
     plant.sensors = good
     ap.on_sim_datagram(enc.encode((k + 1 + burst) * 1000, plant), (k + 1 + burst) * 0.001)
     assert "jump" not in said(gcs_t)  # the good frame after the burst steps from the refused ones
-    plant.sensors = lambda: (((math.nan, 0.0, 2.0),) + good()[1:])
+    plant.sensors = lambda: ((math.nan, 0.0, 2.0),) + good()[1:]
     start = k + 2 + burst
     for j in range(start, start + round(timeout * 1000) + 50):
         ap.on_sim_datagram(enc.encode(j * 1000, plant), j * 0.001)

@@ -1,5 +1,6 @@
 """A small run of our own fuzzer (bench/fuzz_autopilot.py, the large run) in the suite: a few hundred
 hostile packets on every port against the real simulator + autopilot with the vehicle hovering."""
+
 from __future__ import annotations
 
 import importlib.util

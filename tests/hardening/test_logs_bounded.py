@@ -1,4 +1,5 @@
 """The tlog: capped by QSP_TLOG_MAX_MB (rotation, one old file kept) and readable to its end after SIGKILL."""
+
 from __future__ import annotations
 
 import signal
@@ -15,7 +16,7 @@ def records(path) -> tuple[int, int]:
     data = path.read_bytes()
     k = n = 0
     while k + 8 + 10 <= len(data):
-        head = data[k + 8:k + 18]
+        head = data[k + 8 : k + 18]
         if head[0] != 0xFD:
             break
         size = 8 + 12 + head[1] + (13 if head[2] & 1 else 0)

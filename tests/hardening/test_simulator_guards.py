@@ -1,5 +1,6 @@
 """The real simulator against a hostile autopilot side: NaN / inf / huge rotor commands, corrupted and random
 bytes, and a stranger while the autopilot talks; it stays up, keeps stepping and keeps its autopilot."""
+
 from __future__ import annotations
 
 import math
@@ -8,9 +9,9 @@ import socket
 import subprocess
 import sys
 
+from harness import CHILD_ENV
 from pymavlink.dialects.v20 import common as M
 
-from harness import CHILD_ENV
 from qspse.stack import free_instance
 
 
@@ -44,8 +45,12 @@ class Peer:
 def test_the_simulator_survives_hostile_rotor_commands_and_keeps_its_autopilot(tmp_path):
     i = free_instance()
     log = open(tmp_path / "sitl.log", "w")
-    proc = subprocess.Popen([sys.executable, "-m", "sitl", "--instance", str(i), "--speed", "max"],
-                            stdout=log, stderr=subprocess.STDOUT, env=CHILD_ENV)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sitl", "--instance", str(i), "--speed", "max"],
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        env=CHILD_ENV,
+    )
     peer, stranger = Peer(i), Peer(i)
     rng = random.Random(7)
     try:
@@ -58,7 +63,7 @@ def test_the_simulator_survives_hostile_rotor_commands_and_keeps_its_autopilot(t
         assert frame is not None
         hostile = [math.nan, math.inf, -math.inf, 3.4e38, -3.4e38, 1e9]
         times = []
-        for k in range(300):
+        for _k in range(300):
             t_us = frame.time_boot_ms * 1000
             good = peer.controls(t_us, [0.0] * 4)
             bad = peer.controls(t_us, [rng.choice(hostile) for _ in range(4)])

@@ -1,4 +1,5 @@
 """Hostile packets against the real autopilot process: each is answered (NAK, STATUSTEXT), none ends it."""
+
 from __future__ import annotations
 
 import math
@@ -30,7 +31,10 @@ def test_a_one_microsecond_interval_is_capped_at_ten_milliseconds(scripted):
     sim, ap = scripted
     c = ap.client
     _ground(sim)
-    step = lambda: sim.frame(GROUND)
+
+    def step():
+        return sim.frame(GROUND)
+
     assert c.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, ATTITUDE, 1.0, every=step) == M.MAV_RESULT_ACCEPTED
     c.last.pop("MESSAGE_INTERVAL", None)
     assert c.command(M.MAV_CMD_GET_MESSAGE_INTERVAL, ATTITUDE, every=step) == M.MAV_RESULT_ACCEPTED
@@ -44,7 +48,10 @@ def test_takeoff_and_reposition_beyond_the_limits_are_denied_with_a_reason(scrip
     sim, ap = scripted
     c = ap.client
     _ground(sim)
-    step = lambda: sim.frame(GROUND)
+
+    def step():
+        return sim.frame(GROUND)
+
     assert c.command(M.MAV_CMD_NAV_TAKEOFF, *(NAN,) * 6, 1e9, every=step) == M.MAV_RESULT_DENIED
     assert c.command(M.MAV_CMD_NAV_TAKEOFF, *(NAN,) * 6, INF, every=step) == M.MAV_RESULT_DENIED
     assert c.command(M.MAV_CMD_DO_REPOSITION, -1.0, 0, 0, NAN, 1e9, 8.5, 490.0, every=step) == M.MAV_RESULT_DENIED
@@ -58,8 +65,13 @@ def test_takeoff_and_reposition_beyond_the_limits_are_denied_with_a_reason(scrip
 def test_a_frame_with_non_finite_or_huge_values_is_a_sensor_fault_not_a_crash(scripted):
     sim, ap = scripted
     _ground(sim)
-    for bad in (State(euler=(INF, 0.0, 0.0)), State(swing=(INF, 0.0)), State(pos=(NAN, 0.0, 0.15)),
-                State(pos=(1e9, 0.0, 0.15)), State(vel=(0.0, -INF, 0.0))):
+    for bad in (
+        State(euler=(INF, 0.0, 0.0)),
+        State(swing=(INF, 0.0)),
+        State(pos=(NAN, 0.0, 0.15)),
+        State(pos=(1e9, 0.0, 0.15)),
+        State(vel=(0.0, -INF, 0.0)),
+    ):
         answer = sim.frame(bad)
         assert answer is not None and answer.mode == 0  # answered (the last command), not flown on
     assert sim.run(GROUND, 0.2) is not None
@@ -91,7 +103,10 @@ def test_a_time_jump_in_flight_is_a_fault_the_vehicle_keeps_flying_and_telemetry
 def test_simulator_silence_in_flight_lands_and_on_the_ground_cuts_the_motors(scripted):
     sim, ap = scripted
     c = ap.client
-    step = lambda: sim.frame(GROUND)
+
+    def step():
+        return sim.frame(GROUND)
+
     sim.t_us = 10_000_000
     sim.run(HOVER, 0.3)  # flying
     assert c.wait(lambda: "simulator data lost" in said(c), 30.0)  # no frames for COM_SIM_LOSS_T (wall)
@@ -145,8 +160,11 @@ def test_a_local_item_at_1e30_m_is_refused_at_upload_and_the_autopilot_survives_
     c.last.pop("MISSION_ACK", None)
     c.send(M.MAVLink_mission_count_message(c.sysid, 1, 1, 0))
     assert c.wait(lambda: "MISSION_REQUEST_INT" in c.last or "MISSION_REQUEST" in c.last, 10.0, every=step)
-    c.send(M.MAVLink_mission_item_message(c.sysid, 1, 0, M.MAV_FRAME_LOCAL_NED, M.MAV_CMD_NAV_WAYPOINT, 0, 1,
-                                          0.0, 0.0, 0.0, NAN, 1e30, 0.0, -2.0, 0))
+    c.send(
+        M.MAVLink_mission_item_message(
+            c.sysid, 1, 0, M.MAV_FRAME_LOCAL_NED, M.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0, NAN, 1e30, 0.0, -2.0, 0
+        )
+    )
     assert c.wait(lambda: "MISSION_ACK" in c.last, 10.0, every=step)
     assert c.last["MISSION_ACK"].type == M.MAV_MISSION_INVALID_PARAM5_X
     c.last.pop("MISSION_COUNT", None)
@@ -155,7 +173,8 @@ def test_a_local_item_at_1e30_m_is_refused_at_upload_and_the_autopilot_survives_
     ap.stop()
     (ap.folder / "mission.json").write_text(
         '{"items": [{"seq": 0, "frame": 1, "command": 16, "param1": 0, "param2": 0, "param3": 0, "param4": 0, '
-        '"x": 1e30, "y": 0, "z": -2, "autocontinue": 1, "current": 0}]}')  # as an older version saved it
+        '"x": 1e30, "y": 0, "z": -2, "autocontinue": 1, "current": 0}]}'
+    )  # as an older version saved it
     ap.client.texts.clear()
     sim.autopilot = None
     ap.start()

@@ -1,4 +1,5 @@
 """Fixtures: the simulator + autopilot processes of tests/integration, stopped after each test."""
+
 import sys
 from pathlib import Path
 

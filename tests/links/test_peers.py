@@ -1,5 +1,6 @@
 """Links as PX4 keeps them, with real processes: the partner is not stolen, replies go to the asker,
 messages for other systems are not handled, and ten ground stations read the parameter list at once."""
+
 from __future__ import annotations
 
 import json
@@ -78,9 +79,23 @@ def test_ten_ground_stations_each_get_every_parameter_list(make_stack):
     stack = make_stack(speed="1")
     wait_heartbeat(stack.ports.gcs_url, 30.0, stack).close()
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    out = subprocess.run([sys.executable, str(ROOT / "bench" / "bench_many_gcs.py"), "--port", str(stack.ports.gcs),
-                          "--gcs", "10", "--duration", "10"], capture_output=True, text=True, env=env, timeout=240,
-                         check=False)
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "bench" / "bench_many_gcs.py"),
+            "--port",
+            str(stack.ports.gcs),
+            "--gcs",
+            "10",
+            "--duration",
+            "10",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=240,
+        check=False,
+    )
     result = json.loads(out.stdout.strip().splitlines()[-1])
     assert result["failures"] == [], result["failures"][:3]
     per = result["per_station"]

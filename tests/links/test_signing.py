@@ -1,5 +1,6 @@
 """MAVLink 2 signing enforced by a keyed autopilot, with real processes (simulator, autopilot, and
 ground stations as separate processes or raw sockets)."""
+
 from __future__ import annotations
 
 import os
@@ -33,8 +34,17 @@ def _armed(peer: RawPeer, sysid: int, budget: float = 15.0) -> bool:
 
 def _gcs(stack, *args: str, key=None, timeout: float = 60.0) -> subprocess.CompletedProcess:
     """`python -m gcs` as its own process on the GCS link."""
-    argv = [sys.executable, "-m", "gcs", "--url", stack.ports.gcs_url, "--timeout", "30",
-            *(("--key", str(key)) if key else ()), *args]
+    argv = [
+        sys.executable,
+        "-m",
+        "gcs",
+        "--url",
+        stack.ports.gcs_url,
+        "--timeout",
+        "30",
+        *(("--key", str(key)) if key else ()),
+        *args,
+    ]
     return subprocess.run(argv, capture_output=True, text=True, env=ENV, timeout=timeout, check=False)
 
 
@@ -81,8 +91,11 @@ def test_a_replayed_signed_packet_is_refused(keyed):
         signer.close()
 
 
-@pytest.mark.parametrize("sysid_offset, key", [(41, None), (0, None), (0, bytes(32 - 1) + b"\x01")],
-                         ids=["other-system", "spoofed-gcs-id", "wrong-key"])
+@pytest.mark.parametrize(
+    "sysid_offset, key",
+    [(41, None), (0, None), (0, bytes(32 - 1) + b"\x01")],
+    ids=["other-system", "spoofed-gcs-id", "wrong-key"],
+)
 def test_without_the_key_nobody_arms(keyed, sysid_offset, key):
     stack, _ = keyed
     sysid = stack.i + 1

@@ -1,4 +1,5 @@
 """FastCodec and Signer: signed packets as pymavlink makes them, verified, replays and forgeries refused."""
+
 from __future__ import annotations
 
 import struct

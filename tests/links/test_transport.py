@@ -1,4 +1,5 @@
 """UdpTransport's peers and budgets on an explicit clock (no packets leave: sends go to a fake socket)."""
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """Raw MAVLink over UDP for the link tests: a socket that sends hand-made packets and reads what comes back."""
+
 from __future__ import annotations
 
 import os
@@ -14,8 +15,9 @@ from common.link.signing import Signer
 class RawPeer:
     """A UDP socket with its own MAVLink ids (and key): packs messages, sends raw bytes, collects replies."""
 
-    def __init__(self, port: int, sysid: int = 255, compid: int = 190, key: bytes | None = None,
-                 link_id: int = 7) -> None:
+    def __init__(
+        self, port: int, sysid: int = 255, compid: int = 190, key: bytes | None = None, link_id: int = 7
+    ) -> None:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.settimeout(0.05)
@@ -94,17 +96,20 @@ class RawPeer:
 
 def heartbeat() -> mavlink.MAVLink_heartbeat_message:
     """A ground station's HEARTBEAT."""
-    return mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
-                                             mavlink.MAV_STATE_ACTIVE, 3)
+    return mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3
+    )
 
 
 def arm(sysid: int, on: bool = True) -> mavlink.MAVLink_command_long_message:
     """COMPONENT_ARM_DISARM for system sysid, component 1."""
-    return mavlink.MAVLink_command_long_message(sysid, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0,
-                                                1.0 if on else 0.0, 0, 0, 0, 0, 0, 0)
+    return mavlink.MAVLink_command_long_message(
+        sysid, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1.0 if on else 0.0, 0, 0, 0, 0, 0, 0
+    )
 
 
 def request_message(sysid: int, message_id: int, compid: int = 1) -> mavlink.MAVLink_command_long_message:
     """REQUEST_MESSAGE for system sysid, component compid."""
-    return mavlink.MAVLink_command_long_message(sysid, compid, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
-                                                float(message_id), 0, 0, 0, 0, 0, 0)
+    return mavlink.MAVLink_command_long_message(
+        sysid, compid, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, float(message_id), 0, 0, 0, 0, 0, 0
+    )

@@ -1,4 +1,5 @@
 """Parameters are the one source of truth: every read is declared, configurations come from the declarations."""
+
 import re
 from pathlib import Path
 
@@ -41,8 +42,11 @@ def test_the_store_refuses_an_undeclared_name():
 
 def test_every_parameter_read_in_the_autopilot_sources_is_declared():
     declared = {d.name for d in all_params()} | {d.name for d in gain_declarations()}
-    reads = {(path.relative_to(AUTOPILOT).as_posix(), name)
-             for path in AUTOPILOT.rglob("*.py") for name in READ.findall(path.read_text())}
+    reads = {
+        (path.relative_to(AUTOPILOT).as_posix(), name)
+        for path in AUTOPILOT.rglob("*.py")
+        for name in READ.findall(path.read_text())
+    }
     assert len(reads) > 20  # the scan sees the readers
     assert sorted((f, n) for f, n in reads if n not in declared) == []
 

@@ -1,4 +1,5 @@
 """The generated PX4 parameter metadata: the schema's required fields and types, every parameter covered."""
+
 import json
 import subprocess
 import sys
@@ -11,10 +12,24 @@ from autopilot.params.metadata import metadata
 
 #: MAVLink's component-metadata parameter schema (parameter.schema.json), with the top-level "uid" and
 #: "scope" PX4's parameters.json carries and version 1 as PX4 writes it
-ITEM_FIELDS = {"name": str, "type": str, "shortDesc": str, "longDesc": str, "units": str, "default": (int, float),
-               "decimalPlaces": int, "min": (int, float), "max": (int, float), "increment": (int, float),
-               "rebootRequired": bool, "group": str, "category": str, "volatile": bool, "values": list,
-               "bitmask": list}
+ITEM_FIELDS = {
+    "name": str,
+    "type": str,
+    "shortDesc": str,
+    "longDesc": str,
+    "units": str,
+    "default": (int, float),
+    "decimalPlaces": int,
+    "min": (int, float),
+    "max": (int, float),
+    "increment": (int, float),
+    "rebootRequired": bool,
+    "group": str,
+    "category": str,
+    "volatile": bool,
+    "values": list,
+    "bitmask": list,
+}
 SCHEMA = {
     "type": "object",
     "required": ["version", "parameters"],
@@ -23,23 +38,38 @@ SCHEMA = {
         "version": {"type": "integer", "minimum": 1},
         "uid": {"type": "integer"},
         "scope": {"enum": ["Firmware", "VehicleGroup", "VehicleType", "Vehicle"]},
-        "parameters": {"type": "array", "items": {
-            "type": "object",
-            "required": ["name", "type"],
-            "additionalProperties": False,
-            "properties": {
-                "name": {"type": "string", "pattern": r"^[\.\-a-zA-Z0-9_\{\}]{1,16}$"},
-                "type": {"enum": ["Uint8", "Int8", "Uint16", "Int16", "Uint32", "Int32", "Float"]},
-                "shortDesc": {"type": "string"}, "longDesc": {"type": "string"}, "units": {"type": "string"},
-                "default": {"type": "number"}, "decimalPlaces": {"type": "integer", "minimum": 0},
-                "min": {"type": "number"}, "max": {"type": "number"}, "increment": {"type": "number"},
-                "rebootRequired": {"type": "boolean"}, "group": {"type": "string"}, "category": {"type": "string"},
-                "volatile": {"type": "boolean"},
-                "values": {"type": "array", "items": {"type": "object", "properties": {
-                    "value": {"type": "number"}, "description": {"type": "string"}}}},
-                "bitmask": {"type": "array"},
+        "parameters": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["name", "type"],
+                "additionalProperties": False,
+                "properties": {
+                    "name": {"type": "string", "pattern": r"^[\.\-a-zA-Z0-9_\{\}]{1,16}$"},
+                    "type": {"enum": ["Uint8", "Int8", "Uint16", "Int16", "Uint32", "Int32", "Float"]},
+                    "shortDesc": {"type": "string"},
+                    "longDesc": {"type": "string"},
+                    "units": {"type": "string"},
+                    "default": {"type": "number"},
+                    "decimalPlaces": {"type": "integer", "minimum": 0},
+                    "min": {"type": "number"},
+                    "max": {"type": "number"},
+                    "increment": {"type": "number"},
+                    "rebootRequired": {"type": "boolean"},
+                    "group": {"type": "string"},
+                    "category": {"type": "string"},
+                    "volatile": {"type": "boolean"},
+                    "values": {
+                        "type": "array",
+                        "items": {
+                            "type": "object",
+                            "properties": {"value": {"type": "number"}, "description": {"type": "string"}},
+                        },
+                    },
+                    "bitmask": {"type": "array"},
+                },
             },
-        }},
+        },
     },
 }
 

@@ -1,12 +1,13 @@
 """Parameter protocol handler against the client library, back-to-back in memory."""
+
 import pytest
+from loopback import FakeClock, Loopback, wire
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.params import INT32, REAL32, ParamServer, ParamStore, from_wire, to_wire
 from common.param_encoding import float32
-from gcs.param_client import ParamClient, ParamError, ParamFetch
 from gcs.mission_client import run_exchange
-from loopback import FakeClock, Loopback, wire
+from gcs.param_client import ParamClient, ParamError, ParamFetch
 
 
 def setup(drop=None, rate=200.0):
@@ -27,6 +28,7 @@ def test_int32_bytewise_survives_the_wire(value):
 def test_int32_bytes_match_pymavlink_mavparm():
     # pymavlink's mavparm.mavset packs ints big-endian then reads them as a big-endian float
     import struct
+
     assert to_wire(3, INT32) == struct.unpack(">f", struct.pack(">i", 3))[0]
 
 

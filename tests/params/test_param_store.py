@@ -1,4 +1,5 @@
 """Parameter definitions, store, range checks and persistence."""
+
 import json
 import math
 
@@ -13,10 +14,25 @@ from common.param_encoding import float32
 def test_definitions_are_wire_ready():
     names = [d.name for d in all_params()]
     assert len(names) == len(set(names)) and all(len(n) <= 16 for n in names)
-    for required in ("MIS_TAKEOFF_ALT", "MPC_XY_VEL_MAX", "MPC_Z_VEL_MAX_UP", "MPC_Z_VEL_MAX_DN",
-                     "MPC_ACC_HOR", "MPC_ACC_UP_MAX", "COM_OF_LOSS_T", "COM_OBL_ACT", "COM_DL_LOSS_T",
-                     "NAV_DLL_ACT", "GF_MAX_HOR_DIST", "GF_MAX_VER_DIST", "GF_ACTION", "QSP_CTRL",
-                     "QSP_HOME_LAT", "QSP_HOME_LON", "QSP_HOME_ALT"):
+    for required in (
+        "MIS_TAKEOFF_ALT",
+        "MPC_XY_VEL_MAX",
+        "MPC_Z_VEL_MAX_UP",
+        "MPC_Z_VEL_MAX_DN",
+        "MPC_ACC_HOR",
+        "MPC_ACC_UP_MAX",
+        "COM_OF_LOSS_T",
+        "COM_OBL_ACT",
+        "COM_DL_LOSS_T",
+        "NAV_DLL_ACT",
+        "GF_MAX_HOR_DIST",
+        "GF_MAX_VER_DIST",
+        "GF_ACTION",
+        "QSP_CTRL",
+        "QSP_HOME_LAT",
+        "QSP_HOME_LON",
+        "QSP_HOME_ALT",
+    ):
         assert required in names
     store = ParamStore()
     assert store.definition("QSP_CTRL").type == INT32 and store.definition("MPC_ACC_HOR").type == REAL32
@@ -25,14 +41,17 @@ def test_definitions_are_wire_ready():
     assert (home.lat_deg, home.lon_deg, home.alt_m) == pytest.approx((47.397742, 8.545594, 488.0), abs=1e-9)
 
 
-@pytest.mark.parametrize("name,value,why", [
-    ("QSP_CTRL", 4, "not one of"),
-    ("QSP_CTRL", 1.5, "not an integer"),
-    ("MPC_XY_VEL_MAX", 100.0, "outside"),
-    ("MPC_XY_VEL_MAX", math.nan, "not a number"),
-    ("COM_DL_LOSS_T", 1, "outside"),
-    ("NOPE", 1.0, "unknown"),
-])
+@pytest.mark.parametrize(
+    "name,value,why",
+    [
+        ("QSP_CTRL", 4, "not one of"),
+        ("QSP_CTRL", 1.5, "not an integer"),
+        ("MPC_XY_VEL_MAX", 100.0, "outside"),
+        ("MPC_XY_VEL_MAX", math.nan, "not a number"),
+        ("COM_DL_LOSS_T", 1, "outside"),
+        ("NOPE", 1.0, "unknown"),
+    ],
+)
 def test_refused_value_keeps_old(name, value, why):
     store = ParamStore()
     old = store.get(name) if name in store else None
@@ -99,6 +118,7 @@ def test_register_float_refuses_bad_definitions():
 
 def test_every_parameter_is_documented():
     from pathlib import Path
+
     doc = (Path(__file__).parents[2] / "docs" / "parameters.md").read_text()
     missing = [d.name for d in all_params() if f"| `{d.name}` |" not in doc]
     assert missing == []
