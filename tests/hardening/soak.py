@@ -12,26 +12,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from tests.integration.stack import Stack
-
-#: a short mission with the load: take off, one waypoint, land (local NED about home)
-MISSION = """\
-[mission]
-acceptance_radius = 0.5
-
-[[item]]
-type = "takeoff"
-alt = 2.0
-
-[[item]]
-type = "waypoint"
-north = 1.5
-east = -1.0
-alt = 2.0
-
-[[item]]
-type = "land"
-"""
+from tests.integration.stack import SHORT_MISSION, Stack
 
 
 @dataclass
@@ -58,9 +39,9 @@ def open_fds(pid: int) -> int:
 
 
 def fly_missions(stack: Stack, folder: Path, rounds: int, wait_timeout: float = 300.0) -> SoakRecord:
-    """Upload and fly MISSION `rounds` times in a row on one stack; the record of every round."""
+    """Upload and fly SHORT_MISSION `rounds` times in a row on one stack; the record of every round."""
     plan = folder / "soak.toml"
-    plan.write_text(MISSION)
+    plan.write_text(SHORT_MISSION)
     obs = stack.observer()
     record = SoakRecord()
     for _ in range(rounds):

@@ -17,6 +17,22 @@ from gcs.vehicle import Vehicle
 from qspse.stack import Stack as ProcessStack
 from qspse.stack import child_env, wait_heartbeat
 
+#: a short mission with the load (local NED about home): take off to 2 m, one waypoint at 2.5 m, land
+SHORT_MISSION = """
+[[item]]
+type = "takeoff"
+alt = 2.0
+
+[[item]]
+type = "waypoint"
+north = 1.5
+east = -1.0
+alt = 2.5
+
+[[item]]
+type = "land"
+"""
+
 
 class Stack(ProcessStack):
     """qspse.stack's simulator + autopilot of one free instance, plus what the tests need: an observer

@@ -2,22 +2,8 @@
 
 import math
 
+from tests.integration.stack import SHORT_MISSION as MISSION
 from tests.integration.stack import ModeRecorder
-
-MISSION = """
-[[item]]
-type = "takeoff"
-alt = 2.0
-
-[[item]]
-type = "waypoint"
-north = 1.5
-east = -1.0
-alt = 2.5
-
-[[item]]
-type = "land"
-"""
 
 
 def test_param_set_get_mission_round_trip_and_run(make_stack, tmp_path):
