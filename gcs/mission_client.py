@@ -247,8 +247,9 @@ def run_exchange(
 E = TypeVar("E", bound=Exchange)
 
 
-class MissionClient:
-    """Mission operations on one vehicle over a pymavlink connection; raises MissionError."""
+class ExchangeClient:
+    """Runs exchanges with one vehicle (target system and component) over a pymavlink connection:
+    timeout s per try, retries tries, on an injectable clock and sleep."""
 
     def __init__(
         self,
@@ -262,6 +263,10 @@ class MissionClient:
     ) -> None:
         self.conn, self.clock, self.sleep = conn, clock, sleep
         self._kw: dict[str, Any] = {"target": (target_system, target_component), "timeout": timeout, "retries": retries}
+
+
+class MissionClient(ExchangeClient):
+    """Mission operations on one vehicle over a pymavlink connection; raises MissionError."""
 
     def _run(self, exchange: E) -> E:
         """Run an exchange; raise MissionError unless it succeeded."""

@@ -14,15 +14,13 @@ Shell: ``ParamClient(conn, target_system=1, target_component=1)`` with ``fetch_a
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
 from typing import Any
 
 from pymavlink.dialects.v20 import common as mav
 
 from common.param_encoding import INT_TYPES, REAL32, float32, from_wire, to_wire
 
-from .mission_client import Exchange, run_exchange
+from .mission_client import Exchange, ExchangeClient, run_exchange
 
 
 class ParamError(RuntimeError):
@@ -143,22 +141,12 @@ class ParamWrite(_OneParam):
         return self._finish(False, f"{self.what}: {self.name} = {self.value:g} refused, still {got:g}")
 
 
-class ParamClient:
+class ParamClient(ExchangeClient):
     """Parameter operations on one vehicle over a pymavlink connection; raises ParamError."""
 
-    def __init__(
-        self,
-        conn,
-        target_system: int = 1,
-        target_component: int = 1,
-        timeout: float = 1.5,
-        retries: int = 5,
-        clock: Callable[[], float] = time.monotonic,
-        sleep: Callable[[float], None] = time.sleep,
-    ) -> None:
-        self.conn, self.clock, self.sleep = conn, clock, sleep
-        self._kw: dict[str, Any] = {"target": (target_system, target_component), "timeout": timeout, "retries": retries}
-        self.types: dict[str, int] = {}
+    def __init__(self, conn, *args: Any, **kwargs: Any) -> None:
+        super().__init__(conn, *args, **kwargs)
+        self.types: dict[str, int] = {}  #: MAV_PARAM_TYPE of each parameter seen
 
     def _run(self, exchange: _ParamExchange) -> _ParamExchange:
         """Run an exchange, remember the types it saw; raise ParamError unless it succeeded."""
