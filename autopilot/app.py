@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -137,16 +138,19 @@ class OffboardHandler:
 
 
 class GcsHeartbeatHandler:
-    """Ground-station HEARTBEATs feed the commander's link-loss failsafe."""
+    """Ground-station HEARTBEATs feed the commander's link-loss failsafe, when authenticated: on a keyed
+    link an unsigned HEARTBEAT (which MAVLink lets through) proves nothing about the ground station."""
 
     msg_types: tuple[str, ...] = ("HEARTBEAT",)
 
-    def __init__(self, ap: Autopilot) -> None:
+    def __init__(self, ap: Autopilot, trusted: Callable[[], bool]) -> None:
+        """trusted: whether the datagram being handled was authenticated (the channel's sender_trusted)."""
         self.ap = ap
+        self.trusted = trusted
 
     def handle(self, msg, now: float) -> list:
         """Note a GCS heartbeat; no reply."""
-        if msg.type == mavlink.MAV_TYPE_GCS:
+        if msg.type == mavlink.MAV_TYPE_GCS and self.trusted():
             self.ap.commander.gcs_heartbeat(self.ap.clocks.wall)
         return []
 
@@ -232,7 +236,7 @@ class Autopilot:
         self._stray = 0  #: datagrams from strangers counted on the simulator link
         self._bad_said: dict[str, float] = {}  # link name -> wall time the last bad-data warning went out
         self.param_servers: list[tuple[MavChannel, ParamServer]] = []
-        offboard, heartbeat, ftp = OffboardHandler(self), GcsHeartbeatHandler(self), FtpHandler(cfg.sysid)
+        offboard, ftp = OffboardHandler(self), FtpHandler(cfg.sysid)
         for ch in gcs:
             sched = TelemetryScheduler(tm.DEFAULT_RATES)
             ch.router.add(
@@ -248,7 +252,7 @@ class Autopilot:
                 )
             )
             ch.router.add(offboard)
-            ch.router.add(heartbeat)
+            ch.router.add(GcsHeartbeatHandler(self, lambda ch=ch: ch.sender_trusted))
             ch.router.add(ftp)
             ps = ParamServer(self.params, cfg.sysid, COMPONENT)
             ch.router.add(_WallClocked(ps, PARAM_TYPES, self.clocks, asker=lambda ch=ch: ch.sender))

@@ -16,6 +16,7 @@ from autopilot.mission import DEFAULT_HOME, Fence, MissionExecutor, MissionItem
 from autopilot.mission.store import load_mission, save_mission
 from common.geo import local_to_global
 from common.link.channel import MavChannel
+from common.link.signing import Signer
 from common.mission_items import check_item
 from common.modes import Mode
 
@@ -208,3 +209,20 @@ def test_bad_frames_are_refused_then_after_the_timeout_the_vehicle_lands_on_the_
     text = said(gcs_t)
     assert "Simulator frame refused: position nan" in text and "Failsafe: simulator data lost, land" in text
     assert ap.commander.mode == Mode.LAND and ap.commander.armed  # landing on the last good estimate
+
+
+def test_on_a_keyed_link_only_a_signed_gcs_heartbeat_keeps_the_link_alive(tmp_path):
+    """MAVLink lets HEARTBEAT through unsigned, but an unsigned one must not feed the link-loss failsafe."""
+    ap, _ = autopilot(tmp_path)
+    ch = ap.links[0][0]
+    key = bytes(range(32))
+    ch.set_key(key, 0, 0)
+    stranger = M.MAVLink(None, 255, 190)
+    hb = stranger.heartbeat_encode(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(stranger)
+    ap.on_gcs_datagram(ch, hb, 100.0)
+    assert ap.commander.gcs_link.wall == -math.inf  # unsigned: not heard
+    signed = M.MAVLink(None, 255, 190)
+    Signer(signed, key, 1, 0)
+    hb = signed.heartbeat_encode(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(signed)
+    ap.on_gcs_datagram(ch, hb, 101.0)
+    assert ap.commander.gcs_link.wall == 101.0  # signed with the key: heard
