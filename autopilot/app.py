@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -143,14 +142,14 @@ class GcsHeartbeatHandler:
 
     msg_types: tuple[str, ...] = ("HEARTBEAT",)
 
-    def __init__(self, ap: Autopilot, trusted: Callable[[], bool]) -> None:
-        """trusted: whether the datagram being handled was authenticated (the channel's sender_trusted)."""
+    def __init__(self, ap: Autopilot, channel: MavChannel) -> None:
+        """channel: the link whose HEARTBEATs these are (it says whether a datagram was authenticated)."""
         self.ap = ap
-        self.trusted = trusted
+        self.channel = channel
 
     def handle(self, msg, now: float) -> list:
         """Note a GCS heartbeat; no reply."""
-        if msg.type == mavlink.MAV_TYPE_GCS and self.trusted():
+        if msg.type == mavlink.MAV_TYPE_GCS and self.channel.sender_trusted:
             self.ap.commander.gcs_heartbeat(self.ap.clocks.wall)
         return []
 
@@ -252,7 +251,7 @@ class Autopilot:
                 )
             )
             ch.router.add(offboard)
-            ch.router.add(GcsHeartbeatHandler(self, lambda ch=ch: ch.sender_trusted))
+            ch.router.add(GcsHeartbeatHandler(self, ch))
             ch.router.add(ftp)
             ps = ParamServer(self.params, cfg.sysid, COMPONENT)
             ch.router.add(_WallClocked(ps, PARAM_TYPES, self.clocks, asker=lambda ch=ch: ch.sender))
