@@ -185,6 +185,20 @@ def test_mission_run_wait_fails_when_the_vehicle_never_takes_off(capsys):
     assert cli.cmd_mission_run(flown, args) == 0 and "mission: done" in capsys.readouterr().out
 
 
+class FaultySensors:
+    """A plant as the frame encoder reads it, whose position can be made NaN (a broken sensor)."""
+
+    def __init__(self, plant) -> None:
+        self.plant, self.nan_position = plant, False
+
+    def sensors(self):
+        pos, *rest = self.plant.sensors()
+        return ((math.nan, 0.0, 2.0), *rest) if self.nan_position else (pos, *rest)
+
+    def __getattr__(self, name):
+        return getattr(self.plant, name)
+
+
 def test_bad_frames_are_refused_then_after_the_timeout_the_vehicle_lands_on_the_last_good_state():
     from test_app import make
 
@@ -192,20 +206,20 @@ def test_bad_frames_are_refused_then_after_the_timeout_the_vehicle_lands_on_the_
     k = 1
     for k in range(1, 200):
         ap.on_sim_datagram(enc.encode(k * 1000, plant), k * 0.001)
-    good = plant.sensors
-    plant.sensors = lambda: ((math.nan, 0.0, 2.0),) + good()[1:]  # a position that is not a number
+    faulty = FaultySensors(plant)
     timeout = ap.commander.config.failsafe.sensor_timeout
     burst = 300  # shorter than the timeout: refused, nothing else happens
+    faulty.nan_position = True
     for j in range(k + 1, k + 1 + burst):
-        ap.on_sim_datagram(enc.encode(j * 1000, plant), j * 0.001)
+        ap.on_sim_datagram(enc.encode(j * 1000, faulty), j * 0.001)
     assert ap.commander.mode != Mode.LAND and ap.commander.armed
-    plant.sensors = good
-    ap.on_sim_datagram(enc.encode((k + 1 + burst) * 1000, plant), (k + 1 + burst) * 0.001)
+    faulty.nan_position = False
+    ap.on_sim_datagram(enc.encode((k + 1 + burst) * 1000, faulty), (k + 1 + burst) * 0.001)
     assert "jump" not in said(gcs_t)  # the good frame after the burst steps from the refused ones
-    plant.sensors = lambda: ((math.nan, 0.0, 2.0),) + good()[1:]
+    faulty.nan_position = True
     start = k + 2 + burst
     for j in range(start, start + round(timeout * 1000) + 50):
-        ap.on_sim_datagram(enc.encode(j * 1000, plant), j * 0.001)
+        ap.on_sim_datagram(enc.encode(j * 1000, faulty), j * 0.001)
     text = said(gcs_t)
     assert "Simulator frame refused: position nan" in text and "Failsafe: simulator data lost, land" in text
     assert ap.commander.mode == Mode.LAND and ap.commander.armed  # landing on the last good estimate
