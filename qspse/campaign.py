@@ -48,8 +48,9 @@ NUMPY_ENV = {
 MAX_BATCH = 1000
 #: memory a batch's kept columns may take, bytes (15 s at 1 kHz: 1.44 MB per vehicle, MAX_BATCH fit)
 BATCH_BYTES = 1536 * 2**20
-#: batches per controller at least when the batch size is not given (so every core gets work)
-MIN_BATCHES = 4
+#: batches per controller at least when the batch size is not given: two, so both cores of a 2-core machine
+#: get work (1000 runs x 15 s: 25.6 s in two batches of 500 against 40.1 s in four of 250, same metrics)
+MIN_BATCHES = 2
 Progress = Callable[[int, int], None]  #: called with (vehicle-steps done, vehicle-steps in all)
 
 
