@@ -116,27 +116,15 @@ class MissionItem:
             xi, yi = round(self.x * scale), round(self.y * scale)
         else:
             raise ValueError(f"item {self.seq}: x, y = {self.x}, {self.y} cannot go in MISSION_ITEM_INT")
-        return mav.MAVLink_mission_item_int_message(
-            target_system,
-            target_component,
-            self.seq,
-            self.frame,
-            self.command,
-            self.current,
-            self.autocontinue,
-            self.param1,
-            self.param2,
-            self.param3,
-            self.param4,
-            xi,
-            yi,
-            self.z,
-            mav.MAV_MISSION_TYPE_MISSION,
-        )
+        return mav.MAVLink_mission_item_int_message(*self._wire_fields(target_system, target_component, xi, yi))
 
     def to_float_msg(self, target_system: int, target_component: int) -> mav.MAVLink_mission_item_message:
         """Legacy MISSION_ITEM for this item (x, y as float32)."""
-        return mav.MAVLink_mission_item_message(
+        return mav.MAVLink_mission_item_message(*self._wire_fields(target_system, target_component, self.x, self.y))
+
+    def _wire_fields(self, target_system: int, target_component: int, x: float, y: float) -> tuple:
+        """The fields of MISSION_ITEM(_INT) in wire order, with x, y as the message type carries them."""
+        return (
             target_system,
             target_component,
             self.seq,
@@ -148,8 +136,8 @@ class MissionItem:
             self.param2,
             self.param3,
             self.param4,
-            self.x,
-            self.y,
+            x,
+            y,
             self.z,
             mav.MAV_MISSION_TYPE_MISSION,
         )
