@@ -10,7 +10,10 @@ RSS_GROWTH_MIB = 8.0  #: allowed growth of resident memory from round 2 to the l
 
 
 def test_missions_in_a_row_all_fly_and_leave_no_growth(tmp_path):
-    stack = Stack(tmp_path).start()
+    # zenoh off: its embedded bus peers with every other zenoh process on the machine (other tests, other
+    # stacks), whose connections come and go, so the simulator's descriptor count would be theirs, not ours
+    off = ("--zenoh", "off")
+    stack = Stack(tmp_path, sim_args=off, ap_args=off).start()
     try:
         record = fly_missions(stack, tmp_path, ROUNDS)
         rows = stack.truth_rows()
