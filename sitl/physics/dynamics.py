@@ -231,36 +231,71 @@ def state_derivative(
         a0, a1, a2 = quaternion_z_axis(y[12], y[13], y[14], y[15])
     ax, ay, az, alx, aly, alz = accelerations(p, y, u1, a0, a1, a2, T, nx, ny, nz, wx, wy, wz, ex, ey, ez)
     jo = p.J_rp * (y[r] + y[r + 1] - y[r + 2] - y[r + 3])
-    out = [y[3], y[4], y[5], ax, ay, az, y[9], y[10], y[11], alx, aly, alz]
+    if lag:
+        tau = p.tau_motor
+        w0, w1, w2, w3 = (
+            (cmd[0] - y[r]) / tau,
+            (cmd[1] - y[r + 1]) / tau,
+            (cmd[2] - y[r + 2]) / tau,
+            (cmd[3] - y[r + 3]) / tau,
+        )
+    else:
+        w0 = w1 = w2 = w3 = zeros_like(y[0])
+    # each model's derivative built as one list (no list grown by +=: a compiled step's fewest objects)
     if euler_model:  # paper Eq. 15
         dphi, dtheta, dpsi = y[15], y[16], y[17]
-        out += [
+        return [
+            y[3],
+            y[4],
+            y[5],
+            ax,
+            ay,
+            az,
+            y[9],
+            y[10],
+            y[11],
+            alx,
+            aly,
+            alz,
             dphi,
             dtheta,
             dpsi,
             (tx + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx,
             (ty + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy,
             (tz + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz,
+            w0,
+            w1,
+            w2,
+            w3,
         ]
-    else:  # rigid body, quaternion, rotor gyroscopic torque
-        wp, wq, wr = y[16], y[17], y[18]
-        d0, d1, d2, d3 = quaternion_rate(y[12], y[13], y[14], y[15], wp, wq, wr)
-        out += [
-            0.5 * d0,
-            0.5 * d1,
-            0.5 * d2,
-            0.5 * d3,
-            (tx + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx,
-            (ty + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy,
-            (tz + (p.Ixx - p.Iyy) * wp * wq) / p.Izz,
-        ]
-    if lag:
-        tau = p.tau_motor
-        out += [(cmd[0] - y[r]) / tau, (cmd[1] - y[r + 1]) / tau, (cmd[2] - y[r + 2]) / tau, (cmd[3] - y[r + 3]) / tau]
-    else:
-        zero = zeros_like(y[0])
-        out += [zero, zero, zero, zero]
-    return out
+    # rigid body, quaternion, rotor gyroscopic torque
+    wp, wq, wr = y[16], y[17], y[18]
+    d0, d1, d2, d3 = quaternion_rate(y[12], y[13], y[14], y[15], wp, wq, wr)
+    return [
+        y[3],
+        y[4],
+        y[5],
+        ax,
+        ay,
+        az,
+        y[9],
+        y[10],
+        y[11],
+        alx,
+        aly,
+        alz,
+        0.5 * d0,
+        0.5 * d1,
+        0.5 * d2,
+        0.5 * d3,
+        (tx + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx,
+        (ty + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy,
+        (tz + (p.Ixx - p.Iyy) * wp * wq) / p.Izz,
+        w0,
+        w1,
+        w2,
+        w3,
+    ]
 
 
 class Dynamics:
@@ -302,9 +337,15 @@ class Dynamics:
 
     def deriv(self, t: float, y: list[float], tension: float | None = None) -> list[float]:
         """Full state derivative at time t (s); tension None: the cable's, from the state."""
+        return self.deriv_at(t, y, cable_geometry(y), tension)
+
+    def deriv_at(
+        self, t: float, y: list[float], geometry: tuple[float, float, float, float, float], tension: float | None
+    ) -> list[float]:
+        """As deriv, with the cable geometry of y (`cable_geometry(y)`) already computed by the caller."""
         p = self.p
         u1, (tx, ty, tz) = self.wrench(y)
-        length, nx, ny, nz, ldot = cable_geometry(y)
+        length, nx, ny, nz, ldot = geometry
         T = cable_tension(p, length, ldot) if tension is None else tension
         wx, wy, wz = (0.0, 0.0, 0.0) if self.wind is None else self.wind.at(t)
         ex = ey = ez = 0.0

@@ -147,45 +147,88 @@ def semi_implicit_update(
 ) -> list[float]:
     """The state after a symplectic-Euler step of h (s): k the derivative without the cable force,
     T (N) the implicit tension along n; velocities first, positions from the new velocities."""
-    out = list(y)
     tq, tl = T / p.M, safe_div(T, p.m)
-    out[3] = vx = y[3] + h * (k[3] - tq * nx)
-    out[4] = vy = y[4] + h * (k[4] - tq * ny)
-    out[5] = vz = y[5] + h * (k[5] - tq * nz)
-    out[0], out[1], out[2] = y[0] + h * vx, y[1] + h * vy, y[2] + h * vz
-    out[9] = vx = y[9] + h * (k[9] + tl * nx)
-    out[10] = vy = y[10] + h * (k[10] + tl * ny)
-    out[11] = vz = y[11] + h * (k[11] + tl * nz)
-    out[6], out[7], out[8] = y[6] + h * vx, y[7] + h * vy, y[8] + h * vz
-    if euler_model:
-        for i in range(3):
-            out[15 + i] = w = y[15 + i] + h * k[15 + i]
-            out[12 + i] = y[12 + i] + h * w
-        r = 18
-    else:
-        wp, wq, wr = y[16] + h * k[16], y[17] + h * k[17], y[18] + h * k[18]
-        out[16], out[17], out[18] = wp, wq, wr
-        qw, qx, qy, qz = y[12], y[13], y[14], y[15]
-        hh = 0.5 * h
-        d0, d1, d2, d3 = quaternion_rate(qw, qx, qy, qz, wp, wq, wr)
-        qw, qx, qy, qz = qw + hh * d0, qx + hh * d1, qy + hh * d2, qz + hh * d3
-        out[12], out[13], out[14], out[15] = unit_quaternion(qw, qx, qy, qz)
-        r = 19
+    vx = y[3] + h * (k[3] - tq * nx)
+    vy = y[4] + h * (k[4] - tq * ny)
+    vz = y[5] + h * (k[5] - tq * nz)
+    lx = y[9] + h * (k[9] + tl * nx)
+    ly = y[10] + h * (k[10] + tl * ny)
+    lz = y[11] + h * (k[11] + tl * nz)
+    r = 18 if euler_model else 19
     if lag:
         decay = exp(-h / p.tau_motor)
         c1, c2, c3, c4 = cmd[0], cmd[1], cmd[2], cmd[3]
-        out[r] = c1 + (y[r] - c1) * decay
-        out[r + 1] = c2 + (y[r + 1] - c2) * decay
-        out[r + 2] = c3 + (y[r + 2] - c3) * decay
-        out[r + 3] = c4 + (y[r + 3] - c4) * decay
-    return out
+        w1 = c1 + (y[r] - c1) * decay
+        w2 = c2 + (y[r + 1] - c2) * decay
+        w3 = c3 + (y[r + 2] - c3) * decay
+        w4 = c4 + (y[r + 3] - c4) * decay
+    else:
+        w1, w2, w3, w4 = y[r], y[r + 1], y[r + 2], y[r + 3]
+    # the new state built as one list (not a copy of y written entry by entry: a compiled step's fewest objects)
+    if euler_model:
+        dphi, dtheta, dpsi = y[15] + h * k[15], y[16] + h * k[16], y[17] + h * k[17]
+        return [
+            y[0] + h * vx,
+            y[1] + h * vy,
+            y[2] + h * vz,
+            vx,
+            vy,
+            vz,
+            y[6] + h * lx,
+            y[7] + h * ly,
+            y[8] + h * lz,
+            lx,
+            ly,
+            lz,
+            y[12] + h * dphi,
+            y[13] + h * dtheta,
+            y[14] + h * dpsi,
+            dphi,
+            dtheta,
+            dpsi,
+            w1,
+            w2,
+            w3,
+            w4,
+        ]
+    wp, wq, wr = y[16] + h * k[16], y[17] + h * k[17], y[18] + h * k[18]
+    qw, qx, qy, qz = y[12], y[13], y[14], y[15]
+    hh = 0.5 * h
+    d0, d1, d2, d3 = quaternion_rate(qw, qx, qy, qz, wp, wq, wr)
+    qw, qx, qy, qz = unit_quaternion(qw + hh * d0, qx + hh * d1, qy + hh * d2, qz + hh * d3)
+    return [
+        y[0] + h * vx,
+        y[1] + h * vy,
+        y[2] + h * vz,
+        vx,
+        vy,
+        vz,
+        y[6] + h * lx,
+        y[7] + h * ly,
+        y[8] + h * lz,
+        lx,
+        ly,
+        lz,
+        qw,
+        qx,
+        qy,
+        qz,
+        wp,
+        wq,
+        wr,
+        w1,
+        w2,
+        w3,
+        w4,
+    ]
 
 
 def semi_implicit_step(dyn: Dynamics, t: float, y: list[float], h: float) -> list[float]:
     """One symplectic-Euler step of length h (s) with the cable tension implicit along the cable."""
     p = dyn.p
-    k = dyn.deriv(t, y, 0.0)  # every force but the cable's
-    length, nx, ny, nz, ldot = cable_geometry(y)
+    geo = cable_geometry(y)
+    k = dyn.deriv_at(t, y, geo, 0.0)  # every force but the cable's
+    length, nx, ny, nz, ldot = geo
     T = 0.0
     if dyn.has_load and length > 0.0:
         T = implicit_tension(p, h, length, nx, ny, nz, ldot, k)
