@@ -315,11 +315,13 @@ class BatchPlant:
             y = _int.euler_update(y, self._deriv(y, geo, None), h)
         else:  # semi-implicit, as integrators.semi_implicit_step
             k = self._deriv(y, geo, 0.0)  # every force but the cable's
+            att = 15 if self._euler_model else 16  # the attitude's accelerations (Dynamics.accelerations_at)
+            a = (k[3], k[4], k[5], k[9], k[10], k[11], k[att], k[att + 1], k[att + 2])
             length, n, ldot = geo
-            T = _int.implicit_tension(self.p, h, length, n[0], n[1], n[2], ldot, k)
+            T = _int.implicit_tension(self.p, h, length, n[0], n[1], n[2], ldot, a)
             cmd = self._cmd
             y = np.array(
-                _int.semi_implicit_update(self.p, self._euler_model, y, k, h, T, n[0], n[1], n[2], cmd is not None, cmd)
+                _int.semi_implicit_update(self.p, self._euler_model, y, a, h, T, n[0], n[1], n[2], cmd is not None, cmd)
             )
         if not self._euler_model:
             y[12:16] = _int.unit_quaternion(y[12], y[13], y[14], y[15])

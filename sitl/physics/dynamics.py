@@ -24,6 +24,8 @@ from sitl.physics.params import PlantParams
 
 DUAL_FORM = True
 Vec3 = tuple[float, float, float]
+#: a state's accelerations: quadrotor and load (m/s^2, world ENU), then the attitude's (angular_accelerations)
+Accelerations = tuple[float, float, float, float, float, float, float, float, float]
 
 P, V, PL, VL, ATT = 0, 3, 6, 9, 12
 ATT_SIZE = {"euler": 6, "rigid": 7}
@@ -230,47 +232,20 @@ def state_derivative(
     else:
         a0, a1, a2 = quaternion_z_axis(y[12], y[13], y[14], y[15])
     ax, ay, az, alx, aly, alz = accelerations(p, y, u1, a0, a1, a2, T, nx, ny, nz, wx, wy, wz, ex, ey, ez)
-    jo = p.J_rp * (y[r] + y[r + 1] - y[r + 2] - y[r + 3])
+    b0, b1, b2 = angular_accelerations(p, euler_model, y, tx, ty, tz)
     if lag:
         tau = p.tau_motor
-        w0, w1, w2, w3 = (
-            (cmd[0] - y[r]) / tau,
-            (cmd[1] - y[r + 1]) / tau,
-            (cmd[2] - y[r + 2]) / tau,
-            (cmd[3] - y[r + 3]) / tau,
-        )
+        w0, w1 = (cmd[0] - y[r]) / tau, (cmd[1] - y[r + 1]) / tau
+        w2, w3 = (cmd[2] - y[r + 2]) / tau, (cmd[3] - y[r + 3]) / tau
     else:
         w0 = w1 = w2 = w3 = zeros_like(y[0])
     # each model's derivative built as one list (no list grown by +=: a compiled step's fewest objects)
-    if euler_model:  # paper Eq. 15
-        dphi, dtheta, dpsi = y[15], y[16], y[17]
+    if euler_model:
         return [
-            y[3],
-            y[4],
-            y[5],
-            ax,
-            ay,
-            az,
-            y[9],
-            y[10],
-            y[11],
-            alx,
-            aly,
-            alz,
-            dphi,
-            dtheta,
-            dpsi,
-            (tx + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx,
-            (ty + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy,
-            (tz + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz,
-            w0,
-            w1,
-            w2,
-            w3,
-        ]
-    # rigid body, quaternion, rotor gyroscopic torque
-    wp, wq, wr = y[16], y[17], y[18]
-    d0, d1, d2, d3 = quaternion_rate(y[12], y[13], y[14], y[15], wp, wq, wr)
+            y[3], y[4], y[5], ax, ay, az, y[9], y[10], y[11], alx, aly, alz,
+            y[15], y[16], y[17], b0, b1, b2, w0, w1, w2, w3,
+        ]  # fmt: skip
+    d0, d1, d2, d3 = quaternion_rate(y[12], y[13], y[14], y[15], y[16], y[17], y[18])
     return [
         y[3],
         y[4],
@@ -288,14 +263,37 @@ def state_derivative(
         0.5 * d1,
         0.5 * d2,
         0.5 * d3,
-        (tx + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx,
-        (ty + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy,
-        (tz + (p.Ixx - p.Iyy) * wp * wq) / p.Izz,
+        b0,
+        b1,
+        b2,
         w0,
         w1,
         w2,
         w3,
     ]
+
+
+def angular_accelerations(
+    p: PlantParams, euler_model: bool, y: list[float], tx: float, ty: float, tz: float
+) -> tuple[float, float, float]:
+    """The attitude's second derivatives under body torques (tx, ty, tz) N m, with the rotors' gyroscopic
+    torque: of (phi, theta, psi), rad/s^2, in the Euler model (paper Eq. 15); of the body FLU rates
+    (p, q, r), rad/s^2, in the rigid one (state_derivative's rows 15-17 or 16-18)."""
+    r = ATT + (6 if euler_model else 7)
+    jo = p.J_rp * (y[r] + y[r + 1] - y[r + 2] - y[r + 3])
+    if euler_model:  # paper Eq. 15
+        dphi, dtheta, dpsi = y[15], y[16], y[17]
+        return (
+            (tx + dtheta * dpsi * (p.Iyy - p.Izz) - jo * dtheta) / p.Ixx,
+            (ty + dphi * dpsi * (p.Izz - p.Ixx) + jo * dphi) / p.Iyy,
+            (tz + dphi * dtheta * (p.Ixx - p.Iyy)) / p.Izz,
+        )
+    wp, wq, wr = y[16], y[17], y[18]  # rigid body
+    return (
+        (tx + (p.Iyy - p.Izz) * wq * wr - jo * wq) / p.Ixx,
+        (ty + (p.Izz - p.Ixx) * wp * wr + jo * wp) / p.Iyy,
+        (tz + (p.Ixx - p.Iyy) * wp * wq) / p.Izz,
+    )
 
 
 class Dynamics:
@@ -343,20 +341,10 @@ class Dynamics:
         self, t: float, y: list[float], geometry: tuple[float, float, float, float, float], tension: float | None
     ) -> list[float]:
         """As deriv, with the cable geometry of y (`cable_geometry(y)`) already computed by the caller."""
-        p = self.p
-        u1, (tx, ty, tz) = self.wrench(y)
-        length, nx, ny, nz, ldot = geometry
-        T = cable_tension(p, length, ldot) if tension is None else tension
-        wx, wy, wz = (0.0, 0.0, 0.0) if self.wind is None else self.wind.at(t)
-        ex = ey = ez = 0.0
-        if self.has_load:
-            for pulse in self.pulses:
-                extra = pulse.force_on_load(t, *swing_of(nx, ny, nz), length, p.m)
-                if extra is not None:
-                    ex, ey, ez = ex + extra[0], ey + extra[1], ez + extra[2]
+        u1, tx, ty, tz, T, nx, ny, nz, wx, wy, wz, ex, ey, ez = self.inputs(t, y, geometry, tension)
         cmd = self.rotor_cmd
         return state_derivative(
-            p,
+            self.p,
             self.euler_model,
             y,
             u1,
@@ -376,6 +364,39 @@ class Dynamics:
             cmd is not None,
             _ZERO4 if cmd is None else cmd,
         )
+
+    def accelerations_at(
+        self, t: float, y: list[float], geometry: tuple[float, float, float, float, float], tension: float | None
+    ) -> Accelerations:
+        """The rows of deriv_at a semi-implicit step reads, without the rest of the derivative: the quadrotor's and
+        the load's accelerations (m/s^2, world ENU, rows 3-5 and 9-11) and the attitude's (angular_accelerations)."""
+        u1, tx, ty, tz, T, nx, ny, nz, wx, wy, wz, ex, ey, ez = self.inputs(t, y, geometry, tension)
+        p = self.p
+        if self.euler_model:
+            a0, a1, a2 = thrust_direction(y[12], y[13], y[14])
+        else:
+            a0, a1, a2 = quaternion_z_axis(y[12], y[13], y[14], y[15])
+        ax, ay, az, alx, aly, alz = accelerations(p, y, u1, a0, a1, a2, T, nx, ny, nz, wx, wy, wz, ex, ey, ez)
+        b0, b1, b2 = angular_accelerations(p, self.euler_model, y, tx, ty, tz)
+        return ax, ay, az, alx, aly, alz, b0, b1, b2
+
+    def inputs(
+        self, t: float, y: list[float], geometry: tuple[float, float, float, float, float], tension: float | None
+    ) -> tuple[float, float, float, float, float, float, float, float, float, float, float, float, float, float]:
+        """What acts at time t (s) on state y of cable geometry `geometry`: thrust (N), body torques (N m), tension
+        (N; None: the cable's, from the state) along the unit vector n, wind (m/s), extra force on the load (N)."""
+        p = self.p
+        u1, (tx, ty, tz) = self.wrench(y)
+        length, nx, ny, nz, ldot = geometry
+        T = cable_tension(p, length, ldot) if tension is None else tension
+        wx, wy, wz = (0.0, 0.0, 0.0) if self.wind is None else self.wind.at(t)
+        ex = ey = ez = 0.0
+        if self.has_load:
+            for pulse in self.pulses:
+                extra = pulse.force_on_load(t, *swing_of(nx, ny, nz), length, p.m)
+                if extra is not None:
+                    ex, ey, ez = ex + extra[0], ey + extra[1], ez + extra[2]
+        return u1, tx, ty, tz, T, nx, ny, nz, wx, wy, wz, ex, ey, ez
 
 
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)

@@ -23,7 +23,7 @@ from math import ceil, inf
 from math import sqrt as fsqrt
 
 from common.numeric import add_scaled, exp, maximum, safe_div, select, sqrt
-from sitl.physics.dynamics import Dynamics, cable_geometry, quaternion_rate
+from sitl.physics.dynamics import Accelerations, Dynamics, cable_geometry, quaternion_rate
 from sitl.physics.params import PlantParams
 
 DUAL_FORM = True
@@ -115,11 +115,11 @@ def stable_substeps(p: PlantParams, integrator: str, h: float) -> int:
 
 
 def implicit_tension(
-    p: PlantParams, h: float, length: float, nx: float, ny: float, nz: float, ldot: float, k: list[float]
+    p: PlantParams, h: float, length: float, nx: float, ny: float, nz: float, ldot: float, a: Accelerations
 ) -> float:
     """Cable tension (N) over a step of h (s) solved implicitly along the cable: length L (m), unit
-    vector n, L_dot (m/s), k the state derivative of every force but the cable's."""
-    arel = nx * (k[3] - k[9]) + ny * (k[4] - k[10]) + nz * (k[5] - k[11])  # along n, m/s^2
+    vector n, L_dot (m/s), a the accelerations of every force but the cable's (Dynamics.accelerations_at)."""
+    arel = nx * (a[0] - a[3]) + ny * (a[1] - a[4]) + nz * (a[2] - a[5])  # along n, m/s^2
     inv_mu = 1.0 / p.M + safe_div(1.0, p.m)
     u1 = (ldot + h * arel - h * inv_mu * p.k * (length - p.L0)) / (1.0 + h * inv_mu * (p.c + h * p.k))
     T = p.k * (length + h * u1 - p.L0) + p.c * u1
@@ -136,7 +136,7 @@ def semi_implicit_update(
     p: PlantParams,
     euler_model: bool,
     y: list[float],
-    k: list[float],
+    a: Accelerations,
     h: float,
     T: float,
     nx: float,
@@ -145,15 +145,16 @@ def semi_implicit_update(
     lag: bool,
     cmd: tuple[float, ...],
 ) -> list[float]:
-    """The state after a symplectic-Euler step of h (s): k the derivative without the cable force,
-    T (N) the implicit tension along n; velocities first, positions from the new velocities."""
+    """The state after a symplectic-Euler step of h (s): a the accelerations without the cable force
+    (Dynamics.accelerations_at), T (N) the implicit tension along n; velocities first, positions from the new
+    velocities."""
     tq, tl = T / p.M, safe_div(T, p.m)
-    vx = y[3] + h * (k[3] - tq * nx)
-    vy = y[4] + h * (k[4] - tq * ny)
-    vz = y[5] + h * (k[5] - tq * nz)
-    lx = y[9] + h * (k[9] + tl * nx)
-    ly = y[10] + h * (k[10] + tl * ny)
-    lz = y[11] + h * (k[11] + tl * nz)
+    vx = y[3] + h * (a[0] - tq * nx)
+    vy = y[4] + h * (a[1] - tq * ny)
+    vz = y[5] + h * (a[2] - tq * nz)
+    lx = y[9] + h * (a[3] + tl * nx)
+    ly = y[10] + h * (a[4] + tl * ny)
+    lz = y[11] + h * (a[5] + tl * nz)
     r = 18 if euler_model else 19
     if lag:
         decay = exp(-h / p.tau_motor)
@@ -166,7 +167,7 @@ def semi_implicit_update(
         w1, w2, w3, w4 = y[r], y[r + 1], y[r + 2], y[r + 3]
     # the new state built as one list (not a copy of y written entry by entry: a compiled step's fewest objects)
     if euler_model:
-        dphi, dtheta, dpsi = y[15] + h * k[15], y[16] + h * k[16], y[17] + h * k[17]
+        dphi, dtheta, dpsi = y[15] + h * a[6], y[16] + h * a[7], y[17] + h * a[8]
         return [
             y[0] + h * vx,
             y[1] + h * vy,
@@ -191,7 +192,7 @@ def semi_implicit_update(
             w3,
             w4,
         ]
-    wp, wq, wr = y[16] + h * k[16], y[17] + h * k[17], y[18] + h * k[18]
+    wp, wq, wr = y[16] + h * a[6], y[17] + h * a[7], y[18] + h * a[8]
     qw, qx, qy, qz = y[12], y[13], y[14], y[15]
     hh = 0.5 * h
     d0, d1, d2, d3 = quaternion_rate(qw, qx, qy, qz, wp, wq, wr)
@@ -227,14 +228,14 @@ def semi_implicit_step(dyn: Dynamics, t: float, y: list[float], h: float) -> lis
     """One symplectic-Euler step of length h (s) with the cable tension implicit along the cable."""
     p = dyn.p
     geo = cable_geometry(y)
-    k = dyn.deriv_at(t, y, geo, 0.0)  # every force but the cable's
+    a = dyn.accelerations_at(t, y, geo, 0.0)  # every force but the cable's
     length, nx, ny, nz, ldot = geo
     T = 0.0
     if dyn.has_load and length > 0.0:
-        T = implicit_tension(p, h, length, nx, ny, nz, ldot, k)
+        T = implicit_tension(p, h, length, nx, ny, nz, ldot, a)
     cmd = dyn.rotor_cmd
     return semi_implicit_update(
-        p, dyn.euler_model, y, k, h, T, nx, ny, nz, cmd is not None, _NO_CMD if cmd is None else cmd
+        p, dyn.euler_model, y, a, h, T, nx, ny, nz, cmd is not None, _NO_CMD if cmd is None else cmd
     )
 
 
