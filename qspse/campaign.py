@@ -16,6 +16,7 @@ controller, flown together in batches (numpy over vehicles) on every core.
 
 from __future__ import annotations
 
+import gc
 import inspect
 import itertools
 import math
@@ -404,8 +405,14 @@ def plan(c: Campaign, batch_size: int | None = None) -> list[list[Draw]]:
 
 def fly_job(c: Campaign, batch: Sequence[Draw], tick: Callable[[int], None] | None = None) -> list[dict]:
     """Fly one batch of a plan (draws of one controller); the Campaign travels, not its Scenario (whose
-    reference is a closure)."""
-    return fly_batch(c.base(), batch, c.gains, tick, c.setup)
+    reference is a closure). The objects alive before it (modules, functions, the worker's own) are frozen out of
+    the garbage collector while it flies (gc.freeze: its full collections, each a walk over every one of them, are
+    then only over the batch's objects), and given back after."""
+    gc.freeze()
+    try:
+        return fly_batch(c.base(), batch, c.gains, tick, c.setup)
+    finally:
+        gc.unfreeze()
 
 
 _counter = None

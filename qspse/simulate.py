@@ -324,7 +324,10 @@ class Batch:
         self.refs = np.empty((rows, 3))
         #: rows a chunk holds: CHUNK_STEPS, fewer for a large batch so the chunk's arrays stay in cache
         self.chunk = chunk = max(8, min(CHUNK_STEPS, CHUNK_VALUES // max(1, n)))
-        self._y = np.empty((plant.y.shape[0], chunk, n))
+        self._y = np.zeros((plant.y.shape[0], chunk, n))
+        #: the state rows the chunk's derivation reads (positions, both velocities; body rates of the rigid model):
+        #: the others are neither copied nor read (the swing, cable and Euler-form rates come from the plant)
+        self._rows = (slice(0, 6), slice(9, 12)) + ((slice(16, 19),) if plant.model == "rigid" else ())
         self._rates = np.empty((3, chunk, n))  # the plant's own evaluations of the recorded states
         self._swing = np.empty((2, chunk, n))
         self._length_rate = np.empty((2, chunk, n))
@@ -370,7 +373,9 @@ class Batch:
     def record(self, ref: Reference) -> None:
         """Keep the state and estimates of this row; derive the chunk's columns when it is full or last."""
         k, plant = self._k, self.plant
-        self._y[:, k] = plant.y
+        y, kept = plant.y, self._y
+        for rows in self._rows:
+            kept[rows, k] = y[rows]
         self._rates[:, k] = plant.body_rates  # evaluated here once, for the sensors of this step too
         self._swing[:, k] = plant.swing
         length, _, ldot = plant.geometry()
