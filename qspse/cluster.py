@@ -40,8 +40,11 @@ def _numpy_has_avx512() -> bool:
         umath = importlib.import_module("numpy._core._multiarray_umath")
     except ImportError:  # numpy 1.x
         umath = importlib.import_module("numpy.core._multiarray_umath")
-    features = umath.__cpu_features__
-    return any(features.get(name) for name in NUMPY_ENV["NPY_DISABLE_CPU_FEATURES"].split())
+    features, names = umath.__cpu_features__, NUMPY_ENV["NPY_DISABLE_CPU_FEATURES"].split()
+    # the loops numpy dispatches to: numpy 2.4 reports the CPU's AVX512F (not a target of its own) as present whatever
+    # NPY_DISABLE_CPU_FEATURES says, and its AVX-512 targets (X86_V4, AVX512_ICL, AVX512_SPR) as off when disabled
+    targets = getattr(umath, "__cpu_dispatch__", None) or names
+    return any(features.get(name) for name in targets if name in names)
 
 
 def fly_on_worker(c: Campaign, index: int, batch: Sequence[Draw], topic: str | None = None) -> tuple[int, list[dict]]:
