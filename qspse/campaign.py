@@ -31,6 +31,7 @@ import numpy as np
 
 from autopilot.control import make_controller
 from autopilot.control.batch import batch_controller
+from common.numpy_env import NUMPY_ENV
 from common.sensors import SENSOR_SETS
 from qspse import metrics
 from qspse.scenarios import Scenario, scenario
@@ -38,19 +39,6 @@ from qspse.simulate import BATCH_COLUMNS, run, run_batch, setup_of
 from sitl.physics import Plant, PlantParams, Wind
 from sitl.physics.integrators import stable_substeps
 
-#: numpy's AVX-512 loops (SVML) give arcsin, arctan2 and power within an ulp of libm but not
-#: equal to it, and closed loops amplify an ulp to 1e-6 in 15 s; the workers start with them off
-#: (names of numpy 1.x and 2.x; numpy ignores the ones it does not dispatch), which makes the
-#: batched runs bit-equal to the single-run path (pure-Python math); it costs about a third of
-#: the batched speed (libm's scalar pow instead of the vector one), and the goal still holds.
-#: Also no transparent-huge-page advice on numpy's large arrays: where the kernel cannot give huge pages (here:
-#: AnonHugePages stays 0), the advice makes the first touch of a batch's kept columns 3 times slower (1.0
-#: against 3.1 GB/s; about 55 ns a vehicle-step of recording, docs/campaigns.md "Speed").
-NUMPY_ENV = {
-    "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR AVX512F AVX512CD AVX512_SKX "
-    "AVX512_CLX AVX512_CNL AVX512_KNL AVX512_KNM",
-    "NUMPY_MADVISE_HUGEPAGE": "0",
-}
 #: vehicles per batch at most: numpy's fixed cost per call (about 0.75 ms a step of the closed loop) is then
 #: an eighth of a step; 2500 flies 1.2x the vehicle-steps per CPU-s of 1000 (docs/campaigns.md, "Speed")
 MAX_BATCH = 2500

@@ -10,6 +10,9 @@ here, from where a test lives and what it does, so a new test needs no decoratio
 - a test whose body uses `subprocess`, or calls a helper of its module that does.
 
 Children that tests start get their environment from `qspse.stack.child_env` (unbuffered output).
+The suite's numpy runs as the campaign's workers do (`common.numpy_env.NUMPY_ENV`, applied here before numpy
+is first imported): on a CPU with AVX-512 its vector loops are not libm's, and the tests that compare the batch
+forms with the scalar ones bit for bit would read the CPU, not the code.
 """
 
 from __future__ import annotations
@@ -22,6 +25,10 @@ from functools import cache
 from pathlib import Path
 
 import pytest
+
+from common.numpy_env import NUMPY_ENV
+
+os.environ.update(NUMPY_ENV)
 
 HERE = Path(__file__).parent
 PROCESS_FOLDERS = ("integration", "interop", "demo")
