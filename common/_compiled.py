@@ -3,6 +3,7 @@
 COMPILED = (
     "common.frames",
     "common.numeric",
+    "common.airframe",
     "common.allocation",
     "common.link.sim_link",
     "common.link.fast_codec",
