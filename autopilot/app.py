@@ -11,6 +11,7 @@ import logging
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Final
 
 from autopilot import home as home_params
 from autopilot import telemetry_messages as tm
@@ -20,6 +21,7 @@ from autopilot.commander.failsafe import GEOFENCE_PARAMS, FailsafeAction, fence_
 from autopilot.commander.prearm import SIM_TIMEOUT_S
 from autopilot.commands import Clocks, CommandHandler, command_ack
 from autopilot.control import Controller, Measurement, Reference, gain_defaults, make_controller
+from autopilot.control.base import Vec3
 from autopilot.control_links import control_handlers
 from autopilot.gcs_services import SERVICE_IDS, GcsServices
 from autopilot.mission import MissionExecutor, MissionServer
@@ -51,32 +53,35 @@ MAX_FRAME_STEP_S = 0.25  #: a frame more than this after the last one (simulated
 REBASE_FRAMES = 20  #: consecutive frames stepping regularly from a new time base before it is adopted
 AIRBORNE_HEIGHT_M = 0.5  #: a first frame this high above the ground (world ENU z, m) ...
 AIRBORNE_SPEED = 1e-4  #: ... and moving faster (m/s) is a vehicle in flight: taken over in a hold
-MAX_POSITION_M = 1e5  #: sensor ranges: |position| (m) ...
-MAX_SPEED = 100.0  #: ... |velocity| (m/s) ...
-MAX_RATE = 100.0  #: ... |body rate| (rad/s) ...
-MAX_ANGLE = 4.0 * math.pi  #: ... |attitude or swing angle| (rad); beyond any of them a frame is a sensor fault
+MAX_POSITION_M: Final = 1e5  #: sensor ranges: |position| (m) ...
+MAX_SPEED: Final = 100.0  #: ... |velocity| (m/s) ...
+MAX_RATE: Final = 100.0  #: ... |body rate| (rad/s) ...
+MAX_ANGLE: Final = 4.0 * math.pi  #: ... |attitude or swing angle| (rad); beyond any of them a frame is a sensor fault
 
 
 def sensor_fault(meas: Measurement) -> str | None:
     """Why a simulator frame's values can't be flown on (not finite, out of range), or None."""
-    (x, y, z), (vx, vy, vz), (a, b, c), (p, q, r) = meas.pos, meas.vel, meas.euler, meas.rates
-    sa, sb = meas.swing or (0.0, 0.0)
-    pos_max, speed_max, angle_max, rate_max = MAX_POSITION_M, MAX_SPEED, MAX_ANGLE, MAX_RATE
+    pos: Vec3 = meas.pos
+    vel: Vec3 = meas.vel
+    euler: Vec3 = meas.euler
+    rates: Vec3 = meas.rates
+    swing = meas.swing
+    sa, sb = (0.0, 0.0) if swing is None else (swing[0], swing[1])
     if (  # every frame: one comparison per value (NaN fails them all)
-        abs(x) <= pos_max
-        and abs(y) <= pos_max
-        and abs(z) <= pos_max
-        and abs(vx) <= speed_max
-        and abs(vy) <= speed_max
-        and abs(vz) <= speed_max
-        and abs(a) <= angle_max
-        and abs(b) <= angle_max
-        and abs(c) <= angle_max
-        and abs(p) <= rate_max
-        and abs(q) <= rate_max
-        and abs(r) <= rate_max
-        and abs(sa) <= angle_max
-        and abs(sb) <= angle_max
+        abs(pos[0]) <= MAX_POSITION_M
+        and abs(pos[1]) <= MAX_POSITION_M
+        and abs(pos[2]) <= MAX_POSITION_M
+        and abs(vel[0]) <= MAX_SPEED
+        and abs(vel[1]) <= MAX_SPEED
+        and abs(vel[2]) <= MAX_SPEED
+        and abs(euler[0]) <= MAX_ANGLE
+        and abs(euler[1]) <= MAX_ANGLE
+        and abs(euler[2]) <= MAX_ANGLE
+        and abs(rates[0]) <= MAX_RATE
+        and abs(rates[1]) <= MAX_RATE
+        and abs(rates[2]) <= MAX_RATE
+        and abs(sa) <= MAX_ANGLE
+        and abs(sb) <= MAX_ANGLE
     ):
         return None
     for what, values, limit in (
@@ -607,6 +612,7 @@ class Autopilot:
         sim_schedule = self.sim_schedule
         if tt >= sim_schedule.next_due and sim_schedule.due(tt):
             sim.send([tm.heartbeat(cmd)])
+        built: dict[int, list] | None = None  # this frame's messages by id, shared by the links (the services' apart)
         for ch, sched in self.links:
             if tt < sched.next_due:  # the usual frame: nothing due on this link
                 continue
@@ -615,7 +621,18 @@ class Autopilot:
                 if tm.HEARTBEAT in ids:
                     self._last_wall_heartbeat = wall
                 ch.time_us = t_us
-                self._stream(ch, [m for i in ids for m in self.build(i)])
+                msgs: list = []
+                if built is None:
+                    built = {}
+                for i in ids:
+                    if i in SERVICE_IDS:  # built for each link (the GNSS draws its noise per fix)
+                        msgs.extend(self.build(i))
+                        continue
+                    got = built.get(i)
+                    if got is None:
+                        got = built[i] = self.build(i)
+                    msgs.extend(got)
+                self._stream(ch, msgs)
         if cmd.mission_messages:
             msgs, cmd.mission_messages = cmd.mission_messages, []
             for ch, _ in self.links:

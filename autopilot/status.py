@@ -38,15 +38,24 @@ class Severity(IntEnum):
     INFO = 6
 
 
-@dataclass(slots=True)
 class VehicleState:
-    """One simulator frame as the commander needs it (world ENU, SI); a new one each frame, never changed
-    (not frozen: a frozen compiled dataclass costs about 1 us more to build, every frame)."""
+    """One simulator frame as the commander needs it (world ENU, SI); a new one each frame, never changed.
+    A plain class, not a dataclass: compiled, its __init__ is native, where a dataclass's generated one is
+    interpreted, every frame (equality and repr as a dataclass's)."""
 
-    t: float  #: s, simulated time
-    pos: Vec3  #: m
-    vel: Vec3  #: m/s
-    euler: Vec3  #: (phi, theta, psi), rad
+    def __init__(self, t: float, pos: Vec3, vel: Vec3, euler: Vec3) -> None:
+        self.t = t  #: s, simulated time
+        self.pos = pos  #: m
+        self.vel = vel  #: m/s
+        self.euler = euler  #: (phi, theta, psi), rad
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, VehicleState):
+            return NotImplemented
+        return (self.t, self.pos, self.vel, self.euler) == (other.t, other.pos, other.vel, other.euler)
+
+    def __repr__(self) -> str:
+        return f"VehicleState(t={self.t!r}, pos={self.pos!r}, vel={self.vel!r}, euler={self.euler!r})"
 
 
 @dataclass(frozen=True, slots=True)

@@ -32,6 +32,29 @@ def _finite(x: float) -> bool:
     return not (math.isinf(x) or math.isnan(x))
 
 
+_NAN3: Vec3 = (math.nan, math.nan, math.nan)
+
+
+def _axis(
+    p: float, v: float, a: float, base: float, vel: float, age: float, dt: float
+) -> tuple[float, float, float, bool]:
+    """One axis of a position setpoint: (position m, velocity m/s, acceleration m/s^2, still). p, v, a: the
+    setpoint's (not finite: not given), base: the last position reference (m), vel: the last velocity reference
+    (m/s), age: s since the setpoint came, dt: s since the last frame. A position extrapolates with the velocity
+    and acceleration given, a velocity alone integrates the position, an acceleration alone the velocity; with
+    nothing, the axis holds. still: the next frames give the same, whatever age and dt (nothing moves the axis)."""
+    vi = v if _finite(v) else 0.0
+    ai = a if _finite(a) else 0.0
+    if _finite(p):
+        return p + vi * age + 0.5 * ai * age * age, vi + ai * age, ai, not (_finite(v) or _finite(a))
+    if _finite(v):
+        return base + vi * dt, vi, ai, False
+    if _finite(a):
+        vel_i = vel + ai * dt
+        return base + vel_i * dt, vel_i, ai, False
+    return base, 0.0, ai, True
+
+
 class SetpointInput:
     """The last offboard setpoint and when it came, on both clocks (s); fresh while either is within timeout."""
 
@@ -60,6 +83,9 @@ class Offboard(NavigatorMode):
         self.vel: Vec3 = ZERO  #: m/s, the velocity reference when integrating acceleration
         self.yaw: float | None = None  #: rad
         self.euler: Vec3 | None = None  #: rad, the attitude integrated from body-rate setpoints
+        self._acc: Vec3 = ZERO  #: m/s^2, the acceleration reference of the last position setpoint
+        self._still: Setpoint | None = None  #: the setpoint whose translation references are final (see `_translate`)
+        self._ref: Reference | None = None  #: the last reference given
 
     def reference(self, ctx: NavContext, now: float, dt: float) -> Reference:
         """The reference at now (simulated s), dt s after the last frame."""
@@ -67,32 +93,11 @@ class Offboard(NavigatorMode):
         assert sp is not None  # OFFBOARD is entered and kept only with fresh setpoints
         ctx.live = False
         if isinstance(sp, AttitudeSetpoint):
+            self._still = None
             return self._attitude(ctx, sp, dt)
         self.euler = None
-        age = min(max(0.0, now - self.setpoints.t), ctx.config.offboard_timeout)
-        base = self.pos if self.pos is not None else s.pos
-        given_pos = sp.pos if sp.pos is not None else (math.nan, math.nan, math.nan)
-        given_vel = sp.vel if sp.vel is not None else (math.nan, math.nan, math.nan)
-        given_acc = sp.acc if sp.acc is not None else (math.nan, math.nan, math.nan)
-        pos, vel, acc = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
-        for i in range(3):
-            p, v, a = given_pos[i], given_vel[i], given_acc[i]
-            vi = v if _finite(v) else 0.0
-            ai = a if _finite(a) else 0.0
-            if _finite(p):
-                pos[i] = p + vi * age + 0.5 * ai * age * age
-                vel[i] = vi + ai * age
-            elif _finite(v):
-                pos[i] = base[i] + vi * dt
-                vel[i] = vi
-            elif _finite(a):
-                vel[i] = self.vel[i] + ai * dt
-                pos[i] = base[i] + vel[i] * dt
-            else:
-                pos[i] = base[i]
-            acc[i] = ai
-        self.pos = (pos[0], pos[1], pos[2])
-        self.vel = (vel[0], vel[1], vel[2])
+        if sp is not self._still:  # else the translation is the last frame's (a setpoint of positions only)
+            self._translate(sp, s.pos, now, dt, ctx.config.offboard_timeout)
         yaw0 = self.yaw if self.yaw is not None else s.euler[2]
         if sp.yaw is not None:  # slewed at the yaw-rate limit: a yaw step would saturate the motors
             step = ctx.gen.limits.yaw_rate * dt
@@ -100,7 +105,37 @@ class Offboard(NavigatorMode):
         else:
             yaw = wrap_pi(yaw0 + (sp.yaw_rate or 0.0) * dt)
         self.yaw = yaw
-        return Reference(self.pos, self.vel, (acc[0], acc[1], acc[2]), yaw)  # positional: no keyword dict
+        last = self._ref
+        if (
+            last is not None
+            and self._still is sp
+            and last.yaw == yaw
+            and math.copysign(1.0, last.yaw) == math.copysign(1.0, yaw)
+        ):
+            return last  # the same reference as the last frame's (never changed by its users)
+        pos = self.pos
+        assert pos is not None  # set by `_translate`
+        ref = Reference(pos, self.vel, self._acc, yaw)  # positional: no keyword dict
+        self._ref = ref
+        return ref
+
+    def _translate(self, sp: Setpoint, pos_now: Vec3, now: float, dt: float, timeout: float) -> None:
+        """The position, velocity and acceleration references of a position setpoint, per axis (see the class);
+        `_still` becomes sp when the next frames give the same ones whatever their time (no axis extrapolates
+        or integrates)."""
+        age = min(max(0.0, now - self.setpoints.t), timeout)
+        base = self.pos if self.pos is not None else pos_now
+        given_pos = sp.pos if sp.pos is not None else _NAN3
+        given_vel = sp.vel if sp.vel is not None else _NAN3
+        given_acc = sp.acc if sp.acc is not None else _NAN3
+        x, vx, ax, still_x = _axis(given_pos[0], given_vel[0], given_acc[0], base[0], self.vel[0], age, dt)
+        y, vy, ay, still_y = _axis(given_pos[1], given_vel[1], given_acc[1], base[1], self.vel[1], age, dt)
+        z, vz, az, still_z = _axis(given_pos[2], given_vel[2], given_acc[2], base[2], self.vel[2], age, dt)
+        self.pos = (x, y, z)
+        self.vel = (vx, vy, vz)
+        self._acc = (ax, ay, az)
+        self._still = sp if still_x and still_y and still_z else None
+        self._ref = None
 
     def _attitude(self, ctx: NavContext, sp: AttitudeSetpoint, dt: float) -> Reference:
         """An attitude or body-rate setpoint as an acceleration through the position law."""
@@ -125,6 +160,7 @@ class Offboard(NavigatorMode):
         yaw = wrap_pi(yaw0 + max(-step, min(step, wrap_pi(euler[2] - yaw0))))
         self.yaw = yaw
         self.pos, self.vel = s.pos, s.vel
+        self._ref = None
         return Reference(s.pos, s.vel, (ax, ay, az), yaw)
 
     def step(self, ctx: NavContext, dt: float) -> Reference:

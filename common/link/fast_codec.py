@@ -198,6 +198,10 @@ class FastCodec:
             self._encoders[cls] = partial(codec.encode, mav)
             self._decoders[cls.id] = codec
 
+    def has(self, msg_id: int) -> bool:
+        """Whether the codec was given the message type of id msg_id."""
+        return msg_id in self._decoders
+
     def message_codec(self, cls: MessageClass) -> MessageCodec | None:
         """The codec of one of the given types (None for others)."""
         return self._decoders.get(cls.id)
@@ -323,7 +327,12 @@ def finish_packet(body: bytes, extra: bytes) -> bytes:
     if body[-1] == 0:  # MAVLink 2 drops trailing zeros (at least one payload byte stays)
         payload = body[BODY_HEADER_LEN:].rstrip(b"\0") or b"\0"
         body = bytes((len(payload),)) + body[1:BODY_HEADER_LEN] + payload
-    return b"\xfd" + body + _CRC.pack(crc_accumulate(mcrf4xx(body), extra[0]))
+    return b"\xfd" + body + _pack_crc(crc_accumulate(_crc16(body), extra[0]))
+
+
+#: the bound functions `finish_packet` calls (module constants: no attribute or global lookup per call)
+_crc16: Final = mcrf4xx
+_pack_crc: Final = _CRC.pack
 
 
 def crc_accumulate(crc: int, byte: int) -> int:

@@ -141,7 +141,7 @@ class FrameEncoder:
         return b"".join(parts)
 
 
-SAFETY_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+SAFETY_ARMED: Final[int] = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 _ATTITUDE = mavlink.MAVLINK_MSG_ID_ATTITUDE
 _NAMED_VALUE_FLOAT = mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
 _LOCAL_POSITION_NED = mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED
@@ -179,6 +179,18 @@ _HEARTBEAT_LEN: Final = 9
 assert mavlink.MAVLink_heartbeat_message.unpacker.size == _HEARTBEAT_LEN
 _SWING_A: Final = b"SWING_A\0\0\0"
 _SWING_B: Final = b"SWING_B\0\0\0"
+_SWING_A7: Final = b"SWING_A"
+_SWING_B7: Final = b"SWING_B"
+#: NAMED_VALUE_FLOAT with a 7-character name (the zero tail of its 10 dropped): time_boot_ms, value, name
+_NAMED7: Final = struct.Struct("<If7s")
+_NAMED7_LEN: Final = 15
+assert _NAMED7.size == _NAMED7_LEN
+#: the bound functions the frame path calls (module constants: no attribute lookup per call)
+_crc: Final = mcrf4xx
+_unpack_six: Final = _SIX_FLOATS.unpack
+_unpack_six_from: Final = _SIX_FLOATS.unpack_from
+_unpack_named: Final = _NAMED.unpack
+_unpack_named7: Final = _NAMED7.unpack_from
 
 
 class FrameAssembler:
@@ -224,27 +236,30 @@ class FrameAssembler:
                 extra, size = _HEARTBEAT_EXTRA, _HEARTBEAT_LEN
             else:
                 return None
-            if (
-                plen > size
-                or crc_accumulate(mcrf4xx(data[i + 1 : end - 2]), extra) != data[end - 2] | data[end - 1] << 8
-            ):
+            if plen > size or crc_accumulate(_crc(data[i + 1 : end - 2]), extra) != data[end - 2] | data[end - 1] << 8:
                 return None
             if keep:
                 packets.append(data[i:end])
-            payload = data[i + 10 : end - 2]
+            start = i + 10
             i = end
             if kind == _HEARTBEAT_ID:
                 continue
-            if plen < size:
-                payload += bytes(size - plen)
             if kind == _NAMED_ID:
-                named = _NAMED.unpack(payload)
+                if plen == _NAMED7_LEN:  # the simulator's names (7 characters): read in place
+                    named = _unpack_named7(data, start)
+                else:
+                    payload = data[start : end - 2]
+                    named = _unpack_named(payload + bytes(size - plen) if plen < size else payload)
                 name: bytes = named[2]
-                if name == _SWING_A:
+                if name == _SWING_A or name == _SWING_A7:
                     swing_a, has_a = named[1], True
-                elif name == _SWING_B:
+                elif name == _SWING_B or name == _SWING_B7:
                     swing_b, has_b = named[1], True  # CABLE_L / CABLE_T are ground truth: not for the autopilot
                 continue
+            if plen == size:
+                six = _unpack_six_from(data, start)
+            else:  # MAVLink 2 truncated the zero tail: padded back
+                six = _unpack_six(data[start : end - 2] + bytes(size - plen))
             ms: int
             f1: float
             f2: float
@@ -252,7 +267,7 @@ class FrameAssembler:
             f4: float
             f5: float
             f6: float
-            ms, f1, f2, f3, f4, f5, f6 = _SIX_FLOATS.unpack(payload)
+            ms, f1, f2, f3, f4, f5, f6 = six
             if kind == _ATTITUDE_ID:
                 euler = frames.frd_to_euler(f1, f2, f3)
                 rates = (f4, -f5, -f6)
@@ -296,18 +311,19 @@ class FrameAssembler:
         return out
 
 
-_HIL_ACTUATOR_CONTROLS = mavlink.MAVLink_hil_actuator_controls_message
-_UNUSED = (0.0,) * 12
+_HIL_ACTUATOR_CONTROLS: Final = mavlink.MAVLink_hil_actuator_controls_message
+_UNUSED: Final = (0.0,) * 12
 #: HIL_ACTUATOR_CONTROLS in MAVLink's wire order (time_usec, flags, controls[16], mode): the header and the
 #: fields up to the four rotors packed each frame, the twelve unused controls and the mode a constant tail
 assert _HIL_ACTUATOR_CONTROLS.unpacker.format == "<QQ16fB"
-_ACTUATOR_HEAD = struct.Struct("<BBBBBBHBQQ4f")
+_ACTUATOR_HEAD: Final = struct.Struct("<BBBBBBHBQQ4f")
+_pack_actuator_head: Final = _ACTUATOR_HEAD.pack  #: bound once (a module constant: no lookup per frame)
 _ACTUATOR_LEN: Final = 81
 assert struct.calcsize("<QQ16fB") == _ACTUATOR_LEN
 _ACTUATOR_ID: Final[int] = _HIL_ACTUATOR_CONTROLS.id
-_ACTUATOR_EXTRA = bytes((_HIL_ACTUATOR_CONTROLS.crc_extra,))
-_ACTUATOR_TAIL_ARMED = bytes(12 * 4) + bytes((SAFETY_ARMED,))
-_ACTUATOR_TAIL_DISARMED = bytes(12 * 4 + 1)
+_ACTUATOR_EXTRA: Final = bytes((_HIL_ACTUATOR_CONTROLS.crc_extra,))
+_ACTUATOR_TAIL_ARMED: Final = bytes(12 * 4) + bytes((SAFETY_ARMED,))
+_ACTUATOR_TAIL_DISARMED: Final = bytes(12 * 4 + 1)
 
 
 _ACTUATOR_EXTRA_BYTE: Final[int] = _HIL_ACTUATOR_CONTROLS.crc_extra
@@ -341,15 +357,16 @@ def actuator_packet(
     """HIL_ACTUATOR_CONTROLS for this frame: controls = rotor speeds / w_max in [0, 1], PX4 quad-X order
     (written to the channel's tlog)."""
     mav = channel.mav
-    if mav.signing.sign_outgoing or channel.codec.message_codec(_HIL_ACTUATOR_CONTROLS) is None:
+    if mav.signing.sign_outgoing or not channel.codec.has(_ACTUATOR_ID):
         return channel.encode(_HIL_ACTUATOR_CONTROLS, time_usec, controls + _UNUSED, SAFETY_ARMED if armed else 0, 0)
     seq = mav.seq
     mav.seq = (seq + 1) & 0xFF
     c0, c1, c2, c3 = controls
-    head = _ACTUATOR_HEAD.pack(
+    head = _pack_actuator_head(
         _ACTUATOR_LEN, 0, 0, seq, mav.srcSystem, mav.srcComponent, _ACTUATOR_ID, 0, time_usec, 0, c0, c1, c2, c3
     )
     buf = finish_packet(head + (_ACTUATOR_TAIL_ARMED if armed else _ACTUATOR_TAIL_DISARMED), _ACTUATOR_EXTRA)
-    if channel.tlog is not None:
-        channel.tlog.write(channel.time_us, (buf,))
+    tlog = channel.tlog
+    if tlog is not None:
+        tlog.write(channel.time_us, (buf,))
     return buf

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Iterable
-from typing import BinaryIO
+from typing import BinaryIO, Final
 
 _STAMP = struct.Struct(">Q")
+_pack_stamp: Final = _STAMP.pack  #: bound once (a module constant: no lookup per record)
 
 
 class TlogWriter:
@@ -16,11 +17,12 @@ class TlogWriter:
         """flush_each False: the owner calls flush() before it waits for input (one write syscall per wake-up)."""
         self.file = file
         self.flush_each = flush_each
+        self._write = file.write  #: bound once: every record is one call
 
     def write(self, time_us: int, packets: Iterable[bytes]) -> None:
         """Log packets (raw MAVLink bytes, one message each) stamped with time_us (us)."""
-        stamp = _STAMP.pack(max(0, int(time_us)))
-        self.file.write(stamp + stamp.join(packets))  # every packet behind its stamp
+        stamp = _pack_stamp(max(0, int(time_us)))
+        self._write(stamp + stamp.join(packets))  # every packet behind its stamp
         if self.flush_each:
             self.file.flush()
 
