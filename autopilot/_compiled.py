@@ -14,6 +14,8 @@ COMPILED = (
     "autopilot.control.qspse_nftsmc",
     "autopilot.trajectory",
     "autopilot.telemetry",
+    "autopilot.telemetry_messages",
+    "autopilot.manual_control",
     "autopilot.offboard",
     "autopilot.status",
     "autopilot.navigator.context",

@@ -308,22 +308,29 @@ class Autopilot:
             if fast is not None:  # the usual frame, read straight from its bytes
                 if sim.tlog is not None:
                     sim.tlog.write(sim.time_us, self.assembler.packets)
-                measurements = [fast]
+                measurements: list[Measurement] | None = None
             else:  # anything else: the generic parser (it counts and logs what it refuses)
                 measurements = self.assembler.measurements(sim.parse(data))
         except Exception as e:
             self.assembler = FrameAssembler()
             self._frame_fault(f"undecodable frame ({type(e).__name__}: {e})", wall)
             return
-        for meas in measurements:
-            try:
-                self._frame(meas, wall)
-            except Exception as e:  # a bug must not take the vehicle down: say it, keep answering
-                log.exception("frame at %.3f s", meas.t)
-                self.commander.reject(Result.FAILED, f"Frame failed: {type(e).__name__}: {e}")
-                self._answer_last(meas.t)
+        if fast is not None:
+            self._guarded_frame(fast, wall)
+        elif measurements is not None:
+            for meas in measurements:
+                self._guarded_frame(meas, wall)
         if self.commander.events:
             self._flush_events()
+
+    def _guarded_frame(self, meas: Measurement, wall: float) -> None:
+        """One frame; a bug must not take the vehicle down: it is said, and the frame answered all the same."""
+        try:
+            self._frame(meas, wall)
+        except Exception as e:
+            log.exception("frame at %.3f s", meas.t)
+            self.commander.reject(Result.FAILED, f"Frame failed: {type(e).__name__}: {e}")
+            self._answer_last(meas.t)
 
     def _on_mission_store(self, mission_type: int) -> None:
         """A geofence or rally upload (or clear): the commander enforces the one, RTL uses the other."""

@@ -39,6 +39,7 @@ class MavChannel:
         self.name = name
         self.transport = transport
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.sysid, self.compid = sysid, compid  #: the MAVLink object's ids (read without its attributes)
         self.mav.robust_parsing = robust
         self.codec = FastCodec(self.mav, fast)
         self.router = Router(sysid, compid)

@@ -363,7 +363,7 @@ def actuator_packet(
     mav.seq = (seq + 1) & 0xFF
     c0, c1, c2, c3 = controls
     head = _pack_actuator_head(
-        _ACTUATOR_LEN, 0, 0, seq, mav.srcSystem, mav.srcComponent, _ACTUATOR_ID, 0, time_usec, 0, c0, c1, c2, c3
+        _ACTUATOR_LEN, 0, 0, seq, channel.sysid, channel.compid, _ACTUATOR_ID, 0, time_usec, 0, c0, c1, c2, c3
     )
     buf = finish_packet(head + (_ACTUATOR_TAIL_ARMED if armed else _ACTUATOR_TAIL_DISARMED), _ACTUATOR_EXTRA)
     tlog = channel.tlog

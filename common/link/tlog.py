@@ -10,26 +10,46 @@ _STAMP = struct.Struct(">Q")
 _pack_stamp: Final = _STAMP.pack  #: bound once (a module constant: no lookup per record)
 
 
+PENDING_MAX: Final = 256  #: records held before they are written whatever the owner's flushes (bounded memory)
+
+
 class TlogWriter:
-    """Appends packets to a binary file; flushed at every write, or by `flush()` when flush_each is False."""
+    """Appends packets to a binary file; flushed at every write, or by `flush()` when flush_each is False
+    (the records are then held and written together at the flush: one file write per wake-up, not per record)."""
 
     def __init__(self, file: BinaryIO, flush_each: bool = True) -> None:
         """flush_each False: the owner calls flush() before it waits for input (one write syscall per wake-up)."""
         self.file = file
         self.flush_each = flush_each
-        self._write = file.write  #: bound once: every record is one call
+        self._write = file.write  #: bound once
+        self._pending: list[bytes] = []  #: records not yet written (flush_each False)
 
     def write(self, time_us: int, packets: Iterable[bytes]) -> None:
         """Log packets (raw MAVLink bytes, one message each) stamped with time_us (us)."""
         stamp = _pack_stamp(max(0, int(time_us)))
-        self._write(stamp + stamp.join(packets))  # every packet behind its stamp
+        record = stamp + stamp.join(packets)  # every packet behind its stamp
         if self.flush_each:
+            self._write(record)
             self.file.flush()
+            return
+        pending = self._pending
+        pending.append(record)
+        if len(pending) >= PENDING_MAX:
+            self._write_pending()
+
+    def _write_pending(self) -> None:
+        """Hand the held records to the file, in one write (whole records)."""
+        pending = self._pending
+        if pending:
+            self._write(b"".join(pending))
+            pending.clear()
 
     def flush(self) -> None:
         """Hand everything written so far to the operating system."""
+        self._write_pending()
         self.file.flush()
 
     def close(self) -> None:
-        """Close the file."""
+        """Close the file (what is held written first)."""
+        self._write_pending()
         self.file.close()
