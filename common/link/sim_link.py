@@ -193,6 +193,19 @@ _unpack_named: Final = _NAMED.unpack
 _unpack_named7: Final = _NAMED7.unpack_from
 
 
+#: the usual frame, read in one call: ATTITUDE, NAMED_VALUE_FLOAT SWING_A and SWING_B (7-character names), then
+#: LOCAL_POSITION_NED, none truncated (no heartbeat or cable packets this period): each packet's payload and CRC
+#: (the headers are checked byte by byte, the CRCs computed over the packets' bytes)
+_USUAL: Final = struct.Struct("<10xI6fH10xIf7sH10xIf7sH10xI6fH")
+_unpack_usual: Final = _USUAL.unpack
+_USUAL_LEN: Final = 134
+assert _USUAL.size == _USUAL_LEN
+#: where each of its packets starts, and its payload length
+_U1: Final = 40
+_U2: Final = 67
+_U3: Final = 94
+
+
 class FrameAssembler:
     """Collects a frame's messages; LOCAL_POSITION_NED completes it into a Measurement.
 
@@ -213,6 +226,10 @@ class FrameAssembler:
         the end), which then goes to the generic parser, whose verdict counts. keep: the packets' bytes are
         kept in `packets` (for the tlog)."""
         n = len(data)
+        if n == _USUAL_LEN:
+            usual = self._usual(data, keep)
+            if usual is not None:
+                return usual
         i = 0
         euler, rates = self._euler, self._rates
         swing_a = swing_b = 0.0
@@ -280,6 +297,83 @@ class FrameAssembler:
                 ms * 1e-3, (f2, f1, -f3), (f5, f4, -f6), euler, rates, (swing_a, swing_b) if has_a and has_b else None
             )
         return None
+
+    def _usual(self, data: bytes, keep: bool) -> Measurement | None:
+        """`frame` of a datagram of the usual frame's length (`_USUAL`): its Measurement when it has that layout
+        and every CRC is good, else None (the packet-by-packet reading then decides). The bytes checked are the
+        ones that reading checks: magic, length, incompat flags and message id of each packet."""
+        if not (
+            data[0] == 0xFD
+            and data[1] == 28
+            and data[2] == 0
+            and data[7] == _ATTITUDE_ID
+            and data[8] == 0
+            and data[9] == 0
+            and data[_U1] == 0xFD
+            and data[_U1 + 1] == _NAMED7_LEN
+            and data[_U1 + 2] == 0
+            and data[_U1 + 7] == _NAMED_ID
+            and data[_U1 + 8] == 0
+            and data[_U1 + 9] == 0
+            and data[_U2] == 0xFD
+            and data[_U2 + 1] == _NAMED7_LEN
+            and data[_U2 + 2] == 0
+            and data[_U2 + 7] == _NAMED_ID
+            and data[_U2 + 8] == 0
+            and data[_U2 + 9] == 0
+            and data[_U3] == 0xFD
+            and data[_U3 + 1] == 28
+            and data[_U3 + 2] == 0
+            and data[_U3 + 7] == _POSITION_ID
+            and data[_U3 + 8] == 0
+            and data[_U3 + 9] == 0
+        ):
+            return None
+        ms: int
+        roll: float
+        pitch: float
+        yaw: float
+        p: float
+        q: float
+        r: float
+        a: float
+        b: float
+        f1: float
+        f2: float
+        f3: float
+        f4: float
+        f5: float
+        f6: float
+        name_a: bytes
+        name_b: bytes
+        crc0: int
+        crc1: int
+        crc2: int
+        crc3: int
+        _, roll, pitch, yaw, p, q, r, crc0, _, a, name_a, crc1, _, b, name_b, crc2, ms, f1, f2, f3, f4, f5, f6, crc3 = (
+            _unpack_usual(data)
+        )
+        if (
+            name_a != _SWING_A7
+            or name_b != _SWING_B7
+            or crc_accumulate(_crc(data[1 : _U1 - 2]), _ATTITUDE_EXTRA) != crc0
+            or crc_accumulate(_crc(data[_U1 + 1 : _U2 - 2]), _NAMED_EXTRA) != crc1
+            or crc_accumulate(_crc(data[_U2 + 1 : _U3 - 2]), _NAMED_EXTRA) != crc2
+            or crc_accumulate(_crc(data[_U3 + 1 : _USUAL_LEN - 2]), _POSITION_EXTRA) != crc3
+        ):
+            return None
+        if keep:
+            packets = self.packets
+            packets.clear()
+            packets.append(data[:_U1])
+            packets.append(data[_U1:_U2])
+            packets.append(data[_U2:_U3])
+            packets.append(data[_U3:])
+        euler = frames.frd_to_euler(roll, pitch, yaw)
+        rates = (p, -q, -r)
+        self._euler, self._rates = euler, rates
+        self._swing_a = self._swing_b = None
+        return Measurement(ms * 1e-3, (f2, f1, -f3), (f5, f4, -f6), euler, rates, (a, b))
 
     def measurements(self, msgs: list) -> list[Measurement]:
         """Take one datagram's messages; the Measurements of the frames they complete (one, normally)."""

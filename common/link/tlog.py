@@ -10,7 +10,9 @@ _STAMP = struct.Struct(">Q")
 _pack_stamp: Final = _STAMP.pack  #: bound once (a module constant: no lookup per record)
 
 
-PENDING_MAX: Final = 256  #: records held before they are written whatever the owner's flushes (bounded memory)
+#: bytes of records held before they are written whatever the owner's flushes (bounded memory, and a file capped
+#: between writes, `autopilot.tlog_file`, overshoots its cap by at most this and one record)
+PENDING_BYTES: Final = 1024
 
 
 class TlogWriter:
@@ -22,19 +24,26 @@ class TlogWriter:
         self.file = file
         self.flush_each = flush_each
         self._write = file.write  #: bound once
-        self._pending: list[bytes] = []  #: records not yet written (flush_each False)
+        self._pending: list[bytes] = []  #: records not yet written (flush_each False) ...
+        self._pending_bytes = 0  #: ... and their size
+        self._stamp_us = -1  #: the time of the last stamp packed, us ...
+        self._stamp = _pack_stamp(0)  #: ... and its bytes (a time before 0 is stamped 0)
 
     def write(self, time_us: int, packets: Iterable[bytes]) -> None:
         """Log packets (raw MAVLink bytes, one message each) stamped with time_us (us)."""
-        stamp = _pack_stamp(max(0, int(time_us)))
+        if time_us == self._stamp_us:  # e.g. the frame read after the answer to the last one: the same time
+            stamp = self._stamp
+        else:
+            stamp = self._stamp = _pack_stamp(max(0, int(time_us)))
+            self._stamp_us = time_us
         record = stamp + stamp.join(packets)  # every packet behind its stamp
         if self.flush_each:
             self._write(record)
             self.file.flush()
             return
-        pending = self._pending
-        pending.append(record)
-        if len(pending) >= PENDING_MAX:
+        self._pending.append(record)
+        self._pending_bytes += len(record)
+        if self._pending_bytes >= PENDING_BYTES:
             self._write_pending()
 
     def _write_pending(self) -> None:
@@ -43,6 +52,7 @@ class TlogWriter:
         if pending:
             self._write(b"".join(pending))
             pending.clear()
+            self._pending_bytes = 0
 
     def flush(self) -> None:
         """Hand everything written so far to the operating system."""
