@@ -59,13 +59,9 @@ MAX_RATE: Final = 100.0  #: ... |body rate| (rad/s) ...
 MAX_ANGLE: Final = 4.0 * math.pi  #: ... |attitude or swing angle| (rad); beyond any of them a frame is a sensor fault
 
 
-def sensor_fault(meas: Measurement) -> str | None:
-    """Why a simulator frame's values can't be flown on (not finite, out of range), or None."""
-    pos: Vec3 = meas.pos
-    vel: Vec3 = meas.vel
-    euler: Vec3 = meas.euler
-    rates: Vec3 = meas.rates
-    swing = meas.swing
+def sensor_fault(pos: Vec3, vel: Vec3, euler: Vec3, rates: Vec3, swing: tuple[float, float] | None) -> str | None:
+    """Why a simulator frame's values (a `Measurement`'s: world ENU / body FLU, SI) can't be flown on (not
+    finite, out of range), or None."""
     sa, sb = (0.0, 0.0) if swing is None else (swing[0], swing[1])
     if (  # every frame: one comparison per value (NaN fails them all)
         abs(pos[0]) <= MAX_POSITION_M
@@ -85,11 +81,11 @@ def sensor_fault(meas: Measurement) -> str | None:
     ):
         return None
     for what, values, limit in (
-        ("position", meas.pos, MAX_POSITION_M),
-        ("velocity", meas.vel, MAX_SPEED),
-        ("attitude", meas.euler, MAX_ANGLE),
-        ("body rate", meas.rates, MAX_RATE),
-        ("swing", meas.swing or (0.0, 0.0), MAX_ANGLE),
+        ("position", pos, MAX_POSITION_M),
+        ("velocity", vel, MAX_SPEED),
+        ("attitude", euler, MAX_ANGLE),
+        ("body rate", rates, MAX_RATE),
+        ("swing", (sa, sb), MAX_ANGLE),
     ):
         for v in values:
             if not (math.isfinite(v) and abs(v) <= limit):
@@ -551,7 +547,8 @@ class Autopilot:
             self._answer_last(t)
             return
         cmd = self.commander
-        why = sensor_fault(meas)
+        pos, vel, euler = meas.pos, meas.vel, meas.euler
+        why = sensor_fault(pos, vel, euler, meas.rates, meas.swing)
         if why is not None:  # not fed to the law; after COM_SIM_LOSS_T the failsafe lands on the last good state
             self._frame_fault(why, wall)
             good, timeout = self.meas, cmd.config.failsafe.sensor_timeout
@@ -563,6 +560,7 @@ class Autopilot:
                 self._answer_last(t)
                 return
             meas = Measurement(t, good.pos, good.vel, good.euler, good.rates, good.swing)
+            pos, vel, euler = good.pos, good.vel, good.euler
         else:
             if self.frames == 0 or self._last_t is None:
                 self._take_over_if_airborne(meas)
@@ -577,7 +575,7 @@ class Autopilot:
         self.clocks.now = t
         self.frames += 1
         t_us = round(t * 1e6)
-        cmd.on_frame(VehicleState(t, meas.pos, meas.vel, meas.euler), wall)
+        cmd.on_frame(VehicleState(t, pos, vel, euler), wall)
         out = cmd.update(t, wall)
         if self._controller_stale:  # a fresh law takes over; its estimates start again from zero
             self._controller_stale = False

@@ -327,12 +327,12 @@ def finish_packet(body: bytes, extra: bytes) -> bytes:
     if body[-1] == 0:  # MAVLink 2 drops trailing zeros (at least one payload byte stays)
         payload = body[BODY_HEADER_LEN:].rstrip(b"\0") or b"\0"
         body = bytes((len(payload),)) + body[1:BODY_HEADER_LEN] + payload
-    return b"\xfd" + body + _pack_crc(crc_accumulate(_crc16(body), extra[0]))
+    crc = crc_accumulate(_crc16(body), extra[0])
+    return b"\xfd" + body + _BYTES[crc & 0xFF] + _BYTES[crc >> 8]  # the CRC little-endian
 
 
-#: the bound functions `finish_packet` calls (module constants: no attribute or global lookup per call)
-_crc16: Final = mcrf4xx
-_pack_crc: Final = _CRC.pack
+_crc16: Final = mcrf4xx  #: bound once (a module constant: no global lookup per call)
+_BYTES: Final = tuple(bytes((i,)) for i in range(256))  #: each byte value as a bytes object
 
 
 def crc_accumulate(crc: int, byte: int) -> int:
