@@ -406,7 +406,7 @@ class FrameAssembler:
 
 
 _HIL_ACTUATOR_CONTROLS: Final = mavlink.MAVLink_hil_actuator_controls_message
-_UNUSED: Final = (0.0,) * 12
+_UNUSED = (0.0,) * 12  # not Final: mypyc does not set a Final tuple made by an operation
 #: HIL_ACTUATOR_CONTROLS in MAVLink's wire order (time_usec, flags, controls[16], mode): the header and the
 #: fields up to the four rotors packed each frame, the twelve unused controls and the mode a constant tail
 assert _HIL_ACTUATOR_CONTROLS.unpacker.format == "<QQ16fB"
