@@ -4,6 +4,7 @@ COMPILED = (
     "common.frames",
     "common.numeric",
     "common.airframe",
+    "common.sensors",
     "common.allocation",
     "common.link.sim_link",
     "common.link.fast_codec",
