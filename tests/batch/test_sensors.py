@@ -64,3 +64,11 @@ def test_batch_with_typical_sensors_equals_the_single_runs_and_differs_from_idea
                 assert row[key] == pytest.approx(want, abs=1e-9), key
     ideal = fly_batch(replace(c, sensors="ideal").base(), ds)
     assert rows[0]["max_swing_deg.alpha"] != pytest.approx(ideal[0]["max_swing_deg.alpha"], abs=1e-6)
+
+
+def test_sensor_errors_are_ideal_only_with_every_field_zero():
+    import dataclasses
+
+    assert SensorErrors().ideal
+    for f in dataclasses.fields(SensorErrors):
+        assert not SensorErrors(**{f.name: 0.001}).ideal, f.name
