@@ -21,7 +21,10 @@ class MotorInput:
 
     def apply(self, controls: Sequence[float], mode: int, sim_t: float) -> str | None:
         """Take one HIL_ACTUATOR_CONTROLS at simulated time sim_t (s); None if accepted, else why not."""
-        c0, c1, c2, c3 = controls[0], controls[1], controls[2], controls[3]
+        return self.command(controls[0], controls[1], controls[2], controls[3], mode, sim_t)
+
+    def command(self, c0: float, c1: float, c2: float, c3: float, mode: int, sim_t: float) -> str | None:
+        """`apply` of the four rotor controls c0..c3 (PX4 quad-X order, 1 = w_max)."""
         if not math.isfinite(c0 + c1 + c2 + c3):  # float32 values: the sum is finite iff each one is
             return "non-finite rotor command ignored"
         w = self.w_max

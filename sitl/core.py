@@ -51,8 +51,8 @@ class SimCore:
             answer = read_actuator_packet(data)
             if answer is not None:  # the usual answer, read straight from its bytes
                 self.decoded = True
-                time_usec, controls, mode = answer
-                why = self.motors.apply(controls, mode, self.t)
+                time_usec, (c0, c1, c2, c3), mode = answer
+                why = self.motors.command(c0, c1, c2, c3, mode, self.t)
                 if why is not None:
                     self._reject(why)
                 self.answered_us = time_usec
@@ -100,7 +100,8 @@ class SimCore:
 
     def frame(self) -> bytes:
         """The datagram of the current state."""
-        return self.encoder.encode(self.t_us, self.plant)
+        plant = self.plant
+        return self.encoder.encode_state(self.t_us, plant.sensors(), plant)
 
     def _reject(self, why: str) -> None:
         """Count and log a refused input (the first ten, then every hundredth)."""

@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import struct
 from functools import partial
-from typing import Final
+from typing import Any, Final
 
 from fastcrc.crc16 import mcrf4xx  # pymavlink's own CRC dependency
 
 from common import frames
 from common.link.channel import MavChannel, mavlink
-from common.link.fast_codec import BODY_HEADER_LEN, FastCodec, crc_accumulate, finish_packet
+from common.link.fast_codec import HEADER_LEN, FastCodec, crc_accumulate, finish_packet
 from common.ports import SIM_COMPONENT
 from common.sensors import Measurement
 
@@ -40,17 +40,76 @@ def make_mavlink(instance: int) -> mavlink.MAVLink:
     return mav
 
 
+#: what `Plant.sensors()` gives (world ENU, FLU body rates): pos m, vel m/s, euler rad, rates rad/s, swing rad
+Sensors = tuple[
+    tuple[float, float, float],
+    tuple[float, float, float],
+    tuple[float, float, float],
+    tuple[float, float, float],
+    tuple[float, float] | None,
+]
+#: a float32 at or above 0 and below this ends in a zero byte (sign and exponent's top bits zero), which MAVLink 2
+#: drops from the end of a payload (a value just below that rounds up to it only costs the slower path)
+_ZERO_TAIL_BELOW: Final = 2.0**-125
+_MAGIC: Final = 0xFD
+
+
+class _FrameLayout:
+    """One composition of the simulator's frame (its packets in order, unsigned, none zero-tail truncated)
+    packed by one struct into a buffer of its own: each packet's header items, payload and CRC_EXTRA byte in
+    one call, then each CRC over a view of the buffer made once and written in place of the extra byte."""
+
+    def __init__(self, packets: list[tuple[int, int, int, str]], sysid: int, compid: int) -> None:
+        """packets: per packet (message id < 256, CRC_EXTRA, payload length, payload struct format without
+        byte order); sysid, compid: the sender's ids, fixed in the header items."""
+        fmt = "<"
+        joints: list[object] = []
+        offsets: list[tuple[int, int, int]] = []  # per packet: start, CRC position, CRC_EXTRA
+        at = 0
+        previous = -1
+        for _, extra, size, payload in packets:
+            # the previous packet's CRC_EXTRA (its CRC's low byte, once computed) and high byte, the magic and length
+            if previous < 0:
+                fmt += "H"
+                joints.append(_MAGIC | size << 8)
+            else:
+                fmt += "I"
+                joints.append(previous | _MAGIC << 16 | size << 24)
+            fmt += "2xI2x" + payload  # incompat and compat flags; seq, sysid, compid, msgid (24 bit)
+            offsets.append((at, at + HEADER_LEN + size, extra))
+            at += HEADER_LEN + size + 2
+            previous = extra
+        fmt += "Bx"
+        joints.append(previous)
+        self.struct = struct.Struct(fmt)
+        assert self.struct.size == at
+        self.pack_into = self.struct.pack_into
+        self.buf = bytearray(at)
+        view = memoryview(self.buf)
+        #: per packet, the bytes its CRC covers (after the magic, up to the CRC_EXTRA byte) and the CRC's position
+        self.crcs: tuple[tuple[memoryview, int], ...] = tuple((view[a + 1 : c + 1], c) for a, c, _ in offsets)
+        #: per packet, its header after the magic and its payload (for `finish_packet`), and its CRC_EXTRA
+        self.bodies: tuple[tuple[memoryview, bytes], ...] = tuple((view[a + 1 : c], bytes((e,))) for a, c, e in offsets)
+        self.joints: tuple[object, ...] = tuple(joints)
+        self.count = len(packets)
+        #: per sequence number of the first packet, each packet's (seq, sysid, compid, msgid) header item
+        self.words: list[tuple[object, ...]] = [
+            tuple((s + k) & 0xFF | sysid << 8 | compid << 16 | kind << 24 for k, (kind, _, _, _) in enumerate(packets))
+            for s in range(256)
+        ]
+
+
 class FrameEncoder:
     """Encodes a plant's state into the simulator's per-period datagram."""
 
     def __init__(self, codec: FastCodec, cable_period_us: int) -> None:
-        """codec: the simulator's, on its MAVLink object (ids, sequence), knowing `SIM_LINK_MESSAGES`."""
-        self._mav = codec.mav
+        """codec: the simulator's, on its MAVLink object (ids, sequence), knowing `SIM_LINK_MESSAGES`; the
+        ids are the object's at this call."""
+        mav = self._mav = codec.mav
         self._attitude = codec.encoder(mavlink.MAVLink_attitude_message)
         self._named = codec.encoder(mavlink.MAVLink_named_value_float_message)
         self._position = codec.encoder(mavlink.MAVLink_local_position_ned_message)
-        self._heartbeat = partial(
-            codec.encoder(mavlink.MAVLink_heartbeat_message),
+        heartbeat = (
             mavlink.MAV_TYPE_QUADROTOR,
             mavlink.MAV_AUTOPILOT_INVALID,
             0,
@@ -58,45 +117,69 @@ class FrameEncoder:
             mavlink.MAV_STATE_ACTIVE,
             3,
         )
-        # unsigned frames: each packet from its struct items in one call, the MAVLink object read once a frame
+        self._heartbeat = partial(codec.encoder(mavlink.MAVLink_heartbeat_message), *heartbeat)
+        # unsigned frames: one struct per composition of the frame (`_FrameLayout`), the payloads in wire order
         attitude = codec.message_codec(mavlink.MAVLink_attitude_message)
         named = codec.message_codec(mavlink.MAVLink_named_value_float_message)
         position = codec.message_codec(mavlink.MAVLink_local_position_ned_message)
-        assert attitude is not None and named is not None and position is not None
+        beat = codec.message_codec(mavlink.MAVLink_heartbeat_message)
+        assert attitude is not None and named is not None and position is not None and beat is not None
         # the wire orders (MAVLink's: by field size) the items below are written in
         assert attitude.order == (0, 1, 2, 3, 4, 5, 6) and position.order == (0, 1, 2, 3, 4, 5, 6)
         assert named.order == (0, 2, 1)  # time_boot_ms, value, name
-        # the frame's packets, each from one struct call with its items one by one (header items first)
-        self._attitude_pack, self._attitude_len = attitude.body.pack, attitude.size
-        self._position_pack, self._position_len = position.body.pack, position.size
-        self._attitude_id, self._position_id = attitude.id_lo, position.id_lo
-        assert attitude.id_hi == 0 and position.id_hi == 0 and named.id_hi == 0
-        self._attitude_extra, self._position_extra = attitude.extra, position.extra
-        # the names it sends all have 7 characters: their payload always ends at the name's last character
-        short = named.short_body("<If7s")
-        self._named7_pack, self._named7_len, self._named_id = short.pack, short.size - BODY_HEADER_LEN, named.id_lo
-        self._named_extra = named.extra
+        assert attitude.id_hi == position.id_hi == named.id_hi == beat.id_hi == 0
+        # the heartbeat's payload is a constant; its last byte (mavlink_version) is not zero
+        self._beat_payload = beat.pack(*(heartbeat[j] for j in beat.order))
+        assert self._beat_payload[-1] != 0
+        # the names sent all have 7 characters: the payload ends at the name's last character (never truncated)
+        self._packets = {
+            "beat": (beat.id_lo, beat.extra[0], beat.size, f"{beat.size}s"),
+            "attitude": (attitude.id_lo, attitude.extra[0], attitude.size, "I6f"),
+            "named": (named.id_lo, named.extra[0], 4 + 4 + 7, "If7s"),
+            "position": (position.id_lo, position.extra[0], position.size, "I6f"),
+        }
+        self._ids = (mav.srcSystem, mav.srcComponent)
+        #: by composition (1: heartbeat, 2: a load's swing, 4: the cable's truth), made at its first frame
+        self._layouts: list[_FrameLayout | None] = [None] * 8
         self._cable_period_us = cable_period_us
         self._next_heartbeat_us = 0
         self._next_cable_us = 0
 
-    def encode(self, t_us: int, plant) -> bytes:
-        """The datagram for simulated time t_us (us) from a `sitl.physics.Plant`'s state."""
+    def _layout(self, composition: int) -> _FrameLayout:
+        """The layout of one composition (1: heartbeat, 2: swing, 4: cable), made once."""
+        layout = self._layouts[composition]
+        if layout is None:
+            kinds = (["beat"] if composition & 1 else []) + ["attitude"]
+            kinds += (["named"] * 2 if composition & 2 else []) + (["named"] * 2 if composition & 4 else [])
+            layout = _FrameLayout([self._packets[k] for k in kinds + ["position"]], *self._ids)
+            self._layouts[composition] = layout
+        return layout
+
+    def encode(self, t_us: int, plant: Any) -> bytes:
+        """The datagram for simulated time t_us (us) from a `sitl.physics.Plant`'s state (or anything with its
+        `sensors()`, `cable_length` and `tension`)."""
+        return self.encode_state(t_us, plant.sensors(), plant)
+
+    def encode_state(self, t_us: int, sensors: Sensors, plant: Any) -> bytes:
+        """The datagram for simulated time t_us (us) of a plant's `sensors()` (world ENU, FLU body rates); its
+        `cable_length` (m) and `tension` (N) are read on the frames that carry them."""
         ms = t_us // 1000
-        parts = []
-        if t_us >= self._next_heartbeat_us:
+        heartbeat = t_us >= self._next_heartbeat_us
+        if heartbeat:
             self._next_heartbeat_us = t_us - t_us % HEARTBEAT_PERIOD_US + HEARTBEAT_PERIOD_US
-            parts.append(self._heartbeat())
         cable = t_us >= self._next_cable_us
         if cable:
             self._next_cable_us = t_us - t_us % self._cable_period_us + self._cable_period_us
-        pos, vel, (phi, theta, psi), rates, swing = plant.sensors()
+        pos, vel, (phi, theta, psi), rates, swing = sensors
         roll, pitch, yaw = frames.euler_to_frd(phi, theta, psi)
         p, q, r = frames.rates_flu_to_frd(rates)
         north, east, down = frames.enu_to_ned(pos)
         vn, ve, vd = frames.enu_to_ned(vel)
         mav = self._mav
         if mav.signing.sign_outgoing:  # a keyed link: each packet signed by the codec
+            parts = []
+            if heartbeat:
+                parts.append(self._heartbeat())
             parts.append(self._attitude(ms, roll, pitch, yaw, p, q, r))
             if swing is not None:
                 named = self._named
@@ -107,38 +190,35 @@ class FrameEncoder:
                     parts.append(named(ms, b"CABLE_T", plant.tension))
             parts.append(self._position(ms, north, east, down, vn, ve, vd))
             return b"".join(parts)
-        seq, sysid, compid = mav.seq, mav.srcSystem, mav.srcComponent
-        body = self._attitude_pack(
-            self._attitude_len, 0, 0, seq, sysid, compid, self._attitude_id, 0, ms, roll, pitch, yaw, p, q, r
-        )
-        parts.append(finish_packet(body, self._attitude_extra))
-        seq += 1
+        load = swing is not None
+        layout = self._layout((1 if heartbeat else 0) | (2 if load else 0) | (4 if load and cable else 0))
+        seq = mav.seq
+        mav.seq = (seq + layout.count) & 0xFF
+        joint, word = layout.joints, layout.words[seq]
+        k = 0
+        items: list[object] = []
+        if heartbeat:
+            items += (joint[0], word[0], self._beat_payload)
+            k = 1
+        items += (joint[k], word[k], ms, roll, pitch, yaw, p, q, r)
+        k += 1
         if swing is not None:
-            named, n, kind, extra = self._named7_pack, self._named7_len, self._named_id, self._named_extra
-            parts.append(
-                finish_packet(named(n, 0, 0, seq & 0xFF, sysid, compid, kind, 0, ms, swing[0], b"SWING_A"), extra)
-            )
-            parts.append(
-                finish_packet(named(n, 0, 0, (seq + 1) & 0xFF, sysid, compid, kind, 0, ms, swing[1], b"SWING_B"), extra)
-            )
-            seq += 2
+            items += (joint[k], word[k], ms, swing[0], b"SWING_A", joint[k + 1], word[k + 1], ms, swing[1], b"SWING_B")
+            k += 2
             if cable:
                 length, tension = plant.cable_length, plant.tension
-                parts.append(
-                    finish_packet(named(n, 0, 0, seq & 0xFF, sysid, compid, kind, 0, ms, length, b"CABLE_L"), extra)
-                )
-                parts.append(
-                    finish_packet(
-                        named(n, 0, 0, (seq + 1) & 0xFF, sysid, compid, kind, 0, ms, tension, b"CABLE_T"), extra
-                    )
-                )
-                seq += 2
-        body = self._position_pack(
-            self._position_len, 0, 0, seq & 0xFF, sysid, compid, self._position_id, 0, ms, north, east, down, vn, ve, vd
-        )
-        parts.append(finish_packet(body, self._position_extra))
-        mav.seq = (seq + 1) & 0xFF
-        return b"".join(parts)
+                items += (joint[k], word[k], ms, length, b"CABLE_L", joint[k + 1], word[k + 1], ms, tension, b"CABLE_T")
+                k += 2
+        items += (joint[k], word[k], ms, north, east, down, vn, ve, vd, joint[k + 1])
+        buf = layout.buf
+        layout.pack_into(buf, 0, *items)
+        if 0.0 <= r < _ZERO_TAIL_BELOW or 0.0 <= vd < _ZERO_TAIL_BELOW:  # a zero tail, which MAVLink 2 drops
+            return b"".join([finish_packet(bytes(body), extra) for body, extra in layout.bodies])
+        for view, at in layout.crcs:
+            crc = mcrf4xx(view)
+            buf[at] = crc & 0xFF
+            buf[at + 1] = crc >> 8
+        return bytes(buf)
 
 
 SAFETY_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
@@ -314,6 +394,10 @@ _ACTUATOR_EXTRA_BYTE: Final[int] = _HIL_ACTUATOR_CONTROLS.crc_extra
 #: what the simulator reads of HIL_ACTUATOR_CONTROLS: time_usec, flags, the four rotors (the rest unused), mode
 _ACTUATOR_READ: Final = struct.Struct("<QQ4f48xB")
 assert _ACTUATOR_READ.size == _ACTUATOR_LEN
+#: module constants (Final: compiled, no lookup by name per call), the struct's functions bound once
+_READ_FROM: Final = _ACTUATOR_READ.unpack_from
+_READ: Final = _ACTUATOR_READ.unpack
+_CRC16: Final = mcrf4xx
 
 
 def read_actuator_packet(data: bytes) -> tuple[int, tuple[float, float, float, float], int] | None:
@@ -326,12 +410,12 @@ def read_actuator_packet(data: bytes) -> tuple[int, tuple[float, float, float, f
     plen = data[1]
     if n != plen + 12 or plen > _ACTUATOR_LEN or data[7] | data[8] << 8 | data[9] << 16 != _ACTUATOR_ID:
         return None
-    if crc_accumulate(mcrf4xx(data[1 : n - 2]), _ACTUATOR_EXTRA_BYTE) != data[n - 2] | data[n - 1] << 8:
+    if crc_accumulate(_CRC16(data[1 : n - 2]), _ACTUATOR_EXTRA_BYTE) != data[n - 2] | data[n - 1] << 8:
         return None
-    payload = data[10 : n - 2]
-    if plen < _ACTUATOR_LEN:
-        payload += bytes(_ACTUATOR_LEN - plen)
-    time_usec, _, c0, c1, c2, c3, mode = _ACTUATOR_READ.unpack(payload)
+    if plen == _ACTUATOR_LEN:  # armed: the mode byte ends it, nothing truncated
+        time_usec, _, c0, c1, c2, c3, mode = _READ_FROM(data, 10)
+    else:
+        time_usec, _, c0, c1, c2, c3, mode = _READ(data[10 : n - 2] + bytes(_ACTUATOR_LEN - plen))
     return time_usec, (c0, c1, c2, c3), mode
 
 

@@ -70,11 +70,19 @@ def test_cable_truth_is_the_static_stretch_when_hanging():
     assert msgs["CABLE_T"].value == pytest.approx(p.m * p.g, rel=1e-3)
 
 
-@pytest.mark.parametrize("key", [None, bytes(range(32))])
-def test_frames_are_the_bytes_pymavlink_packs_unsigned_and_signed(key):
+@pytest.mark.parametrize(
+    "key, opts",
+    [
+        (None, {"scenario": "case2"}),
+        (bytes(range(32)), {"scenario": "case2"}),
+        (None, {"scenario": "hover", "load_mass": 0.0}),  # no load: no swing nor cable packets
+        (None, {"scenario": "case2", "rate": 250.0, "substeps": 4}),  # the cable every 5th frame
+    ],
+)
+def test_frames_are_the_bytes_pymavlink_packs_unsigned_and_signed(key, opts):
     """Each packet of a frame, through 300 frames (the sequence wraps), re-packed by pymavlink from its decoded
     fields with the same sequence number (and signature timestamp) gives the same bytes."""
-    core = SimCore(SimOptions(scenario="case2", key=key))
+    core = SimCore(SimOptions(key=key, **opts))
     parser = mavlink.MAVLink(None)
     if key is not None:
         parser.signing.secret_key = key
@@ -91,4 +99,27 @@ def test_frames_are_the_bytes_pymavlink_packs_unsigned_and_signed(key):
             assert msg.pack(packer) == bytes(msg.get_msgbuf())
             seqs.append(msg.get_seq())
         core.advance()
+    assert all(b == (a + 1) % 256 for a, b in zip(seqs, seqs[1:]))
+
+
+@pytest.mark.parametrize("load_mass", [None, 0.0])
+def test_a_zero_tail_is_dropped_as_pymavlink_drops_it(load_mass):
+    """A yaw rate or down velocity of +0 (or a float32 ending in a zero byte) ends the payload in zeros, which
+    MAVLink 2 drops: the frame's packets are still pymavlink's bytes, with their sequence numbers in order."""
+    opts = SimOptions(scenario="hover", ground=False) if load_mass is None else SimOptions(load_mass=load_mass)
+    core = SimCore(opts)
+    parser = mavlink.MAVLink(None)
+    packer = mavlink.MAVLink(None, srcSystem=1, srcComponent=51)
+    seqs, short = [], 0
+    for i, (r, vz) in enumerate([(0.0, 0.0), (0.0, 0.5), (0.5, 0.0), (1e-39, -0.0), (-0.0, 2.0**-126), (0.5, 0.5)]):
+        core.plant.reset(pos=(1.0, 2.0, 3.0), vel=(0.1, 0.2, -vz), euler=(0.1, 0.2, 0.3), rates=(0.01, 0.02, -r))
+        core.t_us = i * 1000
+        for msg in parser.parse_buffer(core.frame()) or []:
+            assert msg.get_type() != "BAD_DATA"
+            packer.seq = msg.get_seq()
+            assert msg.pack(packer) == bytes(msg.get_msgbuf())
+            if msg.get_type() in ("ATTITUDE", "LOCAL_POSITION_NED"):
+                short += len(msg.get_msgbuf()) - 12 < msg.unpacker.size
+            seqs.append(msg.get_seq())
+    assert short == 6  # both zero tails in the first frame, one in each of the next four
     assert all(b == (a + 1) % 256 for a, b in zip(seqs, seqs[1:]))
