@@ -18,7 +18,7 @@ from fastcrc.crc16 import mcrf4xx  # pymavlink's own CRC dependency
 
 from common import frames
 from common.link.channel import MavChannel, mavlink
-from common.link.fast_codec import HEADER_LEN, FastCodec, crc_accumulate, finish_packet
+from common.link.fast_codec import HEADER_LEN, FastCodec, MessageCodec, crc_accumulate, finish_packet
 from common.ports import SIM_COMPONENT
 from common.sensors import Measurement
 
@@ -30,7 +30,8 @@ SIM_LINK_MESSAGES = (
     mavlink.MAVLink_heartbeat_message,
     mavlink.MAVLink_hil_actuator_controls_message,
 )
-HEARTBEAT_PERIOD_US = 1_000_000
+HEARTBEAT_PERIOD_US: Final = 1_000_000
+_CRC16: Final = mcrf4xx  #: a module constant (Final: compiled, no lookup by name per call)
 
 
 def make_mavlink(instance: int) -> mavlink.MAVLink:
@@ -48,55 +49,61 @@ Sensors = tuple[
     tuple[float, float, float],
     tuple[float, float] | None,
 ]
-#: a float32 at or above 0 and below this ends in a zero byte (sign and exponent's top bits zero), which MAVLink 2
-#: drops from the end of a payload (a value just below that rounds up to it only costs the slower path)
-_ZERO_TAIL_BELOW: Final = 2.0**-125
 _MAGIC: Final = 0xFD
+#: one packet of a `_FrameLayout`: message id (< 256), CRC_EXTRA, payload length, the struct format of the
+#: payload's variable start (wire order), the payload's constant end (not ending in a zero byte)
+PacketSpec = tuple[int, int, int, str, bytes]
 
 
 class _FrameLayout:
-    """One composition of the simulator's frame (its packets in order, unsigned, none zero-tail truncated)
-    packed by one struct into a buffer of its own: each packet's header items, payload and CRC_EXTRA byte in
-    one call, then each CRC over a view of the buffer made once and written in place of the extra byte."""
+    """One composition of the simulator's frame (its packets in order, unsigned) packed by one struct into a
+    buffer of its own: the variable fields as struct items, everything constant between them (the previous
+    packet's CRC_EXTRA in its CRC's place, headers with their sequence numbers, constant payload ends) as one
+    bytes item per run, made once per sequence number; then each CRC over a view of the buffer made once."""
 
-    def __init__(self, packets: list[tuple[int, int, int, str]], sysid: int, compid: int) -> None:
-        """packets: per packet (message id < 256, CRC_EXTRA, payload length, payload struct format without
-        byte order); sysid, compid: the sender's ids, fixed in the header items."""
+    def __init__(self, packets: list[PacketSpec], sysid: int, compid: int) -> None:
+        """packets: the frame's packets in order; sysid, compid: the sender's ids."""
+        self.count = len(packets)
+        #: per sequence number of the first packet: the constant runs, in order
+        self.runs: list[tuple[bytes, ...]] = [self._runs(packets, seq, sysid, compid) for seq in range(256)]
         fmt = "<"
-        joints: list[object] = []
-        offsets: list[tuple[int, int, int]] = []  # per packet: start, CRC position, CRC_EXTRA
         at = 0
-        previous = -1
-        for _, extra, size, payload in packets:
-            # the previous packet's CRC_EXTRA (its CRC's low byte, once computed) and high byte, the magic and length
-            if previous < 0:
-                fmt += "H"
-                joints.append(_MAGIC | size << 8)
-            else:
-                fmt += "I"
-                joints.append(previous | _MAGIC << 16 | size << 24)
-            fmt += "2xI2x" + payload  # incompat and compat flags; seq, sysid, compid, msgid (24 bit)
-            offsets.append((at, at + HEADER_LEN + size, extra))
+        crcs: list[tuple[int, int, int]] = []  # per packet: start, CRC position, CRC_EXTRA
+        tails: list[int] = []  #: positions of payloads' last bytes that may be zero (a variable end)
+        run = iter(self.runs[0])
+        for _, extra, size, variable, constant in packets:
+            assert struct.calcsize("<" + variable) + len(constant) == size and not constant.endswith(b"\0")
+            if variable:
+                fmt += f"{len(next(run))}s{variable}"
+                if not constant:
+                    tails.append(at + HEADER_LEN + size - 1)
+            crcs.append((at, at + HEADER_LEN + size, extra))
             at += HEADER_LEN + size + 2
-            previous = extra
-        fmt += "Bx"
-        joints.append(previous)
+        fmt += f"{len(next(run))}s"
         self.struct = struct.Struct(fmt)
         assert self.struct.size == at
         self.pack_into = self.struct.pack_into
         self.buf = bytearray(at)
         view = memoryview(self.buf)
         #: per packet, the bytes its CRC covers (after the magic, up to the CRC_EXTRA byte) and the CRC's position
-        self.crcs: tuple[tuple[memoryview, int], ...] = tuple((view[a + 1 : c + 1], c) for a, c, _ in offsets)
+        self.crcs: tuple[tuple[memoryview, int], ...] = tuple((view[a + 1 : c + 1], c) for a, c, _ in crcs)
         #: per packet, its header after the magic and its payload (for `finish_packet`), and its CRC_EXTRA
-        self.bodies: tuple[tuple[memoryview, bytes], ...] = tuple((view[a + 1 : c], bytes((e,))) for a, c, e in offsets)
-        self.joints: tuple[object, ...] = tuple(joints)
-        self.count = len(packets)
-        #: per sequence number of the first packet, each packet's (seq, sysid, compid, msgid) header item
-        self.words: list[tuple[object, ...]] = [
-            tuple((s + k) & 0xFF | sysid << 8 | compid << 16 | kind << 24 for k, (kind, _, _, _) in enumerate(packets))
-            for s in range(256)
-        ]
+        self.bodies: tuple[tuple[memoryview, bytes], ...] = tuple((view[a + 1 : c], bytes((e,))) for a, c, e in crcs)
+        self.tails: tuple[int, ...] = tuple(tails)
+
+    @staticmethod
+    def _runs(packets: list[PacketSpec], seq: int, sysid: int, compid: int) -> tuple[bytes, ...]:
+        """The constant runs between the variable fields when the first packet has sequence number seq."""
+        runs = []
+        pending = b""
+        for k, (kind, extra, size, variable, constant) in enumerate(packets):
+            pending += bytes((_MAGIC, size, 0, 0, (seq + k) & 0xFF, sysid, compid, kind, 0, 0))
+            if variable:
+                runs.append(pending)
+                pending = b""
+            pending += constant + bytes((extra, 0))  # the CRC's place holds CRC_EXTRA until the CRC is known
+        runs.append(pending)
+        return tuple(runs)
 
 
 class FrameEncoder:
@@ -109,14 +116,7 @@ class FrameEncoder:
         self._attitude = codec.encoder(mavlink.MAVLink_attitude_message)
         self._named = codec.encoder(mavlink.MAVLink_named_value_float_message)
         self._position = codec.encoder(mavlink.MAVLink_local_position_ned_message)
-        heartbeat = (
-            mavlink.MAV_TYPE_QUADROTOR,
-            mavlink.MAV_AUTOPILOT_INVALID,
-            0,
-            0,
-            mavlink.MAV_STATE_ACTIVE,
-            3,
-        )
+        heartbeat = (mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3)
         self._heartbeat = partial(codec.encoder(mavlink.MAVLink_heartbeat_message), *heartbeat)
         # unsigned frames: one struct per composition of the frame (`_FrameLayout`), the payloads in wire order
         attitude = codec.message_codec(mavlink.MAVLink_attitude_message)
@@ -128,18 +128,19 @@ class FrameEncoder:
         assert attitude.order == (0, 1, 2, 3, 4, 5, 6) and position.order == (0, 1, 2, 3, 4, 5, 6)
         assert named.order == (0, 2, 1)  # time_boot_ms, value, name
         assert attitude.id_hi == position.id_hi == named.id_hi == beat.id_hi == 0
-        # the heartbeat's payload is a constant; its last byte (mavlink_version) is not zero
-        self._beat_payload = beat.pack(*(heartbeat[j] for j in beat.order))
-        assert self._beat_payload[-1] != 0
-        # the names sent all have 7 characters: the payload ends at the name's last character (never truncated)
-        self._packets = {
-            "beat": (beat.id_lo, beat.extra[0], beat.size, f"{beat.size}s"),
-            "attitude": (attitude.id_lo, attitude.extra[0], attitude.size, "I6f"),
-            "named": (named.id_lo, named.extra[0], 4 + 4 + 7, "If7s"),
-            "position": (position.id_lo, position.extra[0], position.size, "I6f"),
-        }
+
+        def spec(codec: MessageCodec, variable: str, constant: bytes = b"") -> PacketSpec:
+            return codec.id_lo, codec.extra[0], struct.calcsize("<" + variable) + len(constant), variable, constant
+
+        # the heartbeat's payload is a constant; the names sent have 7 characters: the payload ends at the name's
+        # last character (never truncated)
+        self._beat_spec = spec(beat, "", beat.pack(*(heartbeat[j] for j in beat.order)))
+        self._attitude_spec = spec(attitude, "I6f")
+        self._swing_specs = [spec(named, "If", b"SWING_A"), spec(named, "If", b"SWING_B")]
+        self._cable_specs = [spec(named, "If", b"CABLE_L"), spec(named, "If", b"CABLE_T")]
+        self._position_spec = spec(position, "I6f")
         self._ids = (mav.srcSystem, mav.srcComponent)
-        #: by composition (1: heartbeat, 2: a load's swing, 4: the cable's truth), made at its first frame
+        #: by composition (1: heartbeat, 2: a load's swing, 4: the cable's truth), each made at its first frame
         self._layouts: list[_FrameLayout | None] = [None] * 8
         self._cable_period_us = cable_period_us
         self._next_heartbeat_us = 0
@@ -149,9 +150,9 @@ class FrameEncoder:
         """The layout of one composition (1: heartbeat, 2: swing, 4: cable), made once."""
         layout = self._layouts[composition]
         if layout is None:
-            kinds = (["beat"] if composition & 1 else []) + ["attitude"]
-            kinds += (["named"] * 2 if composition & 2 else []) + (["named"] * 2 if composition & 4 else [])
-            layout = _FrameLayout([self._packets[k] for k in kinds + ["position"]], *self._ids)
+            packets = ([self._beat_spec] if composition & 1 else []) + [self._attitude_spec]
+            packets += (self._swing_specs if composition & 2 else []) + (self._cable_specs if composition & 4 else [])
+            layout = _FrameLayout(packets + [self._position_spec], *self._ids)
             self._layouts[composition] = layout
         return layout
 
@@ -190,32 +191,39 @@ class FrameEncoder:
                     parts.append(named(ms, b"CABLE_T", plant.tension))
             parts.append(self._position(ms, north, east, down, vn, ve, vd))
             return b"".join(parts)
-        load = swing is not None
-        layout = self._layout((1 if heartbeat else 0) | (2 if load else 0) | (4 if load and cable else 0))
         seq = mav.seq
+        if swing is None:
+            layout = self._layout(1 if heartbeat else 0)
+            buf = layout.buf
+            run = layout.runs[seq]
+            layout.pack_into(
+                buf, 0, run[0], ms, roll, pitch, yaw, p, q, r, run[1], ms, north, east, down, vn, ve, vd, run[2]
+            )
+        elif not cable:
+            layout = self._layout(3 if heartbeat else 2)
+            buf = layout.buf
+            run = layout.runs[seq]
+            a, b = swing
+            layout.pack_into(
+                buf, 0, run[0], ms, roll, pitch, yaw, p, q, r, run[1], ms, a, run[2], ms, b, run[3],
+                ms, north, east, down, vn, ve, vd, run[4],
+            )  # fmt: skip
+        else:
+            layout = self._layout(7 if heartbeat else 6)
+            buf = layout.buf
+            run = layout.runs[seq]
+            a, b = swing
+            length, tension = plant.cable_length, plant.tension
+            layout.pack_into(
+                buf, 0, run[0], ms, roll, pitch, yaw, p, q, r, run[1], ms, a, run[2], ms, b, run[3],
+                ms, length, run[4], ms, tension, run[5], ms, north, east, down, vn, ve, vd, run[6],
+            )  # fmt: skip
         mav.seq = (seq + layout.count) & 0xFF
-        joint, word = layout.joints, layout.words[seq]
-        k = 0
-        items: list[object] = []
-        if heartbeat:
-            items += (joint[0], word[0], self._beat_payload)
-            k = 1
-        items += (joint[k], word[k], ms, roll, pitch, yaw, p, q, r)
-        k += 1
-        if swing is not None:
-            items += (joint[k], word[k], ms, swing[0], b"SWING_A", joint[k + 1], word[k + 1], ms, swing[1], b"SWING_B")
-            k += 2
-            if cable:
-                length, tension = plant.cable_length, plant.tension
-                items += (joint[k], word[k], ms, length, b"CABLE_L", joint[k + 1], word[k + 1], ms, tension, b"CABLE_T")
-                k += 2
-        items += (joint[k], word[k], ms, north, east, down, vn, ve, vd, joint[k + 1])
-        buf = layout.buf
-        layout.pack_into(buf, 0, *items)
-        if 0.0 <= r < _ZERO_TAIL_BELOW or 0.0 <= vd < _ZERO_TAIL_BELOW:  # a zero tail, which MAVLink 2 drops
-            return b"".join([finish_packet(bytes(body), extra) for body, extra in layout.bodies])
+        for at in layout.tails:
+            if buf[at] == 0:  # a zero tail, which MAVLink 2 drops (a yaw rate or a down velocity of +0)
+                return b"".join([finish_packet(bytes(body), extra) for body, extra in layout.bodies])
         for view, at in layout.crcs:
-            crc = mcrf4xx(view)
+            crc = _CRC16(view)
             buf[at] = crc & 0xFF
             buf[at + 1] = crc >> 8
         return bytes(buf)
@@ -397,7 +405,6 @@ assert _ACTUATOR_READ.size == _ACTUATOR_LEN
 #: module constants (Final: compiled, no lookup by name per call), the struct's functions bound once
 _READ_FROM: Final = _ACTUATOR_READ.unpack_from
 _READ: Final = _ACTUATOR_READ.unpack
-_CRC16: Final = mcrf4xx
 
 
 def read_actuator_packet(data: bytes) -> tuple[int, tuple[float, float, float, float], int] | None:
