@@ -11,6 +11,7 @@ HIL_ACTUATOR_CONTROLS per frame (`actuator_packet`).
 from __future__ import annotations
 
 import struct
+import sys
 from functools import partial
 from typing import Any, Final
 
@@ -50,6 +51,7 @@ Sensors = tuple[
     tuple[float, float] | None,
 ]
 _MAGIC: Final = 0xFD
+_LITTLE_ENDIAN: Final = sys.byteorder == "little"  #: the order of a memoryview's 16-bit items
 #: one packet of a `_FrameLayout`: message id (< 256), CRC_EXTRA, payload length, the struct format of the
 #: payload's variable start (wire order), the payload's constant end (not ending in a zero byte)
 PacketSpec = tuple[int, int, int, str, bytes]
@@ -85,8 +87,13 @@ class _FrameLayout:
         self.pack_into = self.struct.pack_into
         self.buf = bytearray(at)
         view = memoryview(self.buf)
-        #: per packet, the bytes its CRC covers (after the magic, up to the CRC_EXTRA byte) and the CRC's position
-        self.crcs: tuple[tuple[memoryview, int], ...] = tuple((view[a + 1 : c + 1], c) for a, c, _ in crcs)
+        # the buffer as 16-bit words (native order) from an even and from an odd offset: each CRC one item
+        words = (view[: at - at % 2].cast("H"), view[1 : at - (at - 1) % 2].cast("H"))
+        #: per packet, the bytes its CRC covers (after the magic, up to the CRC_EXTRA byte), and the CRC's place:
+        #: the words view and index
+        self.crcs: tuple[tuple[memoryview, memoryview, int], ...] = tuple(
+            (view[a + 1 : c + 1], words[c % 2], c // 2) for a, c, _ in crcs
+        )
         #: per packet, its header after the magic and its payload (for `finish_packet`), and its CRC_EXTRA
         self.bodies: tuple[tuple[memoryview, bytes], ...] = tuple((view[a + 1 : c], bytes((e,))) for a, c, e in crcs)
         self.tails: tuple[int, ...] = tuple(tails)
@@ -191,13 +198,14 @@ class FrameEncoder:
                     parts.append(named(ms, b"CABLE_T", plant.tension))
             parts.append(self._position(ms, north, east, down, vn, ve, vd))
             return b"".join(parts)
-        seq = mav.seq
+        seq: int = mav.seq
+        t: object = ms  # boxed once, passed four to six times
         if swing is None:
             layout = self._layout(1 if heartbeat else 0)
             buf = layout.buf
             run = layout.runs[seq]
             layout.pack_into(
-                buf, 0, run[0], ms, roll, pitch, yaw, p, q, r, run[1], ms, north, east, down, vn, ve, vd, run[2]
+                buf, 0, run[0], t, roll, pitch, yaw, p, q, r, run[1], t, north, east, down, vn, ve, vd, run[2]
             )
         elif not cable:
             layout = self._layout(3 if heartbeat else 2)
@@ -205,8 +213,8 @@ class FrameEncoder:
             run = layout.runs[seq]
             a, b = swing
             layout.pack_into(
-                buf, 0, run[0], ms, roll, pitch, yaw, p, q, r, run[1], ms, a, run[2], ms, b, run[3],
-                ms, north, east, down, vn, ve, vd, run[4],
+                buf, 0, run[0], t, roll, pitch, yaw, p, q, r, run[1], t, a, run[2], t, b, run[3],
+                t, north, east, down, vn, ve, vd, run[4],
             )  # fmt: skip
         else:
             layout = self._layout(7 if heartbeat else 6)
@@ -215,17 +223,16 @@ class FrameEncoder:
             a, b = swing
             length, tension = plant.cable_length, plant.tension
             layout.pack_into(
-                buf, 0, run[0], ms, roll, pitch, yaw, p, q, r, run[1], ms, a, run[2], ms, b, run[3],
-                ms, length, run[4], ms, tension, run[5], ms, north, east, down, vn, ve, vd, run[6],
+                buf, 0, run[0], t, roll, pitch, yaw, p, q, r, run[1], t, a, run[2], t, b, run[3],
+                t, length, run[4], t, tension, run[5], t, north, east, down, vn, ve, vd, run[6],
             )  # fmt: skip
         mav.seq = (seq + layout.count) & 0xFF
         for at in layout.tails:
             if buf[at] == 0:  # a zero tail, which MAVLink 2 drops (a yaw rate or a down velocity of +0)
                 return b"".join([finish_packet(bytes(body), extra) for body, extra in layout.bodies])
-        for view, at in layout.crcs:
+        for view, words, at in layout.crcs:
             crc = _CRC16(view)
-            buf[at] = crc & 0xFF
-            buf[at + 1] = crc >> 8
+            words[at] = crc if _LITTLE_ENDIAN else (crc & 0xFF) << 8 | crc >> 8
         return bytes(buf)
 
 
