@@ -91,12 +91,13 @@ class _FrameLayout:
         words = (view[: at - at % 2].cast("H"), view[1 : at - (at - 1) % 2].cast("H"))
         #: per packet, the bytes its CRC covers (after the magic, up to the CRC_EXTRA byte), and the CRC's place:
         #: the words view and index
-        self.crcs: tuple[tuple[memoryview, memoryview, int], ...] = tuple(
+        self.crcs: tuple[tuple[memoryview, Any, Any], ...] = tuple(  # Any: items set as they come
             (view[a + 1 : c + 1], words[c % 2], c // 2) for a, c, _ in crcs
         )
         #: per packet, its header after the magic and its payload (for `finish_packet`), and its CRC_EXTRA
         self.bodies: tuple[tuple[memoryview, bytes], ...] = tuple((view[a + 1 : c], bytes((e,))) for a, c, e in crcs)
-        self.tails: tuple[int, ...] = tuple(tails)
+        self.tails: tuple[Any, ...] = tuple(tails)  # Any: an index as it is (no boxing per use)
+        self.tobytes = view.tobytes  #: the buffer's bytes, copied
 
     @staticmethod
     def _runs(packets: list[PacketSpec], seq: int, sysid: int, compid: int) -> tuple[bytes, ...]:
@@ -147,6 +148,7 @@ class FrameEncoder:
         self._cable_specs = [spec(named, "If", b"CABLE_L"), spec(named, "If", b"CABLE_T")]
         self._position_spec = spec(position, "I6f")
         self._ids = (mav.srcSystem, mav.srcComponent)
+        self._signing = mav.signing  #: the MAVLink object's signing state (pymavlink keeps the one object)
         #: by composition (1: heartbeat, 2: a load's swing, 4: the cable's truth), each made at its first frame
         self._layouts: list[_FrameLayout | None] = [None] * 8
         self._cable_period_us = cable_period_us
@@ -184,7 +186,7 @@ class FrameEncoder:
         north, east, down = frames.enu_to_ned(pos)
         vn, ve, vd = frames.enu_to_ned(vel)
         mav = self._mav
-        if mav.signing.sign_outgoing:  # a keyed link: each packet signed by the codec
+        if self._signing.sign_outgoing:  # a keyed link: each packet signed by the codec
             parts = []
             if heartbeat:
                 parts.append(self._heartbeat())
@@ -230,10 +232,15 @@ class FrameEncoder:
         for at in layout.tails:
             if buf[at] == 0:  # a zero tail, which MAVLink 2 drops (a yaw rate or a down velocity of +0)
                 return b"".join([finish_packet(bytes(body), extra) for body, extra in layout.bodies])
-        for view, words, at in layout.crcs:
-            crc = _CRC16(view)
-            words[at] = crc if _LITTLE_ENDIAN else (crc & 0xFF) << 8 | crc >> 8
-        return bytes(buf)
+        if _LITTLE_ENDIAN:
+            for view, words, at in layout.crcs:
+                crc: Any = _CRC16(view)  # as it comes (no unboxing and boxing again)
+                words[at] = crc
+        else:
+            for view, words, at in layout.crcs:
+                swapped: int = _CRC16(view)
+                words[at] = (swapped & 0xFF) << 8 | swapped >> 8
+        return layout.tobytes()
 
 
 SAFETY_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
