@@ -9,7 +9,7 @@ import select
 import socket
 import struct
 import time
-from typing import Any
+from typing import Any, Final
 
 from common.build import build_name
 from common.link.endpoint import ZenohEndpoint
@@ -23,6 +23,7 @@ log = logging.getLogger("sitl")
 
 RESEND_AFTER_S = 0.5  #: lockstep: wall-clock wait for an answer before the frame is sent again
 PEER_SILENT_S = 1.0  #: wall seconds the autopilot must be silent before another address is taken as the autopilot
+_monotonic: Final = time.monotonic  #: a module constant (Final: compiled, no lookup per datagram)
 
 
 class SimServer:
@@ -54,6 +55,8 @@ class SimServer:
         """Bind the UDP socket of the simulator link."""
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind((self.opts.bind, self.opts.port))
+        self._recvfrom = self.sock.recvfrom  #: bound once: no method lookup per datagram
+        self._sendto = self.sock.sendto
 
     def _open_truth(self, ep: ZenohEndpoint) -> None:
         """Declare the truth publisher on ep's bus (zenoh loads only when used)."""
@@ -80,7 +83,7 @@ class SimServer:
     def _recv(self) -> bool:
         """Read one datagram (blocking per the socket's timeout); True when it held an actuator message."""
         try:
-            data, addr = self.sock.recvfrom(4096)
+            data, addr = self._recvfrom(4096)
         except ConnectionRefusedError:  # ICMP port unreachable: the autopilot went away; keep waiting
             return False
         return self._take(data, addr)
@@ -88,11 +91,11 @@ class SimServer:
     def _poll(self, spin_s: float) -> bool | None:
         """Non-blocking reads for up to spin_s wall seconds (at least one): None when nothing came, else
         whether the datagram held an actuator message."""
-        sock, flags, clock = self.sock, socket.MSG_DONTWAIT, time.perf_counter
+        recvfrom, flags, clock = self._recvfrom, socket.MSG_DONTWAIT, time.perf_counter
         end = clock() + spin_s
         while True:
             try:
-                data, addr = sock.recvfrom(4096, flags)
+                data, addr = recvfrom(4096, flags)
                 return self._take(data, addr)
             except BlockingIOError:
                 if clock() >= end:
@@ -102,7 +105,7 @@ class SimServer:
 
     def _take(self, data: bytes, addr: tuple[str, int]) -> bool:
         """Handle one datagram from addr; True when it held an actuator message from the autopilot."""
-        now = time.monotonic()
+        now = _monotonic()
         if self.peer is not None and addr != self.peer and now - self._peer_heard < PEER_SILENT_S:
             self.strangers += 1  # the autopilot is alive: nobody else flies the vehicle
             if self.strangers <= 10 or self.strangers % 1000 == 0:
@@ -135,7 +138,7 @@ class SimServer:
         if peer is None:
             return
         try:
-            self.sock.sendto(frame, peer)
+            self._sendto(frame, peer)
         except ConnectionRefusedError:  # a late ICMP error from an earlier send; the frame is re-sent if needed
             pass
 
