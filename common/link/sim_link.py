@@ -11,14 +11,15 @@ HIL_ACTUATOR_CONTROLS per frame (`actuator_packet`).
 from __future__ import annotations
 
 import struct
+import sys
 from functools import partial
-from typing import Final
+from typing import Any, Final
 
 from fastcrc.crc16 import mcrf4xx  # pymavlink's own CRC dependency
 
 from common import frames
 from common.link.channel import MavChannel, mavlink
-from common.link.fast_codec import BODY_HEADER_LEN, FastCodec, crc_accumulate, finish_packet
+from common.link.fast_codec import HEADER_LEN, FastCodec, MessageCodec, crc_accumulate, finish_packet
 from common.ports import SIM_COMPONENT
 from common.sensors import Measurement
 
@@ -30,7 +31,8 @@ SIM_LINK_MESSAGES = (
     mavlink.MAVLink_heartbeat_message,
     mavlink.MAVLink_hil_actuator_controls_message,
 )
-HEARTBEAT_PERIOD_US = 1_000_000
+HEARTBEAT_PERIOD_US: Final = 1_000_000
+_CRC16: Final = mcrf4xx  #: a module constant (Final: compiled, no lookup by name per call)
 
 
 def make_mavlink(instance: int) -> mavlink.MAVLink:
@@ -40,63 +42,154 @@ def make_mavlink(instance: int) -> mavlink.MAVLink:
     return mav
 
 
+#: what `Plant.sensors()` gives (world ENU, FLU body rates): pos m, vel m/s, euler rad, rates rad/s, swing rad
+Sensors = tuple[
+    tuple[float, float, float],
+    tuple[float, float, float],
+    tuple[float, float, float],
+    tuple[float, float, float],
+    tuple[float, float] | None,
+]
+_MAGIC: Final = 0xFD
+_LITTLE_ENDIAN: Final = sys.byteorder == "little"  #: the order of a memoryview's 16-bit items
+#: one packet of a `_FrameLayout`: message id (< 256), CRC_EXTRA, payload length, the struct format of the
+#: payload's variable start (wire order), the payload's constant end (not ending in a zero byte)
+PacketSpec = tuple[int, int, int, str, bytes]
+
+
+class _FrameLayout:
+    """One composition of the simulator's frame (its packets in order, unsigned) packed by one struct into a
+    buffer of its own: the variable fields as struct items, everything constant between them (the previous
+    packet's CRC_EXTRA in its CRC's place, headers with their sequence numbers, constant payload ends) as one
+    bytes item per run, made once per sequence number; then each CRC over a view of the buffer made once."""
+
+    def __init__(self, packets: list[PacketSpec], sysid: int, compid: int) -> None:
+        """packets: the frame's packets in order; sysid, compid: the sender's ids."""
+        self.count = len(packets)
+        #: per sequence number of the first packet: the constant runs, in order
+        self.runs: list[tuple[bytes, ...]] = [self._runs(packets, seq, sysid, compid) for seq in range(256)]
+        fmt = "<"
+        at = 0
+        crcs: list[tuple[int, int, int]] = []  # per packet: start, CRC position, CRC_EXTRA
+        tails: list[int] = []  #: positions of payloads' last bytes that may be zero (a variable end)
+        run = iter(self.runs[0])
+        for _, extra, size, variable, constant in packets:
+            assert struct.calcsize("<" + variable) + len(constant) == size and not constant.endswith(b"\0")
+            if variable:
+                fmt += f"{len(next(run))}s{variable}"
+                if not constant:
+                    tails.append(at + HEADER_LEN + size - 1)
+            crcs.append((at, at + HEADER_LEN + size, extra))
+            at += HEADER_LEN + size + 2
+        fmt += f"{len(next(run))}s"
+        self.struct = struct.Struct(fmt)
+        assert self.struct.size == at
+        self.pack_into = self.struct.pack_into
+        self.buf = bytearray(at)
+        view = memoryview(self.buf)
+        # the buffer as 16-bit words (native order) from an even and from an odd offset: each CRC one item
+        words = (view[: at - at % 2].cast("H"), view[1 : at - (at - 1) % 2].cast("H"))
+        #: per packet, the bytes its CRC covers (after the magic, up to the CRC_EXTRA byte), and the CRC's place:
+        #: the words view and index
+        self.crcs: tuple[tuple[memoryview, Any, Any], ...] = tuple(  # Any: items set as they come
+            (view[a + 1 : c + 1], words[c % 2], c // 2) for a, c, _ in crcs
+        )
+        #: per packet, its header after the magic and its payload (for `finish_packet`), and its CRC_EXTRA
+        self.bodies: tuple[tuple[memoryview, bytes], ...] = tuple((view[a + 1 : c], bytes((e,))) for a, c, e in crcs)
+        self.tails: tuple[Any, ...] = tuple(tails)  # Any: an index as it is (no boxing per use)
+        self.tobytes = view.tobytes  #: the buffer's bytes, copied
+
+    @staticmethod
+    def _runs(packets: list[PacketSpec], seq: int, sysid: int, compid: int) -> tuple[bytes, ...]:
+        """The constant runs between the variable fields when the first packet has sequence number seq."""
+        runs = []
+        pending = b""
+        for k, (kind, extra, size, variable, constant) in enumerate(packets):
+            pending += bytes((_MAGIC, size, 0, 0, (seq + k) & 0xFF, sysid, compid, kind, 0, 0))
+            if variable:
+                runs.append(pending)
+                pending = b""
+            pending += constant + bytes((extra, 0))  # the CRC's place holds CRC_EXTRA until the CRC is known
+        runs.append(pending)
+        return tuple(runs)
+
+
 class FrameEncoder:
     """Encodes a plant's state into the simulator's per-period datagram."""
 
     def __init__(self, codec: FastCodec, cable_period_us: int) -> None:
-        """codec: the simulator's, on its MAVLink object (ids, sequence), knowing `SIM_LINK_MESSAGES`."""
-        self._mav = codec.mav
+        """codec: the simulator's, on its MAVLink object (ids, sequence), knowing `SIM_LINK_MESSAGES`; the
+        ids are the object's at this call."""
+        mav = self._mav = codec.mav
         self._attitude = codec.encoder(mavlink.MAVLink_attitude_message)
         self._named = codec.encoder(mavlink.MAVLink_named_value_float_message)
         self._position = codec.encoder(mavlink.MAVLink_local_position_ned_message)
-        self._heartbeat = partial(
-            codec.encoder(mavlink.MAVLink_heartbeat_message),
-            mavlink.MAV_TYPE_QUADROTOR,
-            mavlink.MAV_AUTOPILOT_INVALID,
-            0,
-            0,
-            mavlink.MAV_STATE_ACTIVE,
-            3,
-        )
-        # unsigned frames: each packet from its struct items in one call, the MAVLink object read once a frame
+        heartbeat = (mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3)
+        self._heartbeat = partial(codec.encoder(mavlink.MAVLink_heartbeat_message), *heartbeat)
+        # unsigned frames: one struct per composition of the frame (`_FrameLayout`), the payloads in wire order
         attitude = codec.message_codec(mavlink.MAVLink_attitude_message)
         named = codec.message_codec(mavlink.MAVLink_named_value_float_message)
         position = codec.message_codec(mavlink.MAVLink_local_position_ned_message)
-        assert attitude is not None and named is not None and position is not None
+        beat = codec.message_codec(mavlink.MAVLink_heartbeat_message)
+        assert attitude is not None and named is not None and position is not None and beat is not None
         # the wire orders (MAVLink's: by field size) the items below are written in
         assert attitude.order == (0, 1, 2, 3, 4, 5, 6) and position.order == (0, 1, 2, 3, 4, 5, 6)
         assert named.order == (0, 2, 1)  # time_boot_ms, value, name
-        # the frame's packets, each from one struct call with its items one by one (header items first)
-        self._attitude_pack, self._attitude_len = attitude.body.pack, attitude.size
-        self._position_pack, self._position_len = position.body.pack, position.size
-        self._attitude_id, self._position_id = attitude.id_lo, position.id_lo
-        assert attitude.id_hi == 0 and position.id_hi == 0 and named.id_hi == 0
-        self._attitude_extra, self._position_extra = attitude.extra, position.extra
-        # the names it sends all have 7 characters: their payload always ends at the name's last character
-        short = named.short_body("<If7s")
-        self._named7_pack, self._named7_len, self._named_id = short.pack, short.size - BODY_HEADER_LEN, named.id_lo
-        self._named_extra = named.extra
+        assert attitude.id_hi == position.id_hi == named.id_hi == beat.id_hi == 0
+
+        def spec(codec: MessageCodec, variable: str, constant: bytes = b"") -> PacketSpec:
+            return codec.id_lo, codec.extra[0], struct.calcsize("<" + variable) + len(constant), variable, constant
+
+        # the heartbeat's payload is a constant; the names sent have 7 characters: the payload ends at the name's
+        # last character (never truncated)
+        self._beat_spec = spec(beat, "", beat.pack(*(heartbeat[j] for j in beat.order)))
+        self._attitude_spec = spec(attitude, "I6f")
+        self._swing_specs = [spec(named, "If", b"SWING_A"), spec(named, "If", b"SWING_B")]
+        self._cable_specs = [spec(named, "If", b"CABLE_L"), spec(named, "If", b"CABLE_T")]
+        self._position_spec = spec(position, "I6f")
+        self._ids = (mav.srcSystem, mav.srcComponent)
+        self._signing = mav.signing  #: the MAVLink object's signing state (pymavlink keeps the one object)
+        #: by composition (1: heartbeat, 2: a load's swing, 4: the cable's truth), each made at its first frame
+        self._layouts: list[_FrameLayout | None] = [None] * 8
         self._cable_period_us = cable_period_us
         self._next_heartbeat_us = 0
         self._next_cable_us = 0
 
-    def encode(self, t_us: int, plant) -> bytes:
-        """The datagram for simulated time t_us (us) from a `sitl.physics.Plant`'s state."""
+    def _layout(self, composition: int) -> _FrameLayout:
+        """The layout of one composition (1: heartbeat, 2: swing, 4: cable), made once."""
+        layout = self._layouts[composition]
+        if layout is None:
+            packets = ([self._beat_spec] if composition & 1 else []) + [self._attitude_spec]
+            packets += (self._swing_specs if composition & 2 else []) + (self._cable_specs if composition & 4 else [])
+            layout = _FrameLayout(packets + [self._position_spec], *self._ids)
+            self._layouts[composition] = layout
+        return layout
+
+    def encode(self, t_us: int, plant: Any) -> bytes:
+        """The datagram for simulated time t_us (us) from a `sitl.physics.Plant`'s state (or anything with its
+        `sensors()`, `cable_length` and `tension`)."""
+        return self.encode_state(t_us, plant.sensors(), plant)
+
+    def encode_state(self, t_us: int, sensors: Sensors, plant: Any) -> bytes:
+        """The datagram for simulated time t_us (us) of a plant's `sensors()` (world ENU, FLU body rates); its
+        `cable_length` (m) and `tension` (N) are read on the frames that carry them."""
         ms = t_us // 1000
-        parts = []
-        if t_us >= self._next_heartbeat_us:
+        heartbeat = t_us >= self._next_heartbeat_us
+        if heartbeat:
             self._next_heartbeat_us = t_us - t_us % HEARTBEAT_PERIOD_US + HEARTBEAT_PERIOD_US
-            parts.append(self._heartbeat())
         cable = t_us >= self._next_cable_us
         if cable:
             self._next_cable_us = t_us - t_us % self._cable_period_us + self._cable_period_us
-        pos, vel, (phi, theta, psi), rates, swing = plant.sensors()
+        pos, vel, (phi, theta, psi), rates, swing = sensors
         roll, pitch, yaw = frames.euler_to_frd(phi, theta, psi)
         p, q, r = frames.rates_flu_to_frd(rates)
         north, east, down = frames.enu_to_ned(pos)
         vn, ve, vd = frames.enu_to_ned(vel)
         mav = self._mav
-        if mav.signing.sign_outgoing:  # a keyed link: each packet signed by the codec
+        if self._signing.sign_outgoing:  # a keyed link: each packet signed by the codec
+            parts = []
+            if heartbeat:
+                parts.append(self._heartbeat())
             parts.append(self._attitude(ms, roll, pitch, yaw, p, q, r))
             if swing is not None:
                 named = self._named
@@ -107,38 +200,47 @@ class FrameEncoder:
                     parts.append(named(ms, b"CABLE_T", plant.tension))
             parts.append(self._position(ms, north, east, down, vn, ve, vd))
             return b"".join(parts)
-        seq, sysid, compid = mav.seq, mav.srcSystem, mav.srcComponent
-        body = self._attitude_pack(
-            self._attitude_len, 0, 0, seq, sysid, compid, self._attitude_id, 0, ms, roll, pitch, yaw, p, q, r
-        )
-        parts.append(finish_packet(body, self._attitude_extra))
-        seq += 1
-        if swing is not None:
-            named, n, kind, extra = self._named7_pack, self._named7_len, self._named_id, self._named_extra
-            parts.append(
-                finish_packet(named(n, 0, 0, seq & 0xFF, sysid, compid, kind, 0, ms, swing[0], b"SWING_A"), extra)
+        seq: int = mav.seq
+        t: object = ms  # boxed once, passed four to six times
+        if swing is None:
+            layout = self._layout(1 if heartbeat else 0)
+            buf = layout.buf
+            run = layout.runs[seq]
+            layout.pack_into(
+                buf, 0, run[0], t, roll, pitch, yaw, p, q, r, run[1], t, north, east, down, vn, ve, vd, run[2]
             )
-            parts.append(
-                finish_packet(named(n, 0, 0, (seq + 1) & 0xFF, sysid, compid, kind, 0, ms, swing[1], b"SWING_B"), extra)
-            )
-            seq += 2
-            if cable:
-                length, tension = plant.cable_length, plant.tension
-                parts.append(
-                    finish_packet(named(n, 0, 0, seq & 0xFF, sysid, compid, kind, 0, ms, length, b"CABLE_L"), extra)
-                )
-                parts.append(
-                    finish_packet(
-                        named(n, 0, 0, (seq + 1) & 0xFF, sysid, compid, kind, 0, ms, tension, b"CABLE_T"), extra
-                    )
-                )
-                seq += 2
-        body = self._position_pack(
-            self._position_len, 0, 0, seq & 0xFF, sysid, compid, self._position_id, 0, ms, north, east, down, vn, ve, vd
-        )
-        parts.append(finish_packet(body, self._position_extra))
-        mav.seq = (seq + 1) & 0xFF
-        return b"".join(parts)
+        elif not cable:
+            layout = self._layout(3 if heartbeat else 2)
+            buf = layout.buf
+            run = layout.runs[seq]
+            a, b = swing
+            layout.pack_into(
+                buf, 0, run[0], t, roll, pitch, yaw, p, q, r, run[1], t, a, run[2], t, b, run[3],
+                t, north, east, down, vn, ve, vd, run[4],
+            )  # fmt: skip
+        else:
+            layout = self._layout(7 if heartbeat else 6)
+            buf = layout.buf
+            run = layout.runs[seq]
+            a, b = swing
+            length, tension = plant.cable_length, plant.tension
+            layout.pack_into(
+                buf, 0, run[0], t, roll, pitch, yaw, p, q, r, run[1], t, a, run[2], t, b, run[3],
+                t, length, run[4], t, tension, run[5], t, north, east, down, vn, ve, vd, run[6],
+            )  # fmt: skip
+        mav.seq = (seq + layout.count) & 0xFF
+        for at in layout.tails:
+            if buf[at] == 0:  # a zero tail, which MAVLink 2 drops (a yaw rate or a down velocity of +0)
+                return b"".join([finish_packet(bytes(body), extra) for body, extra in layout.bodies])
+        if _LITTLE_ENDIAN:
+            for view, words, at in layout.crcs:
+                crc: Any = _CRC16(view)  # as it comes (no unboxing and boxing again)
+                words[at] = crc
+        else:
+            for view, words, at in layout.crcs:
+                swapped: int = _CRC16(view)
+                words[at] = (swapped & 0xFF) << 8 | swapped >> 8
+        return layout.tobytes()
 
 
 SAFETY_ARMED: Final[int] = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
@@ -424,6 +526,9 @@ _ACTUATOR_EXTRA_BYTE: Final[int] = _HIL_ACTUATOR_CONTROLS.crc_extra
 #: what the simulator reads of HIL_ACTUATOR_CONTROLS: time_usec, flags, the four rotors (the rest unused), mode
 _ACTUATOR_READ: Final = struct.Struct("<QQ4f48xB")
 assert _ACTUATOR_READ.size == _ACTUATOR_LEN
+#: module constants (Final: compiled, no lookup by name per call), the struct's functions bound once
+_READ_FROM: Final = _ACTUATOR_READ.unpack_from
+_READ: Final = _ACTUATOR_READ.unpack
 
 
 def read_actuator_packet(data: bytes) -> tuple[int, tuple[float, float, float, float], int] | None:
@@ -436,12 +541,12 @@ def read_actuator_packet(data: bytes) -> tuple[int, tuple[float, float, float, f
     plen = data[1]
     if n != plen + 12 or plen > _ACTUATOR_LEN or data[7] | data[8] << 8 | data[9] << 16 != _ACTUATOR_ID:
         return None
-    if crc_accumulate(mcrf4xx(data[1 : n - 2]), _ACTUATOR_EXTRA_BYTE) != data[n - 2] | data[n - 1] << 8:
+    if crc_accumulate(_CRC16(data[1 : n - 2]), _ACTUATOR_EXTRA_BYTE) != data[n - 2] | data[n - 1] << 8:
         return None
-    payload = data[10 : n - 2]
-    if plen < _ACTUATOR_LEN:
-        payload += bytes(_ACTUATOR_LEN - plen)
-    time_usec, _, c0, c1, c2, c3, mode = _ACTUATOR_READ.unpack(payload)
+    if plen == _ACTUATOR_LEN:  # armed: the mode byte ends it, nothing truncated
+        time_usec, _, c0, c1, c2, c3, mode = _READ_FROM(data, 10)
+    else:
+        time_usec, _, c0, c1, c2, c3, mode = _READ(data[10 : n - 2] + bytes(_ACTUATOR_LEN - plen))
     return time_usec, (c0, c1, c2, c3), mode
 
 
