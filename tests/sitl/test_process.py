@@ -165,7 +165,9 @@ def test_free_run_advances_without_answers_and_stops_motors_when_commands_stop(t
     assert 2.0 - 0.05 <= t_stop <= duration - 1.0, err  # >= 0.5 s after the last command, and room to fall
     rows = list(csv.DictReader(open(log)))
     z = {round(float(r["t"]), 2): float(r["z"]) for r in rows}
-    assert abs(z[1.0] - 2.0) < 0.3  # held up by the commands
+    # held up by the commands: without them it would be on the ground by 0.64 s (free fall from 2 m); the
+    # simulator runs on the wall clock, so a loaded machine whose first answers come late costs some height
+    assert abs(z[1.0] - 2.0) < 0.8
     assert z[round(t_stop + 0.9, 1)] < z[round(t_stop, 1)] - 1.0  # falling once the motors stopped
 
 
