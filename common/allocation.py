@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from math import sqrt
+from typing import Final
 
 from common.airframe import Airframe
 from common.numeric import maximum, minimum
@@ -23,7 +24,7 @@ DUAL_FORM = True
 Vec3 = tuple[float, float, float]
 Speeds = tuple[float, float, float, float]
 
-_SQRT_HALF = sqrt(0.5)
+_SQRT_HALF: Final = sqrt(0.5)
 
 
 def wrench_from_rotors(p: Airframe, w: Sequence[float]) -> tuple[float, Vec3]:

@@ -17,10 +17,17 @@ import importlib.util
 import math
 import os
 import sys
+from collections.abc import Callable
 from types import ModuleType
+from typing import Final
 
 DUAL_FORM = True
 _ARRAY_SUFFIX = "__array_form"
+# math's functions mypyc has no primitive for, bound once: compiled, a call is then one C call of the
+# function object, not a look-up of the name in the math module first (a third of the call's cost)
+_ASIN: Final[Callable[[float], float]] = math.asin
+_ATAN2: Final[Callable[[float, float], float]] = math.atan2
+_HYPOT: Final[Callable[[float, float], float]] = math.hypot
 
 
 def select(cond: bool, a: float, b: float) -> float:
@@ -89,17 +96,17 @@ def cos(x: float) -> float:
 
 def asin(x: float) -> float:
     """Arc sine, rad."""
-    return math.asin(x)
+    return _ASIN(x)
 
 
 def atan2(y: float, x: float) -> float:
     """Four-quadrant arc tangent, rad."""
-    return math.atan2(y, x)
+    return _ATAN2(y, x)
 
 
 def hypot(x: float, y: float) -> float:
     """sqrt(x^2 + y^2)."""
-    return math.hypot(x, y)
+    return _HYPOT(x, y)
 
 
 def exp(x: float) -> float:

@@ -7,7 +7,6 @@ z up (FLU). Attitude is Z-Y-X Euler (psi yaw, theta pitch, phi roll), R = Rz Ry 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 from math import cos, sin
 
 from mypy_extensions import mypyc_attr
@@ -15,22 +14,52 @@ from mypy_extensions import mypyc_attr
 from common.sensors import Measurement, Vec3
 
 
-@dataclass(slots=True)
 class Reference:
-    """Desired trajectory point, world ENU, SI units."""
+    """Desired trajectory point, world ENU, SI units.
 
-    pos: Vec3  #: m
-    vel: Vec3 = (0.0, 0.0, 0.0)  #: m/s
-    acc: Vec3 = (0.0, 0.0, 0.0)  #: m/s^2
-    yaw: float = 0.0  #: psi_d, rad
+    (A plain class, not a dataclass: compiled, its constructor is then native, where a dataclass's generated
+    `__init__` runs in the interpreter; one is built every control step.)
+    """
+
+    __slots__ = ("pos", "vel", "acc", "yaw")
+
+    def __init__(
+        self,
+        pos: Vec3,
+        vel: Vec3 = (0.0, 0.0, 0.0),
+        acc: Vec3 = (0.0, 0.0, 0.0),
+        yaw: float = 0.0,
+    ) -> None:
+        self.pos = pos  #: m
+        self.vel = vel  #: m/s
+        self.acc = acc  #: m/s^2
+        self.yaw = yaw  #: psi_d, rad
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Reference):
+            return NotImplemented
+        return (self.pos, self.vel, self.acc, self.yaw) == (other.pos, other.vel, other.acc, other.yaw)
+
+    def __repr__(self) -> str:
+        return f"Reference(pos={self.pos!r}, vel={self.vel!r}, acc={self.acc!r}, yaw={self.yaw!r})"
 
 
-@dataclass(slots=True)
 class Command:
-    """Collective thrust along body z (N) and body torques about FLU axes (N m)."""
+    """Collective thrust along body z (N) and body torques about FLU axes (N m); a plain class (as Reference)."""
 
-    thrust: float
-    torque: Vec3
+    __slots__ = ("thrust", "torque")
+
+    def __init__(self, thrust: float, torque: Vec3) -> None:
+        self.thrust = thrust
+        self.torque = torque
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Command):
+            return NotImplemented
+        return (self.thrust, self.torque) == (other.thrust, other.torque)
+
+    def __repr__(self) -> str:
+        return f"Command(thrust={self.thrust!r}, torque={self.torque!r})"
 
 
 @mypyc_attr(allow_interpreted_subclasses=True)  # a law of one's own need not be compiled

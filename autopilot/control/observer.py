@@ -57,11 +57,19 @@ def observe(c: ObserverGains, o: ObserverState, y: float, dt: float, active: boo
     and w0 can be lower (less noise) for the same lag. The first sample sets x = y with zero rate;
     semi-implicit Euler after (stable for w0 dt < 1: w0 = 40 rad/s at dt = 1 ms gives 0.04).
     """
+    return observe_with(c.w0w0, c.zw2, o, y, dt, active, drive)
+
+
+def observe_with(
+    w0w0: float, zw2: float, o: ObserverState, y: float, dt: float, active: bool, drive: float = 0.0
+) -> float:
+    """`observe` with the gains given as values, w0^2 (rad^2/s^2) and 2 zeta w0 (rad/s): for a bandwidth
+    that changes from step to step (no ObserverGains built each step)."""
     run = active & (o.started > 0.5)
     r = y - o.x
-    acc = drive + c.w0w0 * r
+    acc = drive + w0w0 * r
     v = o.v + acc * dt
-    x = o.x + (v + c.zw2 * r) * dt
+    x = o.x + (v + zw2 * r) * dt
     o.x = select(run, x, select(active, y, o.x))
     o.v = select(run, v, o.v)
     o.acc = select(run, acc, o.acc)

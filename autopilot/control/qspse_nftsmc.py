@@ -29,11 +29,11 @@ from dataclasses import dataclass
 from autopilot.control.attitude import clip_torque, tilt_from_direction, torque_limits
 from autopilot.control.base import FormulatedLaw, Reference, Sample
 from autopilot.control.gains import NFT_FIELDS, channel_gains, channel_params, defaults_of, merged
-from autopilot.control.observer import ObserverGains, ObserverState, observe, observer_gains
-from autopilot.control.shaping import ShaperGains, ShaperState, shape
+from autopilot.control.observer import ObserverGains, ObserverState, observe, observe_with, observer_gains
+from autopilot.control.shaping import Axis5, ShaperGains, ShaperState, shape
 from autopilot.control.sliding import Channel, channel, surface, terminal_surface
 from common.airframe import VehicleModel
-from common.numeric import atan2, clamp, cos, hypot, maximum, minimum, select, sin, zeros_like
+from common.numeric import anywhere, atan2, clamp, cos, hypot, maximum, minimum, select, sin, zeros_like
 from common.param_def import ParamDef, real_param
 
 DUAL_FORM = True
@@ -263,9 +263,15 @@ def qspse_constants(model: VehicleModel, gains: dict[str, float]) -> QspseConsta
     )
 
 
+#: alpha_d, beta_d, alpha_s, beta_s (rad), the offset's parts of alpha_d's rate and acceleration, of beta_d's
+#: (rad/s, rad/s^2): `_swing_reference`
+SwingReference = tuple[float, float, float, float, float, float, float, float]
+
+
 class QspseState:
     """Observer momentum q (N s), force estimate d (N) and its low-pass e (N), world ENU; the last
-    commanded thrust vector f (N); tension T_hat (N) and length L_hat (m); the shaper; the rate observers."""
+    commanded thrust vector f (N); tension T_hat (N) and length L_hat (m); the shaper; the rate observers;
+    the swing reference of the shaped path (`_swing_reference`)."""
 
     __slots__ = (
         "qx",
@@ -295,6 +301,7 @@ class QspseState:
         "obs_ra",
         "obs_rb",
         "quiet",
+        "swing_ref",
     )
 
     def __init__(self, c: QspseConstants) -> None:
@@ -316,6 +323,7 @@ class QspseState:
         self.obs_ra = ObserverState(c.M)
         self.obs_rb = ObserverState(c.M)
         self.quiet = z
+        self.swing_ref: SwingReference = (z, z, z, z, z, z, z, z)  # (set on the first step: the shaper computes it)
 
 
 def new_state(c: QspseConstants) -> QspseState:
@@ -334,6 +342,30 @@ def _swing_of(ax: float, ay: float, az: float, g: float) -> tuple[float, float, 
     nz = az + g
     n = hypot(ax, nz)
     return atan2(ax, nz), atan2(ay, n), n, n * n + ay * ay
+
+
+def _swing_reference(sx: Axis5, sy: Axis5, sz: Axis5, hx: Axis5, hy: Axis5, hz: Axis5, grav: float) -> SwingReference:
+    """The load's swing along the shaped path (s*: the path, h*: its offset, per axis p, v, a, j, snap):
+    alpha_d, beta_d (rad) of its acceleration; alpha_s, beta_s of the reference's acceleration as the shaper
+    carries it (a held setpoint's step blended); the offset's analytic parts of the rates and accelerations
+    of alpha_d and beta_d (rad/s, rad/s^2: its jerk and snap; the denominators' own rates left out)."""
+    lax, lay, laz = sx[2], sy[2], sz[2]
+    a_d, b_d, nn, den_b = _swing_of(lax, lay, laz, grav)
+    nz = laz + grav
+    den_a = nn * nn
+    dn = (nz * hz[3] + lax * hx[3]) / nn
+    ddn = (nz * hz[4] + lax * hx[4]) / nn
+    a_s, b_s, _, _ = _swing_of(sx[2] - hx[2], sy[2] - hy[2], sz[2] - hz[2], grav)
+    return (
+        a_d,
+        b_d,
+        a_s,
+        b_s,
+        (hx[3] * nz - lax * hz[3]) / den_a,
+        (hx[4] * nz - lax * hz[4]) / den_a,
+        (hy[3] * nn - lay * dn) / den_b,
+        (hy[4] * nn - lay * ddn) / den_b,
+    )
 
 
 def step(
@@ -419,9 +451,9 @@ def step(
     drive_a = -2.0 * pl * pa / L + 2.0 * pa * pb * sb / cbs + (gxv * ca - gzv * sa) / (L * cbs)
     drive_b = -2.0 * pl * pb / L - pa * pa * sb * cb + (gyv * cb - (gxv * sa + gzv * ca) * sb) / L
     w0 = c.obs_w0 + q * (c.qt_obs_w0 - c.obs_w0)
-    obs = ObserverGains(w0 * w0, 2.0 * w0)
-    da = observe(obs, st.obs_a, a, dt, has_swing, c.sw_model * drive_a)
-    db = observe(obs, st.obs_b, b, dt, has_swing, c.sw_model * drive_b)
+    w0w0, zw2 = w0 * w0, 2.0 * w0
+    da = observe_with(w0w0, zw2, st.obs_a, a, dt, has_swing, c.sw_model * drive_a)
+    db = observe_with(w0w0, zw2, st.obs_b, b, dt, has_swing, c.sw_model * drive_b)
     dL = observe(c.obs, st.obs_l, L_now, dt, has_swing)
     # from here the law uses the observer's filtered angles (a fraction QN_SW_XF of them)
     swf = c.swf + q * (c.qt_sw_xf - c.swf)
@@ -455,23 +487,17 @@ def step(
     ux = Fx / uzs
     uy = Fy / uzs
 
-    # anti-swing about the load's swing along the path
-    lax, lay, laz = sx[2], sy[2], sz[2]
-    a_d, b_d, nn, den_b = _swing_of(lax, lay, laz, grav)
-    nz = laz + grav
-    den_a = nn * nn
-    # swing reference rates: the offset's part analytic (its jerk and snap; the denominators' own
-    # rates left out), the reference's part through an observer (a trajectory's jerk is unknown)
-    dn = (nz * hz[3] + lax * hx[3]) / nn
-    ddn = (nz * hz[4] + lax * hx[4]) / nn
-    # (the reference's acceleration as the shaper carries it: a held setpoint's step blended)
-    a_s, b_s, _, _ = _swing_of(sx[2] - hx[2], sy[2] - hy[2], sz[2] - hz[2], grav)
+    # anti-swing about the load's swing along the path (a function of the shaped path only: when the shaper
+    # gave its last result again, so is this)
+    if anywhere(st.shaper.reused < 0.5):
+        st.swing_ref = _swing_reference(sx, sy, sz, hx, hy, hz, grav)
+    a_d, b_d, a_s, b_s, ka, kaa, kb, kbb = st.swing_ref
     da_obs = observe(c.obs_ref, st.obs_ra, a_s, dt, has_swing)
     db_obs = observe(c.obs_ref, st.obs_rb, b_s, dt, has_swing)
-    da_d = da_obs + (hx[3] * nz - lax * hz[3]) / den_a
-    dda_d = st.obs_ra.acc + (hx[4] * nz - lax * hz[4]) / den_a
-    db_d = db_obs + (hy[3] * nn - lay * dn) / den_b
-    ddb_d = st.obs_rb.acc + (hy[4] * nn - lay * ddn) / den_b
+    da_d = da_obs + ka
+    dda_d = st.obs_ra.acc + kaa
+    db_d = db_obs + kb
+    ddb_d = st.obs_rb.acc + kbb
     sw_floor = c.sw_rfloor + q * (c.qt_sw_rfl - c.sw_rfloor)
     wa = terminal_surface(c.ch_a, a_d - a, da_d - da, sw_floor)[0]
     wb = terminal_surface(c.ch_b, b_d - b, db_d - db, sw_floor)[0]

@@ -18,6 +18,7 @@ Dual form (`common.numeric`): floats or arrays over vehicles; the reference is s
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Final
 
 from common.numeric import anywhere, clamp, maximum, minimum, select, sqrt, zeros_like
 
@@ -25,20 +26,27 @@ DUAL_FORM = True
 
 #: a reference jumps where it moves by more than JUMP_M (m) beyond what its velocity explains over
 #: HOLD_S (s): a set point that changes, not a trajectory streamed as setpoints the autopilot holds
-JUMP_M, HOLD_S = 1e-3, 0.5
-JUMP_V = 0.05  #: m/s, likewise for the velocity
+JUMP_M: Final = 1e-3
+HOLD_S: Final = 0.5
+JUMP_V: Final = 0.05  #: m/s, likewise for the velocity
 #: 1/s: rate at which a replaced held setpoint's acceleration gives way to the new one's; what a stream's
 #: jerk does not explain is blended at BLEND_SPAN / its setpoint interval (a time constant of three of
 #: them), between BLEND_MIN and BLEND_RATE
-BLEND_RATE, BLEND_SPAN, BLEND_MIN = 20.0, 0.33, 2.0
+BLEND_RATE: Final = 20.0
+BLEND_SPAN: Final = 0.33
+BLEND_MIN: Final = 2.0
 #: rad/s: bandwidth of the critically damped blend of a replaced setpoint's position and velocity
-POS_BLEND_RATE = 10.0
+POS_BLEND_RATE: Final = 10.0
 #: a held acceleration replaced by the next one of a stream (at most JERK_SPAN_S s later, by at most MAX_JERK m/s^3
 #: over the time it was held, summed over the axes) gives the stream's jerk, carried on for at most HOLD_S
-JERK_SPAN_S, MAX_JERK = 0.5, 10.0
-GAP_GAIN = 0.25  #: the stream's setpoint interval follows each one measured by this fraction (arrival jitter)
+JERK_SPAN_S: Final = 0.5
+MAX_JERK: Final = 10.0
+GAP_GAIN: Final = 0.25  #: the stream's setpoint interval follows each one measured by this fraction (arrival jitter)
 #: peak of d2/ds2 of the rest-to-rest segment 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7 (at s = 0.276)
-PEAK_ACC_FACTOR = 7.5132
+PEAK_ACC_FACTOR: Final = 7.5132
+
+
+Axis5 = tuple[float, float, float, float, float]
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,12 +72,14 @@ class AxisSegment:
 
 class ShaperState:
     """The offset segment (three axes), its time tau and durations T, Tz (s), the reference last
-    given (position m, velocity m/s), the shaped path last given (p, v, a, j per axis); the position
-    and acceleration last given as they came, how long (s) the position has been held, whether the
-    acceleration was (1.0), and the blended part of the acceleration (m/s^2); how long (s) the given
-    acceleration has been held, whether that time runs from a replaced held one (1.0, a setpoint
-    interval; 2.0: and the stream's interval is known), the jerk (m/s^3) carried on from the last two,
-    the blend's rate (1/s) and the stream's setpoint interval (s)."""
+        given (position m, velocity m/s), the shaped path last given (p, v, a, j per axis); the position
+        and acceleration last given as they came, how long (s) the position has been held, whether the
+        acceleration was (1.0), and the blended part of the acceleration (m/s^2); how long (s) the given
+        acceleration has been held, whether that time runs from a replaced held one (1.0, a setpoint
+        interval; 2.0: and the stream's interval is known), the jerk (m/s^3) carried on from the last two,
+        the blend's rate (1/s) and the stream's setpoint interval (s); the velocity last given (m/s), whether the
+    last step's result repeats while the same reference is given (`still`, 1.0), whether `shape` returned it
+    without computing it (`reused`, 1.0), and that result (`out`)."""
 
     __slots__ = (
         "ax",
@@ -95,6 +105,10 @@ class ShaperState:
         "jerk",
         "blend_rate",
         "gap",
+        "given_v",
+        "still",
+        "reused",
+        "out",
     )
 
     def __init__(self, like: float) -> None:
@@ -120,6 +134,11 @@ class ShaperState:
         self.jerk = (z, z, z)
         self.blend_rate = z + BLEND_RATE
         self.gap = z
+        self.given_v = (z, z, z)
+        self.still = z
+        self.reused = z
+        a5 = (z, z, z, z, z)
+        self.out: tuple[tuple[Axis5, Axis5, Axis5], tuple[Axis5, Axis5, Axis5]] = ((a5, a5, a5), (a5, a5, a5))
 
 
 def _plan(seg: AxisSegment, replan: bool, p0: float, v0: float, a0: float, j0: float, p1: float, T: float) -> None:
@@ -162,9 +181,6 @@ def _evaluate(seg: AxisSegment, s: float, T: float) -> tuple[float, float, float
     return select(s < 1.0, h, 0.0), d1 * it, d2 * it * it, d3 * it * it * it, d4 * it * it * it * it
 
 
-Axis5 = tuple[float, float, float, float, float]
-
-
 def shape(
     g: ShaperGains,
     st: ShaperState,
@@ -180,8 +196,38 @@ def shape(
     The reference (pos m, vel m/s, acc m/s^2) jumps where it does not continue the last one
     (`pos` farther from `ref_p + ref_v dt` than JUMP_M plus HOLD_S of its speed, or `vel` from
     `ref_v` than JUMP_V plus HOLD_S of its acceleration); the first step starts from `start` at rest.
+
+    In a steady hold (`still`: the last step held the same reference with nothing of it left to blend, no
+    jerk carried, the offset segment over) a step gives the last step's result again and advances only the
+    segment's and the held acceleration's clocks, which no longer enter the result: given the same
+    reference again, that result is returned without computing it (`reused`), the same numbers.
     """
+    gp, gv, ga = st.given_p, st.given_v, st.given_a
+    moving = (st.still < 0.5) | (pos[0] != gp[0]) | (pos[1] != gp[1]) | (pos[2] != gp[2])
+    moving = moving | (vel[0] != gv[0]) | (vel[1] != gv[1]) | (vel[2] != gv[2])
+    moving = moving | (acc[0] != ga[0]) | (acc[1] != ga[1]) | (acc[2] != ga[2])
+    if anywhere(moving):  # (a vehicle still where another moves: its full step gives the same numbers)
+        st.reused = zeros_like(st.still)
+        return _step(g, st, pos, vel, acc, start, dt)
+    st.tau = st.tau + dt
+    st.a_age = st.a_age + dt
+    st.reused = zeros_like(st.still) + 1.0
+    return st.out
+
+
+def _step(
+    g: ShaperGains,
+    st: ShaperState,
+    pos: tuple[float, float, float],
+    vel: tuple[float, float, float],
+    acc: tuple[float, float, float],
+    start: tuple[float, float, float],
+    dt: float,
+) -> tuple[tuple[Axis5, Axis5, Axis5], tuple[Axis5, Axis5, Axis5]]:
+    """`shape`'s step computed in full; it sets `still` for the next."""
     first = st.started < 0.5
+    held_before, gv, bp0, bv0, r0, vel_in = st.held, st.given_v, st.pos_r, st.vel_r, st.acc_r, vel
+    st.given_v = vel
     # a setpoint held between the updates of a stream is carried on along its own velocity and
     # acceleration (at most HOLD_S): the held steps otherwise reach the tilt as a 20 Hz jolt that
     # shakes the rotors, and their lag loses thrust the force observer reads as load
@@ -268,20 +314,13 @@ def shape(
     inject = renewed & (jump < 0.5)
     w = POS_BLEND_RATE
     pos_e, vel_e = pos, vel
-    bp, bv = st.pos_r, st.vel_r
-    bpl: list[float] = []
-    bvl: list[float] = []
-    for i in range(3):
-        pi = bp[i] + select(inject, rp[i] + rv[i] * dt - pos[i], 0.0)
-        vi = bv[i] + select(inject, rv[i] + a_old[i] * dt - vel[i], 0.0)
-        vi = vi - (w * w * pi + 2.0 * w * vi) * dt
-        pi = pi + vi * dt
-        bpl.append(select(jump, 0.0, pi))
-        bvl.append(select(jump, 0.0, vi))
-    st.pos_r = (bpl[0], bpl[1], bpl[2])
-    st.vel_r = (bvl[0], bvl[1], bvl[2])
-    pos = (pos[0] + bpl[0], pos[1] + bpl[1], pos[2] + bpl[2])
-    vel = (vel[0] + bvl[0], vel[1] + bvl[1], vel[2] + bvl[2])
+    bpx, bvx = _blend(bp0[0], bv0[0], inject, jump, rp[0] + rv[0] * dt - pos[0], rv[0] + a_old[0] * dt - vel[0], w, dt)
+    bpy, bvy = _blend(bp0[1], bv0[1], inject, jump, rp[1] + rv[1] * dt - pos[1], rv[1] + a_old[1] * dt - vel[1], w, dt)
+    bpz, bvz = _blend(bp0[2], bv0[2], inject, jump, rp[2] + rv[2] * dt - pos[2], rv[2] + a_old[2] * dt - vel[2], w, dt)
+    st.pos_r = (bpx, bpy, bpz)
+    st.vel_r = (bvx, bvy, bvz)
+    pos = (pos[0] + bpx, pos[1] + bpy, pos[2] + bpz)
+    vel = (vel[0] + bvx, vel[1] + bvy, vel[2] + bvz)
     (px, vx, ax, jx), (py, vy, ay, jy), (pz, vz, az, jz) = st.last
     zero = zeros_like(px + pos[0])
     if anywhere(first):  # the first step starts from `start` at rest
@@ -320,7 +359,33 @@ def shape(
         (pos[1] + hy[0], vel[1] + hy[1], acc[1] + hy[2], hy[3], hy[4]),
         (pos[2] + hz[0], vel[2] + hz[1], acc[2] + hz[2], hz[3], hz[4]),
     )
-    st.last = (out[0][:4], out[1][:4], out[2][:4])
+    st.last = (out[0][0:4], out[1][0:4], out[2][0:4])
     st.ref_p, st.ref_v, st.ref_a = pos_e, vel_e, acc
     st.started = zero + 1.0
-    return out, (hx, hy, hz)
+    # still: this step held the same reference as the last (the same position held HOLD_S, its acceleration
+    # held HOLD_S too, the same velocity), with no jump, no jerk carried, nothing left to blend (the blended
+    # acceleration, position and velocity 0 before the step) and the offset segment over on every axis.
+    # Then the step left every quantity its result depends on as it found it (those blends come out +0.0),
+    # and the clocks it advanced (tau, a_age) enter no more: the same reference gives the same result again
+    held = held_a & (th >= HOLD_S) & (held_before >= HOLD_S) & (a_age >= HOLD_S) & (s >= 1.0) & (sz >= 1.0)
+    held = held & (vel_in[0] == gv[0]) & (vel_in[1] == gv[1]) & (vel_in[2] == gv[2])
+    held = held & (jo[0] == 0.0) & (jo[1] == 0.0) & (jo[2] == 0.0)
+    held = held & (r0[0] == 0.0) & (r0[1] == 0.0) & (r0[2] == 0.0)
+    held = held & (bp0[0] == 0.0) & (bp0[1] == 0.0) & (bp0[2] == 0.0)
+    held = held & (bv0[0] == 0.0) & (bv0[1] == 0.0) & (bv0[2] == 0.0)
+    st.still = select(held & (jump < 0.5), 1.0, 0.0) + zero
+    result = (out, (hx, hy, hz))
+    st.out = result
+    return result
+
+
+def _blend(
+    p: float, v: float, inject: bool, jump: bool, dp: float, dv: float, w: float, dt: float
+) -> tuple[float, float]:
+    """One axis of the critically damped blend of replaced setpoints (position m, velocity m/s): dp and dv
+    added where inject holds, one step at rate w (rad/s), both cleared where the reference jumped."""
+    pi = p + select(inject, dp, 0.0)
+    vi = v + select(inject, dv, 0.0)
+    vi = vi - (w * w * pi + 2.0 * w * vi) * dt
+    pi = pi + vi * dt
+    return select(jump, 0.0, pi), select(jump, 0.0, vi)
