@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from common.airframe import Airframe
-from common.numeric import asin, clamp, cos, hypot, safe_div, select, sin
+from common.numeric import anywhere, asin, clamp, cos, hypot, safe_div, select, sin
 
 DUAL_FORM = True
 
@@ -23,11 +23,16 @@ def tilt_from_direction(vx: float, vy: float, psi: float, sin_max_tilt: float) -
     (vx, vy) are the wanted horizontal components of R e3 (world ENU); their norm is first
     limited to sin_max_tilt = sin(max tilt) so that the commanded tilt never exceeds it.
     """
+    return tilt_toward(vx, vy, sin(psi), cos(psi), sin_max_tilt)
+
+
+def tilt_toward(vx: float, vy: float, sps: float, cps: float, sin_max_tilt: float) -> tuple[float, float]:
+    """`tilt_from_direction` given sin(psi) and cos(psi) of the measured yaw (a caller that has them)."""
     lim = sin_max_tilt
     n = hypot(vx, vy)
     over = n > lim
-    vx, vy = select(over, safe_div(vx * lim, n), vx), select(over, safe_div(vy * lim, n), vy)
-    sps, cps = sin(psi), cos(psi)
+    if anywhere(over):  # (vx, vy) limited where its norm is over the limit, as it is elsewhere
+        vx, vy = select(over, safe_div(vx * lim, n), vx), select(over, safe_div(vy * lim, n), vy)
     phi_d = asin(vx * sps - vy * cps)
     return phi_d, asin(clamp((vx * cps + vy * sps) / cos(phi_d), -1.0, 1.0))
 

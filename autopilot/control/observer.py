@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from common.numeric import select, zeros_like
+from common.numeric import anywhere, select, zeros_like
 
 DUAL_FORM = True
 
@@ -65,15 +65,19 @@ def observe_with(
 ) -> float:
     """`observe` with the gains given as values, w0^2 (rad^2/s^2) and 2 zeta w0 (rad/s): for a bandwidth
     that changes from step to step (no ObserverGains built each step)."""
-    run = active & (o.started > 0.5)
     r = y - o.x
     acc = drive + w0w0 * r
     v = o.v + acc * dt
     x = o.x + (v + zw2 * r) * dt
-    o.x = select(run, x, select(active, y, o.x))
-    o.v = select(run, v, o.v)
-    o.acc = select(run, acc, o.acc)
-    o.started = select(active, 1.0, o.started)
+    x_old, v_old, acc_old = o.x, o.v, o.acc
+    o.x, o.v, o.acc = x, v, acc
+    # where it is not running (inactive, or before its first sample) it keeps its state, or starts from y
+    if anywhere((o.started < 0.5) | (active < 0.5)):
+        run = active & (o.started > 0.5)
+        o.x = select(run, x, select(active, y, x_old))
+        o.v = select(run, v, v_old)
+        o.acc = select(run, acc, acc_old)
+        o.started = select(active, 1.0, o.started)
     return o.v
 
 

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.control.attitude import clip_torque, tilt_from_direction, torque_limits
+from autopilot.control.attitude import clip_torque, tilt_toward, torque_limits
 from autopilot.control.base import FormulatedLaw, Reference, Sample
 from autopilot.control.gains import NFT_FIELDS, channel_gains, channel_params, defaults_of, merged
 from autopilot.control.observer import ObserverGains, ObserverState, observe, observe_with, observer_gains
@@ -481,7 +481,8 @@ def step(
     Fx = M * (axr + wx) - dx
     Fy = M * (ayr + wy) - dy
     Fz = M * (azr + grav + wz) - dz
-    cc = maximum(cos(phi) * cos(theta), 0.5)
+    cph, sph, cth, sth, cps, sps = cos(phi), sin(phi), cos(theta), sin(theta), cos(psi), sin(psi)
+    cc = maximum(cph * cth, 0.5)
     uz = clamp(Fz / cc, 0.0, c.thrust_max)
     uzs = maximum(uz, 1e-3)
     ux = Fx / uzs
@@ -509,10 +510,9 @@ def step(
     cpl = c.cpl + c.boost * clamp((abs(a_d - a) + abs(b_d - b)) / BOOST_AT_RAD, 0.0, 1.0)
     ux = select(has_swing, ux + cpl * u_a, ux)
     uy = select(has_swing, uy + cpl * u_b, uy)
-    phi_d, theta_d = tilt_from_direction(ux, uy, psi, c.sin_tilt_max)
+    phi_d, theta_d = tilt_toward(ux, uy, sps, cps, c.sin_tilt_max)
 
     # the thrust vector this command gives (what the observer integrates next step)
-    cph, sph, cth, sth, cps, sps = cos(phi), sin(phi), cos(theta), sin(theta), cos(psi), sin(psi)
     st.fx = uz * (cph * sth * cps + sph * sps)
     st.fy = uz * (cph * sth * sps - sph * cps)
     st.fz = uz * cph * cth
