@@ -34,21 +34,22 @@ def clamp(x: NDArray[np.float64], lo: ArrayOrFloat, hi: ArrayOrFloat) -> NDArray
 
 def safe_div(a: ArrayOrFloat, b: ArrayOrFloat) -> NDArray[np.float64]:
     """a / b, and 0 where b == 0."""
-    nonzero = np.not_equal(b, 0.0)
-    if np.count_nonzero(nonzero) == nonzero.size:  # the common case: one division, no selection
+    if b.all() if isinstance(b, np.ndarray) else b != 0.0:  # the common case: one division, no selection
         return np.divide(a, b)
+    nonzero = np.not_equal(b, 0.0)
     return np.where(nonzero, a / np.where(nonzero, b, 1.0), 0.0)
 
 
 def power_pos(x: NDArray[np.float64], a: ArrayOrFloat) -> NDArray[np.float64]:
     """x ** a for x >= 0 and a > 0 as exp(a log x), 0 at x = 0 (log 0 = -inf, exp(-inf) = 0), as the scalar form."""
-    if np.all(x):  # no zero: log needs no warning suppressed
+    if not isinstance(x, np.ndarray):  # a scalar x
+        with np.errstate(divide="ignore"):
+            return np.exp(a * np.log(x))
+    if x.all():  # no zero: log needs no warning suppressed
         out = np.log(x)
     else:
         with np.errstate(divide="ignore"):
             out = np.log(x)
-    if not isinstance(out, np.ndarray):  # a scalar x
-        return np.exp(a * out)
     np.multiply(a, out, out=out)
     return np.exp(out, out=out)
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Final
 
 from autopilot.control.attitude import clip_torque, tilt_toward, torque_limits
 from autopilot.control.base import FormulatedLaw, Reference, Sample
@@ -39,9 +40,9 @@ from common.param_def import ParamDef, real_param
 DUAL_FORM = True
 NAME = "qspse-nftsmc"
 #: swing error (rad, |alpha_d - alpha| + |beta_d - beta|) at which the coupling boost is complete
-BOOST_AT_RAD = 0.2
+BOOST_AT_RAD: Final = 0.2
 #: rad/s: a swing rate counts in the quiet regime's swing error divided by this (about the pendulum's frequency)
-SWING_RATE_SCALE = 3.3
+SWING_RATE_SCALE: Final = 3.3
 _DEFAULTS: dict[str, dict[str, float]] = {}
 CHANNELS = ("XY", "Z", "ATT", "YAW", "SWA", "SWB")
 _CHANNEL_WHAT = {

@@ -311,7 +311,8 @@ def _step(
     st.a_age = a_age
     # ...and its position and velocity steps too (setpoints computed at irregular trajectory times step
     # back and forth), through a critically damped decay at POS_BLEND_RATE so the blend's rate is its velocity
-    inject = renewed & (jump < 0.5)
+    steady = select(jump, 0.0, 1.0) > 0.5  # no jump (a float compared: compiled, a bool's would be generic)
+    inject = renewed & steady
     w = POS_BLEND_RATE
     pos_e, vel_e = pos, vel
     bpx, bvx = _blend(bp0[0], bv0[0], inject, jump, rp[0] + rv[0] * dt - pos[0], rv[0] + a_old[0] * dt - vel[0], w, dt)
@@ -359,7 +360,8 @@ def _step(
         (pos[1] + hy[0], vel[1] + hy[1], acc[1] + hy[2], hy[3], hy[4]),
         (pos[2] + hz[0], vel[2] + hz[1], acc[2] + hz[2], hz[3], hz[4]),
     )
-    st.last = (out[0][0:4], out[1][0:4], out[2][0:4])
+    ox_, oy_, oz_ = out
+    st.last = ((ox_[0], ox_[1], ox_[2], ox_[3]), (oy_[0], oy_[1], oy_[2], oy_[3]), (oz_[0], oz_[1], oz_[2], oz_[3]))
     st.ref_p, st.ref_v, st.ref_a = pos_e, vel_e, acc
     st.started = zero + 1.0
     # still: this step held the same reference as the last (the same position held HOLD_S, its acceleration
@@ -373,7 +375,7 @@ def _step(
     held = held & (r0[0] == 0.0) & (r0[1] == 0.0) & (r0[2] == 0.0)
     held = held & (bp0[0] == 0.0) & (bp0[1] == 0.0) & (bp0[2] == 0.0)
     held = held & (bv0[0] == 0.0) & (bv0[1] == 0.0) & (bv0[2] == 0.0)
-    st.still = select(held & (jump < 0.5), 1.0, 0.0) + zero
+    st.still = select(held & steady, 1.0, 0.0) + zero
     result = (out, (hx, hy, hz))
     st.out = result
     return result
