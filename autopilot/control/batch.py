@@ -21,7 +21,8 @@ from common.numeric import array_form
 
 def stack_constants(items: Sequence[Any]) -> Any:
     """N frozen-dataclass constants of one type as one instance of its array-form class: each float
-    field an array (N,), each nested constants stacked alike, each flag (bool, str) shared."""
+    field an array (N,) (a float where every vehicle has the same value), each nested constants stacked
+    alike, each flag (bool, str) shared."""
     first = items[0]
     cls = getattr(array_form(type(first).__module__), type(first).__name__)
     values = {}
@@ -35,6 +36,12 @@ def stack_constants(items: Sequence[Any]) -> Any:
             values[f.name] = column[0]
         else:
             values[f.name] = np.array(column, dtype=float)
+            bits = values[f.name].view(np.int64)
+            if (bits == bits[0]).all():
+                # one value, bit for bit, for every vehicle (most gains of a campaign): a float, so that the
+                # kernel's arithmetic on constants alone is done once a step, not once per vehicle (the same
+                # numbers, broadcast)
+                values[f.name] = float(column[0])
     return cls(**values)
 
 
