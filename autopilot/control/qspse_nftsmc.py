@@ -272,7 +272,8 @@ SwingReference = tuple[float, float, float, float, float, float, float, float]
 class QspseState:
     """Observer momentum q (N s), force estimate d (N) and its low-pass e (N), world ENU; the last
     commanded thrust vector f (N); tension T_hat (N) and length L_hat (m); the shaper; the rate observers;
-    the swing reference of the shaped path (`_swing_reference`)."""
+    the swing reference of the shaped path (`_swing_reference`), the reference's acceleration as the shaper
+    carries it (m/s^2) and its steady swing (rad)."""
 
     __slots__ = (
         "qx",
@@ -303,6 +304,8 @@ class QspseState:
         "obs_rb",
         "quiet",
         "swing_ref",
+        "carried",
+        "carried_swing",
     )
 
     def __init__(self, c: QspseConstants) -> None:
@@ -325,6 +328,9 @@ class QspseState:
         self.obs_rb = ObserverState(c.M)
         self.quiet = z
         self.swing_ref: SwingReference = (z, z, z, z, z, z, z, z)  # (set on the first step: the shaper computes it)
+        nan = z + math.nan  # (none yet: computed on the first step)
+        self.carried = (nan, nan, nan)
+        self.carried_swing = (z, z)
 
 
 def new_state(c: QspseConstants) -> QspseState:
@@ -345,7 +351,9 @@ def _swing_of(ax: float, ay: float, az: float, g: float) -> tuple[float, float, 
     return atan2(ax, nz), atan2(ay, n), n, n * n + ay * ay
 
 
-def _swing_reference(sx: Axis5, sy: Axis5, sz: Axis5, hx: Axis5, hy: Axis5, hz: Axis5, grav: float) -> SwingReference:
+def _swing_reference(
+    st: QspseState, sx: Axis5, sy: Axis5, sz: Axis5, hx: Axis5, hy: Axis5, hz: Axis5, grav: float
+) -> SwingReference:
     """The load's swing along the shaped path (s*: the path, h*: its offset, per axis p, v, a, j, snap):
     alpha_d, beta_d (rad) of its acceleration; alpha_s, beta_s of the reference's acceleration as the shaper
     carries it (a held setpoint's step blended); the offset's analytic parts of the rates and accelerations
@@ -356,7 +364,14 @@ def _swing_reference(sx: Axis5, sy: Axis5, sz: Axis5, hx: Axis5, hy: Axis5, hz: 
     den_a = nn * nn
     dn = (nz * hz[3] + lax * hx[3]) / nn
     ddn = (nz * hz[4] + lax * hx[4]) / nn
-    a_s, b_s, _, _ = _swing_of(sx[2] - hx[2], sy[2] - hy[2], sz[2] - hz[2], grav)
+    # (the reference's acceleration as the shaper carries it: constant while a setpoint is held, so its swing
+    # is computed only where it changed)
+    cx, cy, cz = sx[2] - hx[2], sy[2] - hy[2], sz[2] - hz[2]
+    last = st.carried
+    if anywhere((cx != last[0]) | (cy != last[1]) | (cz != last[2])):
+        a_c, b_c, _, _ = _swing_of(cx, cy, cz, grav)
+        st.carried, st.carried_swing = (cx, cy, cz), (a_c, b_c)
+    a_s, b_s = st.carried_swing
     return (
         a_d,
         b_d,
@@ -492,7 +507,7 @@ def step(
     # anti-swing about the load's swing along the path (a function of the shaped path only: when the shaper
     # gave its last result again, so is this)
     if anywhere(st.shaper.reused < 0.5):
-        st.swing_ref = _swing_reference(sx, sy, sz, hx, hy, hz, grav)
+        st.swing_ref = _swing_reference(st, sx, sy, sz, hx, hy, hz, grav)
     a_d, b_d, a_s, b_s, ka, kaa, kb, kbb = st.swing_ref
     da_obs = observe(c.obs_ref, st.obs_ra, a_s, dt, has_swing)
     db_obs = observe(c.obs_ref, st.obs_rb, b_s, dt, has_swing)
