@@ -72,7 +72,8 @@ def observe_with(
     x_old, v_old, acc_old = o.x, o.v, o.acc
     o.x, o.v, o.acc = x, v, acc
     # where it is not running (inactive, or before its first sample) it keeps its state, or starts from y
-    if anywhere((o.started < 0.5) | (active < 0.5)):
+    # (active compared as a float: compiled, a bool's comparison with a float would be generic)
+    if anywhere((o.started < 0.5) | (select(active, 1.0, 0.0) < 0.5)):
         run = active & (o.started > 0.5)
         o.x = select(run, x, select(active, y, x_old))
         o.v = select(run, v, v_old)
