@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from common.numeric import select, zeros_like
+from common.numeric import anywhere, select, zeros_like
 
 DUAL_FORM = True
 
@@ -57,15 +57,28 @@ def observe(c: ObserverGains, o: ObserverState, y: float, dt: float, active: boo
     and w0 can be lower (less noise) for the same lag. The first sample sets x = y with zero rate;
     semi-implicit Euler after (stable for w0 dt < 1: w0 = 40 rad/s at dt = 1 ms gives 0.04).
     """
-    run = active & (o.started > 0.5)
+    return observe_with(c.w0w0, c.zw2, o, y, dt, active, drive)
+
+
+def observe_with(
+    w0w0: float, zw2: float, o: ObserverState, y: float, dt: float, active: bool, drive: float = 0.0
+) -> float:
+    """`observe` with the gains given as values, w0^2 (rad^2/s^2) and 2 zeta w0 (rad/s): for a bandwidth
+    that changes from step to step (no ObserverGains built each step)."""
     r = y - o.x
-    acc = drive + c.w0w0 * r
+    acc = drive + w0w0 * r
     v = o.v + acc * dt
-    x = o.x + (v + c.zw2 * r) * dt
-    o.x = select(run, x, select(active, y, o.x))
-    o.v = select(run, v, o.v)
-    o.acc = select(run, acc, o.acc)
-    o.started = select(active, 1.0, o.started)
+    x = o.x + (v + zw2 * r) * dt
+    x_old, v_old, acc_old = o.x, o.v, o.acc
+    o.x, o.v, o.acc = x, v, acc
+    # where it is not running (inactive, or before its first sample) it keeps its state, or starts from y
+    # (active compared as a float: compiled, a bool's comparison with a float would be generic)
+    if anywhere((o.started < 0.5) | (select(active, 1.0, 0.0) < 0.5)):
+        run = active & (o.started > 0.5)
+        o.x = select(run, x, select(active, y, x_old))
+        o.v = select(run, v, v_old)
+        o.acc = select(run, acc, acc_old)
+        o.started = select(active, 1.0, o.started)
     return o.v
 
 
