@@ -12,14 +12,8 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import shutil
-import subprocess
-import sys
-import tempfile
 import time
-
-_COLLECTED = re.compile(r"Collected : ([\d,]+)")
 
 
 def steps_per_second(model: str, integrator: str, inputs: str, seconds: float) -> float:
@@ -55,15 +49,9 @@ def _child(steps: int) -> None:
 
 def count(tree: str, steps: int) -> int:
     """Instructions callgrind counts for the whole child run of `steps` steps from tree."""
-    with tempfile.TemporaryDirectory() as tmp:
-        argv = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/cg.out", sys.executable]
-        argv += [os.path.abspath(__file__), "--child", str(steps)]
-        env = {**os.environ, "PYTHONPATH": tree, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-        out = subprocess.run(argv, cwd=tree, env=env, capture_output=True, text=True, check=True).stderr
-    match = _COLLECTED.search(out)
-    if match is None:
-        raise RuntimeError("callgrind gave no count: " + out[-500:])
-    return int(match.group(1).replace(",", ""))
+    from frame_instructions import callgrind_count  # bench/ is on the path of a script run from it
+
+    return callgrind_count(os.path.abspath(__file__), tree, "--child", str(steps))
 
 
 def main() -> None:

@@ -81,9 +81,14 @@ def _child(frames: int) -> None:
 
 def count(tree: str, frames: int) -> int:
     """Instructions callgrind counts for the whole child run of `frames` frames from tree."""
+    return callgrind_count(os.path.abspath(__file__), tree, "--child", str(frames))
+
+
+def callgrind_count(script: str, tree: str, *args: str) -> int:
+    """Instructions callgrind counts for the whole run of `python script args...` from tree (PYTHONPATH)."""
     with tempfile.TemporaryDirectory() as tmp:
         argv = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/cg.out", sys.executable]
-        argv += [os.path.abspath(__file__), "--child", str(frames)]
+        argv += [script, *args]
         # one BLAS thread: callgrind counts every thread, and OpenBLAS's idle workers spin a varying while
         env = {**os.environ, "PYTHONPATH": tree, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
         out = subprocess.run(argv, cwd=tree, env=env, capture_output=True, text=True, check=True).stderr

@@ -165,22 +165,24 @@ def semi_implicit_update(
         w4 = c4 + (y[r + 3] - c4) * decay
     else:
         w1, w2, w3, w4 = y[r], y[r + 1], y[r + 2], y[r + 3]
-    # the new state built as one list (not a copy of y written entry by entry: a compiled step's fewest objects)
+    # the new state built as two lists (not a copy of y written entry by entry: a compiled step's fewest objects)
+    moved = [
+        y[0] + h * vx,
+        y[1] + h * vy,
+        y[2] + h * vz,
+        vx,
+        vy,
+        vz,
+        y[6] + h * lx,
+        y[7] + h * ly,
+        y[8] + h * lz,
+        lx,
+        ly,
+        lz,
+    ]
     if euler_model:
         dphi, dtheta, dpsi = y[15] + h * a[6], y[16] + h * a[7], y[17] + h * a[8]
-        return [
-            y[0] + h * vx,
-            y[1] + h * vy,
-            y[2] + h * vz,
-            vx,
-            vy,
-            vz,
-            y[6] + h * lx,
-            y[7] + h * ly,
-            y[8] + h * lz,
-            lx,
-            ly,
-            lz,
+        return moved + [
             y[12] + h * dphi,
             y[13] + h * dtheta,
             y[14] + h * dpsi,
@@ -197,19 +199,7 @@ def semi_implicit_update(
     hh = 0.5 * h
     d0, d1, d2, d3 = quaternion_rate(qw, qx, qy, qz, wp, wq, wr)
     qw, qx, qy, qz = unit_quaternion(qw + hh * d0, qx + hh * d1, qy + hh * d2, qz + hh * d3)
-    return [
-        y[0] + h * vx,
-        y[1] + h * vy,
-        y[2] + h * vz,
-        vx,
-        vy,
-        vz,
-        y[6] + h * lx,
-        y[7] + h * ly,
-        y[8] + h * lz,
-        lx,
-        ly,
-        lz,
+    return moved + [
         qw,
         qx,
         qy,
