@@ -146,8 +146,10 @@ def main() -> None:
     ap.add_argument("--long", type=int, default=2500, help="frames of the longer run (default 2500)")
     ap.add_argument("--processes", action="store_true", help="count the real simulator and autopilot processes")
     ap.add_argument("--rate", type=int, default=1000, help="--processes: lockstep rate, Hz (default 1000)")
-    ap.add_argument("--seconds-short", type=float, default=1.0, help="--processes: shorter run, simulated s")
-    ap.add_argument("--seconds-long", type=float, default=3.0, help="--processes: longer run, simulated s")
+    # 2 s and 6 s: a 1 s run still holds one-off costs (frame shapes first sent, the first collections) that the
+    # 3 s one holds differently (1 s / 3 s read 14 k a simulator frame where 2 s / 6 s read 39 k twice)
+    ap.add_argument("--seconds-short", type=float, default=2.0, help="--processes: shorter run, simulated s")
+    ap.add_argument("--seconds-long", type=float, default=6.0, help="--processes: longer run, simulated s")
     ap.add_argument("--instance", type=int, default=197, help="--processes: simulator instance (default 197)")
     ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args()
