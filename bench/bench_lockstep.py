@@ -112,26 +112,64 @@ class _Memory:
         pass
 
 
+def _in_memory_pair() -> tuple:
+    """The real SimCore (case 1) and Autopilot (armed) with their links in memory: (core, ap, sim link, links)."""
+    from autopilot.app import COMPONENT, Autopilot, AutopilotConfig
+    from common.link.channel import MavChannel
+    from common.link.sim_link import SIM_LINK_MESSAGES
+    from common.link.tlog import TlogWriter
+
+    core = SimCore(SimOptions(scenario="case1"))
+    tlog = TlogWriter(open(os.devnull, "wb"), flush_each=False)
+    sim = MavChannel("sim", _Memory(), 1, COMPONENT, tlog, robust=False, fast=SIM_LINK_MESSAGES)
+    links = [MavChannel(n, _Memory(), 1, COMPONENT, tlog) for n in ("gcs", "api")]
+    return core, Autopilot(AutopilotConfig(start_armed=True), sim, links), sim, links
+
+
+def warm_and_cold_frame_cpu_us(frames: int = 2000) -> tuple[float, float]:
+    """CPU time (this thread's, us) of one in-memory lockstep frame of both sides (`_in_memory_pair`, holding
+    case 1's start), back to back and each after sleeping to the next millisecond as a real-time run does: the
+    host's cost of starting a frame cold, apart from any code (the same frames, the same work)."""
+    core, ap, sim, links = _in_memory_pair()
+    cpu = time.thread_time
+
+    def step() -> None:
+        ap.on_sim_datagram(core.frame(), time.monotonic())
+        answer = sim.transport.sent[-1]
+        for ch in (sim, *links):
+            ch.transport.sent.clear()
+        core.receive(answer)
+        core.advance()
+
+    for _ in range(400):
+        step()
+    t0 = cpu()
+    for _ in range(frames):
+        step()
+    warm = (cpu() - t0) / frames
+    cold, deadline = 0.0, time.monotonic()
+    for _ in range(frames):
+        deadline += 0.001
+        time.sleep(max(0.0, deadline - time.monotonic()))
+        t0 = cpu()
+        step()
+        cold += cpu() - t0
+    return 1e6 * warm, 1e6 * cold / frames
+
+
 def piece_costs_us(frames: int = 6000) -> dict[str, float]:
     """Per-frame wall time of each piece of the lockstep path, us: the real SimCore (case 1 start) and the
     real Autopilot (armed, then an offboard step to (2, 2, 2) ENU) in this process, frames handed over in
     memory. The simulator's pieces and the autopilot's whole frame are timed as they run; the autopilot's
     decode, measurement and control law again apart on the last 1000 frames (compiled objects cannot be
     wrapped), the rest of its frame is the difference."""
-    from autopilot.app import COMPONENT, Autopilot, AutopilotConfig
     from autopilot.commander import Setpoint as Sp
     from autopilot.control import make_controller
     from autopilot.param_binding import controller_gains, controller_name
-    from common.link.channel import MavChannel
-    from common.link.sim_link import SIM_LINK_MESSAGES, FrameAssembler
-    from common.link.tlog import TlogWriter
+    from common.link.sim_link import FrameAssembler
     from common.modes import Mode
 
-    core = SimCore(SimOptions(scenario="case1"))
-    tlog = TlogWriter(open(os.devnull, "wb"), flush_each=False)
-    sim = MavChannel("sim", _Memory(), 1, COMPONENT, tlog, robust=False, fast=SIM_LINK_MESSAGES)
-    links = [MavChannel(n, _Memory(), 1, COMPONENT, tlog) for n in ("gcs", "api")]
-    ap = Autopilot(AutopilotConfig(start_armed=True), sim, links)
+    core, ap, sim, links = _in_memory_pair()
     keys = (
         "sim: decode HIL_ACTUATOR_CONTROLS + motor input",
         "sim: physics step (rigid, rotors)",
@@ -406,6 +444,11 @@ def main() -> None:
     for cpus, where in ((None, "any cores"), ((0, 1), "cores 0 and 1"), ((0, 0), "both on core 0")):
         rtts[where] = udp_round_trip_us(port, cpus)
         print(f"raw loopback UDP round trip (2 processes, 60 B each way), {where:15}: {rtts[where]:7.1f} us")
+    warm, cold = warm_and_cold_frame_cpu_us()
+    print(
+        f"one in-memory frame of both sides, CPU: back to back {warm:6.1f} us, each after an idle ms {cold:6.1f} us "
+        f"({cold / warm:.1f}x: what real time costs on this host before any socket)"
+    )
     if not args.skip_pieces:
         print("per frame, in one process (real SimCore and Autopilot, case 1 step, frames handed over in memory):")
         costs = piece_costs_us()
