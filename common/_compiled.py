@@ -4,7 +4,6 @@ COMPILED = (
     "common.frames",
     "common.numeric",
     "common.airframe",
-    "common.sensors",
     "common.allocation",
     "common.link.sim_link",
     "common.link.fast_codec",

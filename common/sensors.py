@@ -45,10 +45,7 @@ class SensorErrors:
     @property
     def ideal(self) -> bool:
         """True when nothing is added: the measurement is the plant's state."""
-        return not any(
-            (self.pos_noise, self.vel_noise, self.att_noise, self.rate_noise, self.swing_noise)
-            + (self.pos_delay, self.att_delay, self.swing_delay)
-        )
+        return not any(getattr(self, f) for f in self.__slots__)
 
 
 IDEAL_SENSORS = SensorErrors()
