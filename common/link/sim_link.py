@@ -288,7 +288,6 @@ _NAMED7: Final = struct.Struct("<If7s")
 _NAMED7_LEN: Final = 15
 assert _NAMED7.size == _NAMED7_LEN
 #: the bound functions the frame path calls (module constants: no attribute lookup per call)
-_crc: Final = mcrf4xx
 _unpack_six: Final = _SIX_FLOATS.unpack
 _unpack_six_from: Final = _SIX_FLOATS.unpack_from
 _unpack_named: Final = _NAMED.unpack
@@ -355,7 +354,10 @@ class FrameAssembler:
                 extra, size = _HEARTBEAT_EXTRA, _HEARTBEAT_LEN
             else:
                 return None
-            if plen > size or crc_accumulate(_crc(data[i + 1 : end - 2]), extra) != data[end - 2] | data[end - 1] << 8:
+            if (
+                plen > size
+                or crc_accumulate(_CRC16(data[i + 1 : end - 2]), extra) != data[end - 2] | data[end - 1] << 8
+            ):
                 return None
             if keep:
                 packets.append(data[i:end])
@@ -458,10 +460,10 @@ class FrameAssembler:
         if (
             name_a != _SWING_A7
             or name_b != _SWING_B7
-            or crc_accumulate(_crc(data[1 : _U1 - 2]), _ATTITUDE_EXTRA) != crc0
-            or crc_accumulate(_crc(data[_U1 + 1 : _U2 - 2]), _NAMED_EXTRA) != crc1
-            or crc_accumulate(_crc(data[_U2 + 1 : _U3 - 2]), _NAMED_EXTRA) != crc2
-            or crc_accumulate(_crc(data[_U3 + 1 : _USUAL_LEN - 2]), _POSITION_EXTRA) != crc3
+            or crc_accumulate(_CRC16(data[1 : _U1 - 2]), _ATTITUDE_EXTRA) != crc0
+            or crc_accumulate(_CRC16(data[_U1 + 1 : _U2 - 2]), _NAMED_EXTRA) != crc1
+            or crc_accumulate(_CRC16(data[_U2 + 1 : _U3 - 2]), _NAMED_EXTRA) != crc2
+            or crc_accumulate(_CRC16(data[_U3 + 1 : _USUAL_LEN - 2]), _POSITION_EXTRA) != crc3
         ):
             return None
         if keep:
