@@ -162,7 +162,7 @@ class Gcs:
             for op, chunk, ofs in self.ftp(seq, 15, offset=len(blob)):
                 assert op == 128 and ofs == len(blob)
                 blob += chunk
-            seq += 40
+            seq = (seq + 40) & 0xFFFF  # a uint16 that wraps, as every ground station's
         self.ftp(seq, 1)
         return blob
 
